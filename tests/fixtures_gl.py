@@ -1,0 +1,1 @@
+"""GL fixtures (owned by the renderer work)."""
