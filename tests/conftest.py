@@ -7,7 +7,8 @@ import pytest
 
 pytest_plugins = ["tests.fixtures_gl", "tests.fixtures_server"]
 
-CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", Path(__file__).resolve().parents[2] / "shared" / "corpus"))
+_DEFAULT_CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
+CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", _DEFAULT_CORPUS))
 IN_CI = bool(os.environ.get("CI"))
 
 

@@ -1,0 +1,68 @@
+"""Service configuration: environment variables with the ``SHADE_TABLE_`` prefix.
+
+Read through ``get_settings()`` (cached) or, inside a request, the ``SettingsDep`` alias; an app
+made with ``create_app(settings)`` uses the object it was given, so tests never touch the
+environment.
+"""
+
+import os
+import sys
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+MiB = 1024 * 1024
+
+
+def default_data_dir() -> Path:
+    """The per-user data folder, following each platform's convention (no platformdirs dep)."""
+    home = Path.home()
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or home / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = home / "Library" / "Application Support"
+    else:
+        base = Path(os.environ.get("XDG_DATA_HOME") or home / ".local" / "share")
+    return base / "shade-table"
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="SHADE_TABLE_", extra="ignore")
+
+    data_dir: Path = Field(default_factory=default_data_dir,
+                           description="meshes, blobs and the default SQLite database")
+    database_url: str | None = Field(
+        None, description="SQLAlchemy URL; default sqlite:///<data_dir>/shade-table.db. "
+        "PostgreSQL: postgresql+psycopg://user:pass@host/db")
+    api_key: str | None = Field(None, description="when set, writes need X-API-Key")
+    max_upload_bytes: int = Field(64 * MiB, ge=1)
+    max_body_bytes: int = Field(4 * MiB, ge=1024, description="JSON request bodies")
+    max_triangles: int = Field(5_000_000, ge=1)
+    max_image: int = Field(4096, ge=16, description="largest render side in pixels")
+    max_sheet_cells: int = Field(64, ge=1)
+    max_frames: int = Field(120, ge=1)
+    max_queue: int = Field(16, ge=1, description="render jobs waiting before 503")
+    render_timeout_s: float = Field(60.0, gt=0)
+    gpu_cache_bytes: int = Field(512 * MiB, ge=0)
+    mesh_cache_items: int = Field(32, ge=0, description="loaded meshes kept in memory")
+    retry_after_s: int = Field(2, ge=1)
+    renderer: bool = Field(True, description="start the GL render worker")
+    cors_origins: list[str] = Field(default_factory=list)
+
+    @field_validator("data_dir")
+    @classmethod
+    def _expand(cls, value: Path) -> Path:
+        return Path(value).expanduser()
+
+    @property
+    def resolved_database_url(self) -> str:
+        if self.database_url:
+            return self.database_url
+        return f"sqlite:///{self.data_dir / 'shade-table.db'}"
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()
