@@ -1,0 +1,617 @@
+"""``load``: any supported mesh file → :class:`Mesh`, through trimesh, refusing bad input.
+
+Pipeline: read bytes (size limit) → unpack a zip (picking the model inside) → check header
+counts (``_guards``) → trimesh (``process=False``: keep the file's vertices, normals and seams)
+→ walk the scene graph, one instance per node with its world transform → per geometry: check
+indices and positions, drop zero-area triangles, keep or compute normals → one combined array.
+
+Anything trimesh raises becomes a ``MeshError`` naming the format; nothing raw escapes.
+"""
+
+from __future__ import annotations
+
+import io
+import posixpath
+import warnings
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from renderer.color import srgb_to_linear
+from renderer.errors import LimitError, MeshError, ShadeTableError, UnsupportedFormatError
+from renderer.mesh._guards import check_counts, check_gltf, gltf_json
+from renderer.mesh._normals import crease_split, face_normals
+from renderer.mesh._resolve import ContainedResolver, directory_resolver
+from renderer.mesh._types import Material, Mesh, MeshLimits
+
+#: extension → the name used in messages
+FORMAT_NAMES = {
+    "obj": "OBJ",
+    "gltf": "glTF",
+    "glb": "GLB",
+    "stl": "STL",
+    "ply": "PLY",
+    "off": "OFF",
+    "zip": "zip",
+}
+#: inside a zip, the model file is the first of these kinds found (shallowest path first)
+_MODEL_PRIORITY = ["glb", "gltf", "obj", "ply", "off", "stl"]
+#: dihedral angle (degrees) above which computed normals split: the default crease-line angle
+DEFAULT_CREASE_ANGLE = 40.0
+#: glTF says a primitive without NORMAL gets flat normals; 1° keeps coplanar faces welded
+_FLAT_ANGLE = 1.0
+_DEFAULT_LIMITS = MeshLimits()
+
+
+def load(
+    source: bytes | str | Path,
+    filename: str | None = None,
+    limits: MeshLimits = _DEFAULT_LIMITS,
+    resolver=None,
+    *,
+    crease_angle: float = DEFAULT_CREASE_ANGLE,
+) -> Mesh:
+    """Load a mesh file.
+
+    source : the file's bytes, or a path (``str``/``Path``). For bytes, ``filename`` gives the
+        format by its extension (a zip is also recognised by its magic number).
+    resolver : where referenced files come from. ``None``: beside a path, never climbing out of
+        its folder (but nowhere when ``filename`` names a different file: then the path is
+        storage, e.g. an upload saved under its hash), inside the zip for a zip, nowhere for
+        bare bytes. Or a mapping
+        ``{relative name: bytes}`` (e.g. the other files of a multi-file upload), or any
+        ``trimesh.resolvers.Resolver``.
+    crease_angle : degrees; where the file has no normals, edges sharper than this get split
+        normals (hard edges), the rest are smoothed.
+
+    Raises ``UnsupportedFormatError`` (unknown extension), ``LimitError`` (over ``limits``),
+    ``MeshError`` (anything else wrong with the file).
+    """
+    data, name, resolver = _read(source, filename, limits, resolver)
+    ext = _extension(name)
+    if ext == "zip" or data[:4] == b"PK\x03\x04":
+        data, name, resolver = _unzip(data, name, limits)
+        ext = _extension(name)
+    if ext not in FORMAT_NAMES or ext == "zip":
+        known = ", ".join(f".{e}" for e in FORMAT_NAMES)
+        raise UnsupportedFormatError(
+            f"{name!r}: unsupported mesh format {('.' + ext) if ext else '(no extension)'}; "
+            f"use one of {known}",
+            "file",
+        )
+    fmt = FORMAT_NAMES[ext]
+    if not data.strip():
+        raise MeshError(f"{fmt}: the file is empty", "file")
+    check_counts(data, ext, limits)
+    if ext in ("gltf", "glb"):
+        doc = gltf_json(data, ext)
+        if doc is not None:
+            check_gltf(doc, fmt)
+    scene, notes = _trimesh_load(data, ext, fmt, resolver)
+    warnings_out = list(notes)
+    missing = getattr(resolver, "missing", [])
+    warnings_out += [f"referenced file {m!r} was not found" for m in missing]
+    return _assemble(scene, ext, fmt, posixpath.basename(name), limits, crease_angle, warnings_out)
+
+
+# -- input ----------------------------------------------------------------------------------
+
+
+def _extension(name: str) -> str:
+    base = posixpath.basename(name.replace("\\", "/")).lower()
+    return base.rsplit(".", 1)[1] if "." in base else ""
+
+
+def _read(source, filename, limits: MeshLimits, resolver):
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        data = bytes(source)
+        name = filename or ""
+        if len(data) > limits.max_bytes:
+            raise LimitError(
+                f"the file is {len(data):,} bytes, over the limit of {limits.max_bytes:,}", "file"
+            )
+        base = posixpath.dirname(name.replace("\\", "/"))
+        if resolver is None or isinstance(resolver, Mapping):
+            # bare bytes reference nothing: an empty resolver records what they asked for
+            resolver = ContainedResolver(resolver or {}, base, limits.max_bytes)
+        return data, name, resolver
+    if not isinstance(source, (str, Path)):
+        raise MeshError(f"cannot load a mesh from {type(source).__name__}", "file")
+    path = Path(source)
+    try:
+        size = path.stat().st_size
+        if size > limits.max_bytes:
+            raise LimitError(
+                f"{path.name} is {size:,} bytes, over the limit of {limits.max_bytes:,}", "file"
+            )
+        data = path.read_bytes()
+    except OSError as exc:
+        raise MeshError(f"cannot read {path.name}: {exc.strerror or exc}", "file") from exc
+    if resolver is None and filename and posixpath.basename(filename) != path.name:
+        # a stored upload (named by its hash): what lies beside it belongs to others
+        resolver = ContainedResolver({}, "", limits.max_bytes)
+    elif resolver is None:
+        resolver = directory_resolver(path.parent, limits.max_bytes)
+    elif isinstance(resolver, Mapping):
+        resolver = ContainedResolver(resolver, "", limits.max_bytes)
+    return data, filename or path.name, resolver
+
+
+def _unzip(data: bytes, name: str, limits: MeshLimits):
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(data))
+        infos = [
+            i
+            for i in archive.infolist()
+            if not i.is_dir()
+            and not i.filename.startswith("__MACOSX/")
+            and not posixpath.basename(i.filename).startswith(".")
+        ]
+    except (zipfile.BadZipFile, ValueError, OSError) as exc:
+        raise MeshError(f"zip: not a readable zip archive ({exc})", "file") from exc
+    total = sum(i.file_size for i in infos)
+    if total > limits.max_bytes:
+        raise LimitError(
+            f"zip: unpacks to {total:,} bytes, over the limit of {limits.max_bytes:,}", "file"
+        )
+    models = [i for i in infos if _extension(i.filename) in _MODEL_PRIORITY]
+    if not models:
+        raise MeshError(
+            f"zip: no mesh file inside (looked for {', '.join(_MODEL_PRIORITY)})", "file"
+        )
+    models.sort(
+        key=lambda i: (
+            _MODEL_PRIORITY.index(_extension(i.filename)),
+            i.filename.count("/"),
+            i.filename,
+        )
+    )
+    model = models[0]
+
+    def reader(info):
+        def read() -> bytes:
+            try:
+                return archive.read(info)
+            except (zipfile.BadZipFile, RuntimeError, ValueError, OSError) as exc:
+                raise MeshError(f"zip: cannot read {info.filename}: {exc}", "file") from exc
+
+        return read
+
+    files = {posixpath.normpath(i.filename): reader(i) for i in infos}
+    base = posixpath.dirname(posixpath.normpath(model.filename))
+    resolver = ContainedResolver(files, base, limits.max_bytes)
+    content = reader(model)()
+    resolver.read_bytes = len(content)
+    return content, model.filename, resolver
+
+
+# -- trimesh ----------------------------------------------------------------------------------
+
+
+def _trimesh_load(data: bytes, ext: str, fmt: str, resolver):
+    import trimesh
+
+    notes: list[str] = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            scene = trimesh.load(
+                io.BytesIO(data), file_type=ext, resolver=resolver, process=False, force="scene"
+            )
+    except ShadeTableError:
+        raise
+    except MemoryError as exc:
+        raise LimitError(f"{fmt}: the file needs more memory than is available", "file") from exc
+    except IndexError as exc:
+        raise MeshError(f"{fmt}: an index in the file is out of range ({exc})", "file") from exc
+    except Exception as exc:  # trimesh raises anything: ValueError, TypeError, KeyError...
+        missing = getattr(resolver, "missing", [])
+        if missing:
+            raise MeshError(
+                f"{fmt}: the referenced file {missing[0]!r} was not found (upload a .zip "
+                f"holding the model and its files{', or a .glb' if ext == 'gltf' else ''})",
+                "file",
+            ) from exc
+        detail = str(exc).strip() or type(exc).__name__
+        raise MeshError(f"{fmt}: the file could not be read: {detail[:200]}", "file") from exc
+    for w in caught:
+        if not issubclass(w.category, DeprecationWarning):
+            text = f"trimesh: {w.message}"
+            if text not in notes:
+                notes.append(text)
+    return scene, notes
+
+
+@dataclass
+class _Part:
+    positions: np.ndarray  # (n, 3) float64, world space
+    normals: np.ndarray  # (n, 3) float64
+    uv: np.ndarray | None
+    colors: np.ndarray | None  # linear float
+    faces: np.ndarray  # (m, 3) int64
+    material: int
+
+
+def _assemble(scene, ext, fmt, name, limits, crease_angle, notes) -> Mesh:
+    import trimesh
+
+    instances = []
+    others: dict[str, int] = {}
+    graph = scene.graph
+    nodes = list(graph.nodes_geometry)
+    for node in nodes:
+        transform, geom_name = graph[node]
+        geom = scene.geometry.get(geom_name)
+        if isinstance(geom, trimesh.Trimesh):
+            instances.append((geom, np.asarray(transform, dtype=np.float64), str(geom_name)))
+        elif geom is not None:
+            kind = type(geom).__name__
+            others[kind] = others.get(kind, 0) + 1
+    if not nodes:  # a loader that left the graph empty: take geometry as it is
+        for geom_name, geom in scene.geometry.items():
+            if isinstance(geom, trimesh.Trimesh):
+                instances.append((geom, np.eye(4), str(geom_name)))
+
+    total = sum(len(g.faces) for g, _, _ in instances)
+    if total == 0:
+        if others.get("PointCloud"):
+            raise MeshError(
+                f"{fmt}: the file holds only points (a point cloud), no triangles", "file"
+            )
+        if any(k.startswith("Path") for k in others):
+            raise MeshError(f"{fmt}: the file holds only lines, no triangles", "file")
+        raise MeshError(f"{fmt}: the file holds no triangles", "file")
+    if total > limits.max_triangles:
+        raise LimitError(
+            f"{fmt}: {total:,} triangles is over the limit of {limits.max_triangles:,}", "file"
+        )
+    if others:
+        kinds = ", ".join(f"{v} {k}" for k, v in sorted(others.items()))
+        notes.append(f"ignored geometry that is not triangles: {kinds}")
+
+    materials: list[Material] = []
+    material_ids: dict[int, int] = {}
+    counters = {"degenerate": 0, "computed": 0, "bad_normals": 0, "winding": 0, "bad_uv": 0}
+    parts = []
+    for geom, transform, geom_name in instances:
+        part = _part(
+            geom,
+            transform,
+            geom_name,
+            ext,
+            fmt,
+            limits,
+            crease_angle,
+            counters,
+            notes,
+            materials,
+            material_ids,
+        )
+        if part is not None:
+            parts.append(part)
+    if not parts:
+        raise MeshError(
+            f"{fmt}: all {counters['degenerate']:,} triangles are degenerate (zero area)", "file"
+        )
+    if counters["degenerate"]:
+        notes.append(f"removed {counters['degenerate']:,} degenerate (zero-area) triangles")
+    if counters["bad_normals"]:
+        notes.append(
+            f"{counters['bad_normals']:,} normals in the file were zero or not finite: "
+            "computed normals for those parts instead"
+        )
+    if counters["computed"]:
+        if ext in ("gltf", "glb"):
+            notes.append("no normals in the file: computed flat normals (as glTF specifies)")
+        else:
+            notes.append(
+                f"no normals in the file: computed smooth normals, split at edges "
+                f"sharper than {crease_angle:g}°"
+            )
+    if counters["winding"]:
+        notes.append(
+            f"inconsistent winding: {counters['winding']:,} edges join faces that face "
+            "opposite ways (some faces may be inside out)"
+        )
+    if counters["bad_uv"]:
+        notes.append(f"{counters['bad_uv']:,} texture coordinates were not finite: set to 0")
+    return _combine(parts, materials, name, ext, limits, notes)
+
+
+def _cached(geom, key):
+    """A value the loader handed trimesh (e.g. the file's normals), without computing one."""
+    cache = getattr(getattr(geom, "_cache", None), "cache", None)
+    return None if cache is None else cache.get(key)
+
+
+def _part(
+    geom,
+    transform,
+    geom_name,
+    ext,
+    fmt,
+    limits,
+    crease_angle,
+    counters,
+    notes,
+    materials,
+    material_ids,
+):
+    positions = np.asarray(geom.vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
+    if len(faces) == 0:
+        return None
+    n = len(positions)
+    if faces.min() < 0 or faces.max() >= n:
+        bad = int(faces.max()) if faces.max() >= n else int(faces.min())
+        raise MeshError(
+            f"{fmt}: face index {bad} is out of range: {geom_name!r} has {n:,} vertices", "file"
+        )
+    normals = _cached(geom, "vertex_normals")
+    normals = None if normals is None else np.asarray(normals, dtype=np.float64)
+    if normals is not None and normals.shape != positions.shape:
+        normals = None
+    uv, colors, material = _visual(geom, ext, fmt, limits, notes)
+    if uv is not None and len(uv) != n:
+        notes.append(f"{geom_name!r}: texture coordinates don't match the vertices; ignored")
+        uv = None
+    if colors is not None and len(colors) != n:
+        colors = None
+
+    # world transform: positions by the matrix, normals by its inverse transpose
+    if not np.allclose(transform, np.eye(4)):
+        m3, t = transform[:3, :3], transform[:3, 3]
+        with np.errstate(invalid="ignore", over="ignore"):  # inf * 0 is caught just below
+            positions = positions @ m3.T + t
+        if normals is not None:
+            try:
+                normals = normals @ np.linalg.inv(m3)
+            except np.linalg.LinAlgError:
+                normals = None
+        if np.linalg.det(m3) < 0:  # a mirror turns the triangles inside out
+            faces = faces[:, [0, 2, 1]]
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        as32 = positions.astype(np.float32)
+    finite = np.isfinite(as32).all(axis=1)
+    if not finite.all():
+        used = np.zeros(n, dtype=bool)
+        used[faces] = True
+        bad = int((used & ~finite).sum())
+        if bad:
+            raise MeshError(
+                f"{fmt}: {bad:,} vertex positions are not finite (NaN or infinity)", "file"
+            )
+    if uv is not None and not np.isfinite(uv).all():
+        counters["bad_uv"] += int((~np.isfinite(uv)).any(axis=1).sum())
+        uv = np.where(np.isfinite(uv), uv, 0.0)
+
+    # zero-area triangles draw nothing and poison normals and edge adjacency: drop them
+    _, doubled_area = face_normals(positions, faces)
+    used_pos = positions[faces.reshape(-1)]
+    scale = float(np.abs(used_pos.max(axis=0) - used_pos.min(axis=0)).max())
+    keep = doubled_area > (scale * scale) * 1e-14
+    if not keep.all():
+        counters["degenerate"] += int((~keep).sum())
+        faces = faces[keep]
+        if len(faces) == 0:
+            return None
+
+    if normals is not None:
+        length = np.linalg.norm(normals, axis=1)
+        used = np.zeros(n, dtype=bool)
+        used[faces] = True
+        bad = used & ~(np.isfinite(length) & (length > 1e-8))
+        if bad.any():
+            counters["bad_normals"] += int(bad.sum())
+            normals = None
+        else:
+            normals = normals / np.where(length > 0, length, 1.0)[:, None]
+
+    if normals is None:
+        counters["computed"] += 1
+        attrs = [a for a in (uv, colors) if a is not None]
+        angle = _FLAT_ANGLE if ext in ("gltf", "glb") else crease_angle
+        positions, normals, attrs, faces, inconsistent = crease_split(
+            positions, faces, attrs, angle
+        )
+        counters["winding"] += inconsistent
+        it = iter(attrs)
+        uv = next(it) if uv is not None else None
+        colors = next(it) if colors is not None else None
+    else:
+        # drop vertices no triangle uses, so bounds and framing describe what is drawn
+        used = np.zeros(len(positions), dtype=bool)
+        used[faces] = True
+        if not used.all():
+            remap = np.cumsum(used) - 1
+            faces = remap[faces]
+            positions, normals = positions[used], normals[used]
+            uv = None if uv is None else uv[used]
+            colors = None if colors is None else colors[used]
+
+    key = id(material) if material is not None else 0
+    if key not in material_ids:
+        material_ids[key] = len(materials)
+        materials.append(_material(material, len(materials), ext, limits, notes))
+    return _Part(positions, normals, uv, colors, faces, material_ids[key])
+
+
+def _visual(geom, ext, fmt, limits, notes):
+    """(uv (n, 2) float64 | None, colours (n, 4) linear | None, trimesh material | None)."""
+    visual = geom.visual
+    kind = getattr(visual, "kind", None)
+    uv = colors = material = None
+    if kind == "texture" or hasattr(visual, "uv"):
+        raw_uv = getattr(visual, "uv", None)
+        if raw_uv is not None and len(raw_uv):
+            uv = np.asarray(raw_uv, dtype=np.float64).reshape(-1, 2)
+        material = getattr(visual, "material", None)
+        if _is_placeholder(material, ext):
+            material = None
+        raw = getattr(visual, "vertex_attributes", {}).get("color")
+        if raw is None:
+            raw = getattr(geom, "vertex_attributes", {}).get("color")
+        if raw is not None:
+            colors = _colors(raw, ext)
+    elif kind == "vertex":
+        colors = _colors(visual.vertex_colors, ext)
+    elif kind == "face":
+        # per-face colours: give each corner its own vertex so the colour stays flat
+        fc = _colors(visual.face_colors, ext)
+        notes.append("face colours were converted to vertex colours")
+        colors = np.zeros((len(geom.vertices), 4))
+        colors[np.asarray(geom.faces)[:, 0]] = fc  # a rough fallback for the shared vertices
+    return uv, colors, material
+
+
+def _is_placeholder(material, ext) -> bool:
+    """trimesh invents a grey 'material_0' for an OBJ whose MTL is missing; that is no material."""
+    if material is None:
+        return True
+    if ext == "obj" and type(material).__name__ == "SimpleMaterial":
+        return not getattr(material, "kwargs", None) and getattr(material, "_name", None) is None
+    return False
+
+
+def _colors(raw, ext) -> np.ndarray | None:
+    arr = np.asarray(raw)
+    if arr.ndim != 2 or arr.shape[1] not in (3, 4) or len(arr) == 0:
+        return None
+    scale = 255.0 if arr.dtype.kind in "ui" else 1.0
+    c = arr.astype(np.float64) / scale
+    if c.shape[1] == 3:
+        c = np.hstack([c, np.ones((len(c), 1))])
+    c = np.clip(np.nan_to_num(c, nan=1.0), 0.0, 1.0)
+    if ext not in ("gltf", "glb"):  # glTF COLOR_0 is linear; OBJ/PLY/OFF colours are display sRGB
+        c[:, :3] = srgb_to_linear(c[:, :3])
+    return c
+
+
+def _material(material, index, ext, limits, notes) -> Material:
+    if material is None:
+        return Material("default", np.ones(4, dtype=np.float32), None)
+    name = str(getattr(material, "name", None) or f"material_{index}")
+    kind = type(material).__name__
+    color = np.ones(4)
+    image = None
+    if kind == "PBRMaterial":
+        factor = material.baseColorFactor  # trimesh keeps it as uint8, linear (glTF)
+        if factor is not None:
+            color = np.asarray(factor, dtype=np.float64).reshape(-1)[:4] / 255.0
+        image = material.baseColorTexture
+    elif kind == "SimpleMaterial":
+        kw = {k.lower(): v for k, v in (getattr(material, "kwargs", None) or {}).items()}
+        kd = _floats(kw.get("kd"))
+        if kd is not None and len(kd) >= 3:
+            color[:3] = srgb_to_linear(np.clip(kd[:3], 0.0, 1.0))
+        alpha = _floats(kw.get("d"))
+        tr = _floats(kw.get("tr"))
+        if alpha is not None and len(alpha):
+            color[3] = np.clip(alpha[0], 0.0, 1.0)
+        elif tr is not None and len(tr):
+            color[3] = np.clip(1.0 - tr[0], 0.0, 1.0)
+        image = getattr(material, "image", None)
+    texture = _texture(image, name, limits, notes) if image is not None else None
+    return Material(name, color.astype(np.float32), texture)
+
+
+def _floats(value) -> np.ndarray | None:
+    if value is None:
+        return None
+    try:
+        return np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+
+
+def _texture(image, name, limits, notes) -> np.ndarray | None:
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            image.load()
+            size = max(image.size)
+            if size > limits.max_texture_size:
+                image = image.convert("RGBA")
+                image.thumbnail((limits.max_texture_size, limits.max_texture_size))
+                notes.append(
+                    f"texture of {name!r} was {size}px: scaled down to {limits.max_texture_size}px"
+                )
+            return np.asarray(image.convert("RGBA"), dtype=np.uint8)
+    except Exception as exc:  # truncated, unsupported or bomb: render without it
+        notes.append(f"texture of {name!r} could not be decoded ({exc}); ignored")
+        return None
+
+
+def _combine(parts: list[_Part], materials, name, ext, limits, notes) -> Mesh:
+    counts = [len(p.positions) for p in parts]
+    n = sum(counts)
+    m = sum(len(p.faces) for p in parts)
+    if m > limits.max_triangles:
+        raise LimitError(f"{m:,} triangles is over the limit of {limits.max_triangles:,}", "file")
+    if n > limits.max_vertices:
+        raise LimitError(f"{n:,} vertices is over the limit of {limits.max_vertices:,}", "file")
+    offsets = np.cumsum([0, *counts[:-1]])
+    positions = np.concatenate([p.positions for p in parts])
+    normals = np.concatenate([p.normals for p in parts])
+    indices = np.concatenate([p.faces + o for p, o in zip(parts, offsets, strict=True)])
+    face_materials = np.concatenate(
+        [np.full(len(p.faces), p.material, dtype=np.uint16) for p in parts]
+    )
+    uv = None
+    if any(p.uv is not None for p in parts):
+        uv = np.concatenate(
+            [p.uv if p.uv is not None else np.zeros((len(p.positions), 2)) for p in parts]
+        )
+        untextured = {
+            materials[p.material].name
+            for p in parts
+            if p.uv is None and materials[p.material].texture is not None
+        }
+        if untextured:
+            notes.append(f"textured material without texture coordinates: {sorted(untextured)}")
+    else:
+        for mat in materials:
+            if mat.texture is not None:
+                notes.append(
+                    f"texture of {mat.name!r} ignored: the mesh has no texture coordinates"
+                )
+                mat.texture = None
+    colors = None
+    if any(p.colors is not None for p in parts):
+        colors = np.concatenate(
+            [p.colors if p.colors is not None else np.ones((len(p.positions), 4)) for p in parts]
+        )
+    if len(materials) > np.iinfo(np.uint16).max:
+        raise LimitError(f"{len(materials):,} materials is over the limit of 65,535", "file")
+    # materials that no surviving triangle uses are dropped, ids renumbered
+    used = np.unique(face_materials)
+    if len(used) != len(materials):
+        remap = np.zeros(len(materials), dtype=np.uint16)
+        remap[used] = np.arange(len(used), dtype=np.uint16)
+        face_materials = remap[face_materials]
+        materials = [materials[i] for i in used]
+    seen: dict[str, int] = {}
+    for mat in materials:  # names are labels in the UI: make them unique
+        if mat.name in seen:
+            seen[mat.name] += 1
+            mat.name = f"{mat.name}.{seen[mat.name]}"
+        else:
+            seen[mat.name] = 0
+    return Mesh(
+        positions=positions,
+        normals=normals,
+        uv=uv,
+        colors=colors,
+        indices=indices,
+        face_materials=face_materials,
+        materials=materials,
+        name=name,
+        format=ext,
+        warnings=notes,
+    )

@@ -1,0 +1,403 @@
+"""renderer.mesh: loading, validation, limits, stats and the npz cache."""
+
+import base64
+import io
+import json
+import struct
+import time
+import zipfile
+
+import numpy as np
+import pytest
+import trimesh
+
+from renderer.color import srgb_to_linear
+from renderer.errors import LimitError, MeshError, UnsupportedFormatError
+from renderer.mesh import Material, Mesh, MeshLimits, load
+
+OK_FILES = [
+    "BoxTextured.glb", "CesiumMilkTruck.glb", "Duck.glb", "cow.obj", "cube_with_vertexcolors.obj",
+    "cubevc.glb", "fandisk.obj", "featuretype.STL", "monkey.glb", "multibody.stl",
+    "quadknot.obj", "soup.stl", "suzanne.obj", "teapot.obj", "teapot.stl", "torus.STL",
+]  # fmt: skip
+
+
+def check_arrays(mesh: Mesh) -> None:
+    n = mesh.vertices
+    assert mesh.triangles > 0 and n > 0
+    assert mesh.positions.dtype == np.float32 and mesh.positions.shape == (n, 3)
+    assert mesh.indices.dtype == np.uint32 and int(mesh.indices.max()) < n
+    assert mesh.face_materials.dtype == np.uint16
+    assert int(mesh.face_materials.max()) < len(mesh.materials)
+    for arr in (mesh.positions, mesh.normals, mesh.uv, mesh.colors):
+        assert arr is None or np.isfinite(arr).all()
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-4)
+    lo, hi = np.array(mesh.stats()["bounds"])
+    assert np.all(hi >= lo) and (hi - lo).max() > 0
+    center, radius = mesh.bounding_sphere()
+    assert np.linalg.norm(mesh.positions - center, axis=1).max() <= radius
+
+
+# -- the corpus --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", OK_FILES)
+def test_corpus_ok_loads(corpus, name):
+    mesh = load(corpus / "ok" / name)
+    check_arrays(mesh)
+    assert mesh.format == name.rsplit(".", 1)[1].lower()
+
+
+def test_corpus_materials_textures_colours(corpus):
+    truck = load(corpus / "ok" / "CesiumMilkTruck.glb")
+    assert len(truck.materials) >= 4
+    assert any(m.texture is not None for m in truck.materials) and truck.uv is not None
+    duck = load(corpus / "ok" / "Duck.glb")
+    assert duck.materials[0].texture is not None and duck.materials[0].texture.shape[2] == 4
+    assert duck.uv is not None and duck.uv.shape == (duck.vertices, 2)
+    cubevc = load(corpus / "ok" / "cubevc.glb")
+    assert cubevc.colors is not None and cubevc.colors.shape == (cubevc.vertices, 4)
+    objvc = load(corpus / "ok" / "cube_with_vertexcolors.obj")
+    assert objvc.colors is not None and len(np.unique(objvc.colors, axis=0)) > 1
+
+
+def test_corpus_wheels_are_instanced_with_transforms(corpus):
+    truck = load(corpus / "ok" / "CesiumMilkTruck.glb")
+    wheels = [i for i, m in enumerate(truck.materials) if m.name == "wheels"]
+    assert len(wheels) == 1  # one material shared by both instances
+    wheel_faces = truck.face_materials == wheels[0]
+    x = truck.positions[truck.indices[wheel_faces].ravel(), 0]
+    assert x.min() < -1.0 and x.max() > 1.0  # front and rear axle: both node transforms used
+
+
+def test_lander_kd_is_the_base_colour(corpus):
+    donut = load(corpus / "lander" / "Donut.obj")
+    assert [m.name for m in donut.materials] == ["mat1"]
+    expected = np.append(srgb_to_linear(np.array([0.7, 0.0, 0.7])), 1.0)
+    np.testing.assert_allclose(donut.materials[0].base_color, expected, atol=1e-6)
+    sphere = load(corpus / "lander" / "sphere.obj")
+    np.testing.assert_allclose(sphere.materials[0].base_color[:3], srgb_to_linear([0, 0.7, 0]),
+                               atol=1e-6)  # fmt: skip
+
+
+def test_missing_mtl_is_a_warning(corpus):
+    mesh = load(corpus / "ok" / "quadknot.obj")
+    assert any("quadknot.obj.mtl" in w and "not found" in w for w in mesh.warnings)
+    assert mesh.triangles == 2880  # 1440 quads
+
+
+def test_fandisk_creases_stay_sharp(corpus):
+    mesh = load(corpus / "ok" / "fandisk.obj")
+    assert any("computed smooth normals" in w for w in mesh.warnings)
+    # split at creases: more vertices than distinct positions, but far fewer than corners
+    distinct = len(np.unique(mesh.positions, axis=0))
+    assert distinct < mesh.vertices < 3 * mesh.triangles // 2
+    # every vertex normal is within the crease angle of its face's normal
+    p = mesh.positions[mesh.indices].astype(np.float64)
+    fn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    fn /= np.linalg.norm(fn, axis=1, keepdims=True)
+    cos = (mesh.normals[mesh.indices] * fn[:, None]).sum(axis=2)
+    assert cos.min() > np.cos(np.radians(45))
+
+
+def test_multibody_winding_warning(corpus):
+    mesh = load(corpus / "ok" / "multibody.stl")
+    assert any("winding" in w for w in mesh.warnings)
+
+
+BAD = [
+    ("BoxWithInfinites.glb", MeshError, "not finite"),
+    ("IndexOutOfRange.gltf", MeshError, "out of range"),
+    ("malformed.obj", MeshError, "out of range"),
+    ("OutOfMemory.off", MeshError, "header declares 353,535,235,358 vertices"),
+    ("empty.ply", MeshError, "no triangles"),
+    ("integer-out-of-bounds.gltf", MeshError, "byteLength"),
+]
+
+
+@pytest.mark.parametrize(("name", "error", "fragment"), BAD)
+def test_corpus_bad_refused(corpus, name, error, fragment):
+    with pytest.raises(error) as info:
+        load(corpus / "bad" / name)
+    assert fragment in info.value.message
+    assert info.value.message.split(":")[0] in {"OBJ", "glTF", "GLB", "STL", "PLY", "OFF"}
+
+
+def test_out_of_memory_off_is_refused_fast(corpus):
+    start = time.perf_counter()
+    with pytest.raises(MeshError):
+        load((corpus / "bad" / "OutOfMemory.off").read_bytes(), "OutOfMemory.off")
+    assert time.perf_counter() - start < 5  # generous: it is microseconds, never an allocation
+
+
+def test_gltf_bytes_without_their_bin(corpus):
+    data = (corpus / "bad" / "IndexOutOfRange.gltf").read_bytes()
+    with pytest.raises(MeshError, match=r"IndexOutOfRange\.bin.*not found"):
+        load(data, "IndexOutOfRange.gltf")
+
+
+# -- hand-made files (always run) -----------------------------------------------------------
+
+QUAD_OBJ = b"""v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 2 0 0
+v 2 1 0
+f 1 2 3 4
+f 2 5 6 3
+"""
+
+MTL = b"newmtl red\nKd 0.5 0.0 0.0\nd 0.5\nnewmtl blue\nKd 0 0 1\n"
+TWO_MTL_OBJ = b"""mtllib box.mtl
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+usemtl red
+f 1 2 3
+f 1 3 4
+usemtl blue
+f 1 2 5
+"""
+
+
+def test_quads_triangulated():
+    mesh = load(QUAD_OBJ, "quads.obj")
+    assert mesh.triangles == 4
+    check_arrays(mesh)
+    np.testing.assert_allclose(np.abs(mesh.normals[:, 2]), 1.0)  # flat: one smooth plane
+
+
+def test_zip_with_obj_and_mtl():
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("model/box.obj", TWO_MTL_OBJ)
+        zf.writestr("model/box.mtl", MTL)
+        zf.writestr("__MACOSX/model/._box.obj", b"junk")
+    mesh = load(buf.getvalue(), "upload.zip")
+    names = [m.name for m in mesh.materials]
+    assert sorted(names) == ["blue", "red"]
+    red = mesh.materials[names.index("red")]
+    np.testing.assert_allclose(red.base_color, [srgb_to_linear(0.5), 0, 0, 0.5], atol=1e-6)
+    assert np.bincount(mesh.face_materials).tolist() in ([2, 1], [1, 2])
+    assert not mesh.warnings or all("not found" not in w for w in mesh.warnings)
+
+
+def test_zip_references_cannot_escape(tmp_path):
+    secret = tmp_path / "secret.mtl"
+    secret.write_bytes(b"newmtl red\nKd 1 0 0\n")
+    obj = TWO_MTL_OBJ.replace(b"mtllib box.mtl", b"mtllib ../../secret_dir/../secret.mtl")
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("box.obj", obj)
+    mesh = load(buf.getvalue(), "up.zip")
+    assert [m.name for m in mesh.materials] == ["default"]
+    assert any("not found" in w for w in mesh.warnings)
+
+
+def test_mapping_resolver_and_texture():
+    from PIL import Image
+
+    png = io.BytesIO()
+    Image.new("RGB", (4, 2), (255, 0, 0)).save(png, "PNG")
+    obj = (
+        b"mtllib t.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+        b"usemtl tex\nf 1/1 2/2 3/3\n"
+    )
+    files = {"t.mtl": b"newmtl tex\nKd 1 1 1\nmap_Kd tex.png\n", "tex.png": png.getvalue()}
+    mesh = load(obj, "t.obj", resolver=files)
+    assert mesh.materials[0].texture.shape == (2, 4, 4)
+    assert mesh.materials[0].texture[0, 0].tolist() == [255, 0, 0, 255]
+    assert mesh.uv is not None
+
+
+def test_unknown_extension():
+    with pytest.raises(UnsupportedFormatError, match=r"\.fbx"):
+        load(b"whatever", "model.fbx")
+
+
+@pytest.mark.parametrize("data", [b"", b"   \n"])
+def test_empty_file(data):
+    with pytest.raises(MeshError, match="empty"):
+        load(data, "x.obj")
+
+
+def test_point_cloud_refused():
+    ply = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n" \
+          b"property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n"  # fmt: skip
+    with pytest.raises(MeshError, match="points"):
+        load(ply, "cloud.ply")
+
+
+def test_ply_huge_header_refused():
+    ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 900000000000\nproperty float x\n" \
+          b"property float y\nproperty float z\nend_header\n" + b"\0" * 36  # fmt: skip
+    with pytest.raises(MeshError, match="header declares"):
+        load(ply, "big.ply")
+
+
+def test_line_only_gltf_refused():
+    points = np.array([[0, 0, 0], [1, 0, 0]], dtype=np.float32).tobytes()
+    doc = {
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "mode": 1}]}],
+        "buffers": [{"byteLength": 24, "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(points).decode()}],
+        "bufferViews": [{"buffer": 0, "byteLength": 24}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3",
+                       "min": [0, 0, 0], "max": [1, 0, 0]}],
+    }  # fmt: skip
+    with pytest.raises(MeshError, match="only lines"):
+        load(json.dumps(doc).encode(), "lines.gltf")
+
+
+def test_non_finite_and_bad_index_obj():
+    with pytest.raises(MeshError, match="not finite"):
+        load(b"v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n", "nan.obj")
+    with pytest.raises(MeshError, match="out of range"):
+        load(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "idx.obj")
+
+
+def test_garbage_never_escapes_raw():
+    for name in ["a.glb", "a.gltf", "a.stl", "a.ply", "a.off", "a.obj", "a.zip"]:
+        with pytest.raises(MeshError):
+            load(b"\x00\x01garbage\xff" * 10, name)
+
+
+def test_degenerate_faces_removed_with_warning():
+    obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 1 1 3\n"
+    mesh = load(obj, "degen.obj")
+    assert mesh.triangles == 1
+    assert any("removed 2 degenerate" in w for w in mesh.warnings)
+    with pytest.raises(MeshError, match="degenerate"):
+        load(b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "line.obj")
+
+
+def stl_bytes(mesh: trimesh.Trimesh) -> bytes:
+    return trimesh.exchange.stl.export_stl(mesh)
+
+
+def test_stl_box_gets_hard_edges():
+    data = stl_bytes(trimesh.creation.box())
+    mesh = load(data, "box.stl")
+    assert mesh.triangles == 12 and mesh.vertices == 24  # welded, then split at the 90° edges
+    assert np.allclose(np.abs(mesh.normals).max(axis=1), 1.0)
+
+
+def test_stl_sphere_is_smooth():
+    mesh = load(stl_bytes(trimesh.creation.icosphere(subdivisions=3)), "ball.stl")
+    assert mesh.vertices == 642  # fully welded: smooth
+    radial = mesh.positions / np.linalg.norm(mesh.positions, axis=1, keepdims=True)
+    assert (mesh.normals * radial).sum(axis=1).min() > 0.99
+
+
+def test_stl_truncated_binary():
+    data = stl_bytes(trimesh.creation.box())
+    with pytest.raises(MeshError, match="header declares 12 triangles"):
+        load(data[:-60], "cut.stl")
+
+
+def test_limits():
+    data = stl_bytes(trimesh.creation.box())
+    with pytest.raises(LimitError, match="over the limit"):
+        load(data, "box.stl", limits=MeshLimits(max_triangles=10))
+    with pytest.raises(LimitError, match="bytes"):
+        load(data, "box.stl", limits=MeshLimits(max_bytes=100))
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("big.obj", b"#" * 200_000)
+    with pytest.raises(LimitError, match="unpacks"):
+        load(buf.getvalue(), "bomb.zip", limits=MeshLimits(max_bytes=100_000))
+
+
+def test_gltf_export_round_trip_keeps_normals_and_colour():
+    box = trimesh.creation.box()
+    box.visual = trimesh.visual.TextureVisuals(
+        material=trimesh.visual.material.PBRMaterial(name="paint", baseColorFactor=[1.0, 0.5, 0, 1])
+    )
+    glb = trimesh.Scene(box).export(file_type="glb")
+    mesh = load(glb, "box.glb")
+    assert mesh.materials[0].name == "paint"
+    np.testing.assert_allclose(mesh.materials[0].base_color, [1, 128 / 255, 0, 1], atol=1e-6)
+    check_arrays(mesh)
+
+
+def test_stats_hash_npz_round_trip(tmp_path):
+    tex = np.random.default_rng(1).integers(0, 255, (3, 5, 4), dtype=np.uint8)
+    mesh = Mesh(
+        positions=[[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 2]],
+        normals=[[0, 0, 1]] * 4,
+        uv=[[0, 0], [1, 0], [0, 1], [1, 1]],
+        colors=np.ones((4, 4)),
+        indices=[[0, 1, 2], [0, 2, 3]],
+        face_materials=[0, 1],
+        materials=[Material("a", [1, 0, 0, 1], tex), Material("b", [0, 0, 1, 1])],
+        name="t",
+        format="obj",
+        warnings=["hello"],
+    )
+    stats = mesh.stats()
+    assert stats == {
+        "triangles": 2, "vertices": 4, "bounds": [[0, 0, 0], [1, 1, 2]],
+        "materials": ["a", "b"], "warnings": ["hello"],
+    }  # fmt: skip
+    path = tmp_path / "m.npz"
+    mesh.save_npz(path)
+    back = Mesh.load_npz(path)
+    assert back.content_hash() == mesh.content_hash()
+    for key in ("positions", "normals", "uv", "colors", "indices", "face_materials"):
+        a, b = getattr(mesh, key), getattr(back, key)
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    assert np.array_equal(back.materials[0].texture, tex) and back.materials[1].texture is None
+    assert (back.name, back.format, back.warnings) == ("t", "obj", ["hello"])
+    assert mesh.nbytes == back.nbytes > tex.nbytes
+    moved = Mesh.load_npz(path)
+    moved.positions = moved.positions + 1
+    moved.__post_init__()
+    assert moved.content_hash() != mesh.content_hash()
+
+
+def test_load_npz_rejects_garbage(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(MeshError, match="mesh cache"):
+        Mesh.load_npz(bad)
+
+
+def test_bounding_sphere_is_tight_and_contains():
+    rng = np.random.default_rng(7)
+    pts = rng.normal(size=(5000, 3))
+    pts /= np.linalg.norm(pts, axis=1, keepdims=True)
+    mesh = Mesh(pts * 3 + [10, 0, 0], pts, None, None, [[0, 1, 2]], [0], [Material("m")])
+    center, radius = mesh.bounding_sphere()
+    assert center.dtype == np.float32
+    assert np.linalg.norm(mesh.positions - center, axis=1).max() <= radius
+    assert radius < 3.0 * 1.05
+
+
+def test_mesh_constructor_validates():
+    with pytest.raises(MeshError, match="out of range"):
+        Mesh(np.zeros((3, 3)), np.zeros((3, 3)), None, None, [[0, 1, 5]], [0], [Material("m")])
+    with pytest.raises(MeshError, match="shape"):
+        Mesh(np.zeros((3, 2)), np.zeros((3, 3)), None, None, [[0, 1, 2]], [0], [Material("m")])
+
+
+def test_binary_stl_count_header_over_limit():
+    data = b"\0" * 80 + struct.pack("<I", 10) + b"\0" * 500
+    with pytest.raises(LimitError):
+        load(data, "x.stl", limits=MeshLimits(max_triangles=5))
+
+
+def test_path_finds_mtl_beside_it_but_not_for_stored_uploads(tmp_path):
+    (tmp_path / "box.obj").write_bytes(TWO_MTL_OBJ)
+    (tmp_path / "box.mtl").write_bytes(MTL)
+    assert sorted(m.name for m in load(tmp_path / "box.obj").materials) == ["blue", "red"]
+    stored = tmp_path / "3fa2c0ffee"
+    stored.write_bytes(TWO_MTL_OBJ)
+    mesh = load(stored, "box.obj")
+    assert [m.name for m in mesh.materials] == ["default"]
+    assert any("box.mtl" in w and "not found" in w for w in mesh.warnings)
