@@ -244,7 +244,8 @@ def _position(value: object, field: str) -> float:
 
 
 def _width(value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
+    if (isinstance(value, bool) or not isinstance(value, int | float)
+            or not math.isfinite(value) or value != int(value)):
         raise RampError(f"must be a whole number of texels, got {value!r:.40}", "width")
     if not MIN_WIDTH <= value <= MAX_WIDTH:
         raise LimitError(f"must be between {MIN_WIDTH} and {MAX_WIDTH} texels, got {int(value)}",
@@ -253,8 +254,13 @@ def _width(value: object) -> int:
 
 
 def _stop_from_pair(pair) -> Stop:
-    position, color = pair
-    color = tuple(float(c) for c in color)
+    try:
+        position, color = pair
+        color = tuple(float(c) for c in color)
+        position = float(position)
+    except (TypeError, ValueError):
+        raise RampError("a stop must be a Stop or a (position, (r, g, b[, a])) pair",
+                        "stops") from None
     if len(color) == 3:
         color = (*color, 1.0)
-    return Stop(float(position), color)
+    return Stop(position, color)

@@ -88,7 +88,7 @@ def cmd_presets(args) -> int:
         print(json.dumps(docs, indent=2))
         return 0
     for name in presets.PRESETS:
-        print(f"{name:<20} {presets.describe(name)}")
+        print(f"{name:<20} {presets.DESCRIPTIONS[name]}")
     return 0
 
 
@@ -102,8 +102,8 @@ def cmd_render(args) -> int:
     params = RenderParams.from_dict(_render_request(args))
     with tqdm(total=len(args.meshes), unit="mesh", disable=args.quiet or None) as bar:
 
-        def progress(path, outcome):
-            bar.set_postfix_str(Path(path).name, refresh=False)
+        def progress(done, total, item):
+            bar.set_postfix_str(item.path.name, refresh=False)
             bar.update(1)
 
         results = batch.render_files(args.meshes, ramp, params, Path(args.output), progress)

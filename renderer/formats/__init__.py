@@ -1,0 +1,99 @@
+"""Ramp file formats: one module per family, each ending in a ``FORMATS`` dict, collected here.
+
+    write(ramp, "ggr") -> bytes           write(ramp, "png", height=8, width=64)
+    read(data, "shd") -> Ramp             format_for_path("toon.tres") -> "tres"
+
+Every writer takes ``width`` (resample the ramp to that many texels first) and the options its
+``Format.options`` lists; values may be strings, as from a query string. Readers turn damaged
+input into ``FormatError`` naming the line or field, and input over a limit into ``LimitError``.
+"""
+
+from pathlib import PurePath
+
+from renderer.errors import FormatError, UnsupportedFormatError
+from renderer.formats import code, document, ggr, godot, image, raw, shd
+from renderer.formats.base import Format, int_option
+from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
+
+__all__ = ["FORMATS", "Format", "format_for_path", "names", "read", "readable", "write"]
+
+FORMATS: dict[str, Format] = {
+    **document.FORMATS,
+    **image.FORMATS,
+    **raw.FORMATS,
+    **shd.FORMATS,
+    **ggr.FORMATS,
+    **godot.FORMATS,
+    **code.FORMATS,
+}
+
+# File name endings, longest first wins: "toon.three.png" is a three.js map, "toon.png" a strip.
+_SUFFIXES = {
+    ".three.png": "three",
+    ".png16.png": "png16",
+    ".16.png": "png16",
+    ".json": "json",
+    ".png": "png",
+    ".bin": "bin",
+    ".raw": "bin",
+    ".npy": "npy",
+    ".shd": "shd",
+    ".ggr": "ggr",
+    ".tres": "tres",
+    ".css": "css",
+    ".glsl": "glsl",
+    ".hlsl": "hlsl",
+    ".h": "h",
+}
+
+
+def names() -> list[str]:
+    return list(FORMATS)
+
+
+def readable() -> list[str]:
+    """The formats with a reader (the ⇄ ones)."""
+    return [name for name, fmt in FORMATS.items() if fmt.read is not None]
+
+
+def get(name: object) -> Format:
+    if not isinstance(name, str) or name.lower() not in FORMATS:
+        raise UnsupportedFormatError(
+            f"unknown format {name!r:.40}; choose one of {', '.join(FORMATS)}", "format")
+    return FORMATS[name.lower()]
+
+
+def write(ramp: Ramp, name: str, **options) -> bytes:
+    """The ramp as a file in format ``name``. Unknown options -> FormatError naming them."""
+    fmt = get(name)
+    if "width" in options:
+        ramp = ramp.with_width(int_option(options, "width", ramp.width, MIN_WIDTH, MAX_WIDTH))
+        options = {k: v for k, v in options.items() if k != "width"}
+    unknown = sorted(set(options) - set(fmt.options))
+    if unknown:
+        accepted = ", ".join(["width", *fmt.options])
+        raise FormatError(f"format {fmt.name} takes no option {unknown[0]!r}; it takes "
+                          f"{accepted}", unknown[0])
+    return fmt.write(ramp, **options)
+
+
+def read(data: bytes, name: str) -> Ramp:
+    """A file in format ``name`` -> Ramp. Formats without a reader -> UnsupportedFormatError."""
+    fmt = get(name)
+    if fmt.read is None:
+        raise UnsupportedFormatError(
+            f"format {fmt.name} can be written but not read; readable formats: "
+            f"{', '.join(readable())}", "format")
+    return fmt.read(data)
+
+
+def format_for_path(path) -> str:
+    """The format a file name's ending implies (``.ggr`` -> ``ggr``)."""
+    lower = PurePath(str(path)).name.lower()
+    for suffix in sorted(_SUFFIXES, key=len, reverse=True):
+        if lower.endswith(suffix) and len(lower) > len(suffix) - 1:
+            return _SUFFIXES[suffix]
+    ending = PurePath(lower).suffix or lower
+    raise UnsupportedFormatError(
+        f"no format for files ending {ending!r}; known endings: {', '.join(_SUFFIXES)}",
+        "format")

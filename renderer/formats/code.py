@@ -1,0 +1,183 @@
+"""Ramps as source code: a CSS ``linear-gradient``, and constant texel arrays with a lookup
+function for GLSL, HLSL and C (the C header's grey table is the article's float shade table).
+
+Texel values are printed as the shortest decimal that is the same float32, so the arrays hold
+exactly the table ``sample`` gives. The lookup takes u (``max(N·L, 0)`` for the default
+``clamped`` mapping) and returns texel ``min(floor(u * W), W - 1)``, which is what a GL_NEAREST,
+clamp-to-edge 1D texture returns.
+"""
+
+import re
+
+from renderer.color import format_hex
+from renderer.formats.base import (
+    Format,
+    FormatError,
+    choice_option,
+    constant_runs,
+    grey,
+    shortest_float,
+    shortest_level,
+)
+from renderer.ramp import Ramp, sample
+
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+_CSS_SPACE = {"srgb": "", "linear": " in srgb-linear", "oklab": " in oklab"}
+
+
+def _symbol(symbol: str) -> str:
+    if not isinstance(symbol, str) or not _IDENTIFIER.fullmatch(symbol):
+        raise FormatError("must be a C identifier of at most 64 characters", "symbol")
+    return symbol
+
+
+def _table(ramp: Ramp, options: dict):
+    encoding = choice_option(options, "encoding", "srgb", ("srgb", "linear"))
+    mapping = choice_option(options, "mapping", "clamped", ("clamped", "half_lambert"))
+    return sample(ramp, mapping=mapping, encoding=encoding), encoding, mapping
+
+
+def _header(ramp: Ramp, encoding: str, mapping: str, open_: str, close: str, line: str) -> str:
+    u = "max(N·L, 0)" if mapping == "clamped" else "0.5·N·L + 0.5"
+    name = (ramp.name or "untitled").replace("*/", "* /").replace("\n", " ")
+    return "\n".join([
+        f"{open_} shade-table: \"{name}\", {ramp.interpolation} ramp, {ramp.width} texels,",
+        f"{line} {encoding}-encoded RGBA. Index with u = {u}: texel i covers [i/W, (i+1)/W).",
+        f"{line} Generated file; edit the ramp, not this table. {close}".rstrip(),
+        "",
+    ])
+
+
+def _percent(p: float) -> str:
+    return f"{round(p * 100, 4):g}%"
+
+
+def write_css(ramp: Ramp, selector: str = ".shade-table-ramp") -> bytes:
+    """A rule whose ``--shade-table-ramp`` custom property holds the gradient (left = u 0).
+
+    Constant ramps get hard stops at the stop positions. Linear ramps use their stops, with
+    CSS Color 4's ``in srgb-linear`` / ``in oklab`` for those colour spaces. Smooth and cubic
+    ramps (no CSS equivalent) are written as their texels, one stop at each texel centre."""
+    if not isinstance(selector, str) or not selector.strip() or any(c in selector for c in "{}"):
+        raise FormatError("must be a CSS selector", "selector")
+    parts = []
+    if ramp.interpolation == "constant":
+        for start, end, color in constant_runs(ramp):
+            hexa = format_hex(color)
+            parts += [f"{hexa} {_percent(start)}", f"{hexa} {_percent(end)}"]
+        space = ""
+    elif ramp.interpolation == "linear":
+        parts = [f"{format_hex(s.color)} {_percent(s.position)}" for s in ramp.stops]
+        space = _CSS_SPACE[ramp.color_space]
+    else:
+        table = sample(ramp)
+        w = len(table)
+        parts = [f"{format_hex(t)} {_percent((i + 0.5) / w)}" for i, t in enumerate(table)]
+        space = _CSS_SPACE[ramp.color_space]
+    body = ",\n    ".join(parts)
+    name = (ramp.name or "untitled").replace("*/", "* /")
+    return (f"/* shade-table: \"{name}\", {ramp.interpolation} ramp; u = 0 at the left. */\n"
+            f"{selector.strip()} {{\n"
+            f"  --shade-table-ramp: linear-gradient(to right{space},\n    {body});\n"
+            f"  background-image: var(--shade-table-ramp);\n}}\n").encode()
+
+
+def write_glsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
+    symbol = _symbol(symbol)
+    table, encoding, mapping = _table(ramp, options)
+    big = symbol.upper()
+    rows = ",\n".join(
+        "    vec4(" + ", ".join(shortest_float(c) for c in t) + ")" for t in table)
+    return (_header(ramp, encoding, mapping, "//", "", "//")
+            + f"const int {big}_WIDTH = {len(table)};\n"
+            + f"const vec4 {big}[{big}_WIDTH] = vec4[{big}_WIDTH](\n{rows}\n);\n\n"
+            + f"vec4 {symbol}(float u) {{\n"
+            + f"    int i = int(clamp(u, 0.0, 1.0) * float({big}_WIDTH));\n"
+            + f"    return {big}[min(i, {big}_WIDTH - 1)];\n}}\n").encode("utf-8")
+
+
+def write_hlsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
+    symbol = _symbol(symbol)
+    table, encoding, mapping = _table(ramp, options)
+    big = symbol.upper()
+    rows = ",\n".join(
+        "    float4(" + ", ".join(shortest_float(c) for c in t) + ")" for t in table)
+    return (_header(ramp, encoding, mapping, "//", "", "//")
+            + f"static const uint {big}_WIDTH = {len(table)};\n"
+            + f"static const float4 {big}[{len(table)}] = {{\n{rows}\n}};\n\n"
+            + f"float4 {symbol}(float u)\n{{\n"
+            + f"    uint i = (uint)(saturate(u) * {big}_WIDTH);\n"
+            + f"    return {big}[min(i, {big}_WIDTH - 1)];\n}}\n").encode("utf-8")
+
+
+def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
+    """A C99 header: ``<symbol>[W]``, the grey levels as in Lander's article and .shd files
+    (same numbers as the shd writer), ``<symbol>_rgba[W][4]``, and lookups."""
+    symbol = _symbol(symbol)
+    table, encoding, mapping = _table(ramp, options)
+    big = symbol.upper()
+    w = len(table)
+    levels = grey(table)
+    grey_rows = ",\n".join(
+        "    " + ", ".join(shortest_level(g) + "f" for g in levels[i : i + 8])
+        for i in range(0, w, 8))
+    rgba_rows = ",\n".join(
+        "    {" + ", ".join(shortest_float(c) + "f" for c in t) + "}" for t in table)
+    return (_header(ramp, encoding, mapping, "/*", "*/", " *")
+            + f"#ifndef {big}_H\n#define {big}_H\n\n"
+            + f"#define {big}_WIDTH {w}\n\n"
+            + f"static const float {symbol}[{big}_WIDTH] = {{\n{grey_rows}\n}};\n\n"
+            + f"static const float {symbol}_rgba[{big}_WIDTH][4] = {{\n{rgba_rows}\n}};\n\n"
+            + f"static inline int {symbol}_index(float u)\n{{\n"
+            + f"    int i = u > 0.0f ? (int)(u * {big}_WIDTH) : 0;\n"
+            + f"    return i < {big}_WIDTH ? i : {big}_WIDTH - 1;\n}}\n\n"
+            + f"static inline float {symbol}_grey(float u) "
+            + f"{{ return {symbol}[{symbol}_index(u)]; }}\n"
+            + f"static inline const float *{symbol}_color(float u) "
+            + f"{{ return {symbol}_rgba[{symbol}_index(u)]; }}\n\n"
+            + f"#endif /* {big}_H */\n").encode("utf-8")
+
+
+_CODE_OPTIONS = {
+    "symbol": "identifier for the table and lookup function (default shade_table)",
+    "encoding": "srgb (default) or linear: linear-light colour channels",
+    "mapping": "clamped (u = max(N·L, 0), default) or half_lambert (u = 0.5·N·L + 0.5)",
+}
+
+FORMATS = {
+    "css": Format(
+        name="css",
+        extension=".css",
+        media_type="text/css",
+        description="a CSS linear-gradient (hard stops for constant ramps) in a custom property",
+        write=write_css,
+        lossy="no texel width; smooth and cubic ramps become one stop per texel",
+        options={"selector": "the rule's selector (default .shade-table-ramp)"},
+    ),
+    "glsl": Format(
+        name="glsl",
+        extension=".glsl",
+        media_type="text/plain",
+        description="GLSL: a const vec4 array of texels and a nearest lookup function",
+        write=write_glsl,
+        options=_CODE_OPTIONS,
+    ),
+    "hlsl": Format(
+        name="hlsl",
+        extension=".hlsl",
+        media_type="text/plain",
+        description="HLSL: a static const float4 array of texels and a nearest lookup function",
+        write=write_hlsl,
+        options=_CODE_OPTIONS,
+    ),
+    "h": Format(
+        name="h",
+        extension=".h",
+        media_type="text/x-c",
+        description="C header: the float shade table (grey, as in Lander's article), RGBA "
+                    "texels and lookup functions",
+        write=write_h,
+        lossy="the grey table is the luminance of a coloured ramp",
+        options=_CODE_OPTIONS,
+    ),
+}

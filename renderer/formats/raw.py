@@ -1,0 +1,59 @@
+"""Float texels for code: ``bin`` (raw little-endian float32, what ``glTexImage1D(GL_TEXTURE_1D,
+0, GL_RGBA32F, W, 0, GL_RGBA, GL_FLOAT, data)`` takes) and ``npy`` (numpy ``(W, C)`` float32).
+
+``encoding=srgb`` (default) writes the table as every other format does; ``encoding=linear``
+decodes the colour channels to linear light, which is what a float texture needs when the shader
+multiplies it with colours in linear light (float formats have no sRGB decode in hardware).
+"""
+
+import io
+
+import numpy as np
+
+from renderer.formats.base import Format, choice_option
+from renderer.ramp import Ramp, sample
+
+
+def _texels(ramp: Ramp, channels, encoding) -> np.ndarray:
+    channels = int(choice_option({"channels": channels}, "channels", "4", ("3", "4")))
+    encoding = choice_option({"encoding": encoding}, "encoding", "srgb", ("srgb", "linear"))
+    return np.ascontiguousarray(sample(ramp, encoding=encoding)[:, :channels], dtype="<f4")
+
+
+def write_bin(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb") -> bytes:
+    """W × channels little-endian float32, texel by texel, no header."""
+    return _texels(ramp, channels, encoding).tobytes()
+
+
+def write_npy(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb") -> bytes:
+    """``np.load`` gives a (W, channels) float32 array."""
+    out = io.BytesIO()
+    np.save(out, _texels(ramp, channels, encoding), allow_pickle=False)
+    return out.getvalue()
+
+
+_OPTIONS = {
+    "channels": "3 (RGB) or 4 (RGBA, default)",
+    "encoding": "srgb (default) or linear: linear-light colour channels",
+}
+
+FORMATS = {
+    "bin": Format(
+        name="bin",
+        extension=".bin",
+        media_type="application/octet-stream",
+        description="raw little-endian float32 texels (RGB or RGBA), as glTexImage1D(..., "
+                    "GL_FLOAT) takes them; no header",
+        write=write_bin,
+        lossy="no header: the reader must know width, channels and encoding",
+        options=_OPTIONS,
+    ),
+    "npy": Format(
+        name="npy",
+        extension=".npy",
+        media_type="application/octet-stream",
+        description="numpy .npy array, (W, C) float32",
+        write=write_npy,
+        options=_OPTIONS,
+    ),
+}
