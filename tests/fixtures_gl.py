@@ -1,1 +1,52 @@
-"""GL fixtures (owned by the renderer work)."""
+"""GL fixtures (owned by the renderer work).
+
+``gl_ctx``: one headless EGL context for the whole session (skipped locally, a failure in CI
+when EGL is missing). ``renderer``: the session's ``CelRenderer``; after each test that uses it
+the context must report ``GL_NO_ERROR``. ``render``: ``render(mesh, ramp_or_table, **params)``
+-> RenderResult, params as the ``POST /api/render`` body.
+"""
+
+import numpy as np
+import pytest
+
+from tests.conftest import skip_or_fail
+
+
+@pytest.fixture(scope="session")
+def gl_ctx():
+    try:
+        from renderer.gl.context import create_context
+
+        ctx = create_context()
+    except Exception as e:  # no EGL, no libGL, no moderngl: all mean "no GL here"
+        skip_or_fail(f"headless EGL OpenGL is unavailable: {e}")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(scope="session")
+def _session_renderer(gl_ctx):
+    from renderer.gl.pipeline import CelRenderer
+
+    r = CelRenderer(gl_ctx)
+    yield r
+    r.release()
+
+
+@pytest.fixture
+def renderer(_session_renderer, gl_ctx):
+    assert gl_ctx.error == "GL_NO_ERROR"
+    yield _session_renderer
+    assert gl_ctx.error == "GL_NO_ERROR"
+
+
+@pytest.fixture
+def render(renderer):
+    from renderer.ramp import Ramp
+    from renderer.scene import RenderParams
+
+    def _render(mesh, ramp, key=None, **params):
+        table = ramp.sample() if isinstance(ramp, Ramp) else np.asarray(ramp, np.float32)
+        return renderer.render(mesh, key, table, RenderParams.from_dict(params))
+
+    return _render

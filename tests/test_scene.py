@@ -1,0 +1,170 @@
+"""RenderParams validation and the camera maths (no GL)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from renderer.errors import LimitError, ShadeTableError
+from renderer.scene import Camera, RenderParams, frame, project
+
+
+def test_defaults_match_the_design():
+    p = RenderParams.from_dict({})
+    assert p.size == (512, 512)
+    assert p.camera == Camera(30, 20, 1.0, 35, "perspective", "y")
+    assert p.light.direction == (0.5, 0.6, 0.62) and p.light.space == "view"
+    assert p.outline.silhouette.width == 2 and p.outline.crease.width == 1
+    assert p.outline.crease_angle == 40 and p.outline.material.width == 1
+    assert p.outline.boundary is None
+    assert p.background == (1.0, 1.0, 1.0, 1.0)
+    assert (p.shading, p.mapping, p.msaa, p.supersample, p.soften) == ("pixel", "clamped", 4, 1, 0)
+    assert p.base_color is None and p.specular is None and p.rim is None
+
+
+def test_design_example_parses_and_round_trips():
+    body = {
+        "mesh": "torus", "format": "png",
+        "size": [512, 512], "background": "#ffffff", "shading": "pixel", "mapping": "clamped",
+        "light": {"direction": [0.5, 0.6, 0.62], "color": "#ffffff", "space": "view"},
+        "camera": {"yaw": 30, "pitch": 20, "zoom": 1.0, "fov": 35, "projection": "perspective",
+                   "up": "y"},
+        "outline": {"silhouette": {"width": 2, "color": "#000000"},
+                    "crease": {"width": 1, "color": "#000000", "angle": 40},
+                    "material": {"width": 1, "color": "#000000"}},
+        "base_color": None,
+    }
+    p = RenderParams.from_dict(body, ignore={"mesh", "format"})
+    assert p == RenderParams()
+    assert RenderParams.from_dict(p.to_dict()) == p
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"camera": {"fov": 0}}, "camera.fov"),
+    ({"camera": {"fov": "wide"}}, "camera.fov"),
+    ({"camera": {"pitch": 91}}, "camera.pitch"),
+    ({"camera": {"projection": "fisheye"}}, "camera.projection"),
+    ({"camera": {"up": "x"}}, "camera.up"),
+    ({"camera": {"zoom": float("nan")}}, "camera.zoom"),
+    ({"camera": {"yaww": 3}}, "camera.yaww"),
+    ({"camera": []}, "camera"),
+    ({"size": [0, 10]}, "size"),
+    ({"size": [10.5, 10]}, "size"),
+    ({"size": "big"}, "size"),
+    ({"background": "red"}, "background"),
+    ({"light": {"direction": [0, 0, 0]}}, "light.direction"),
+    ({"light": {"direction": [0, 1]}}, "light.direction"),
+    ({"light": {"direction": [0, 1, 1], "azimuth": 3}}, "light.direction"),
+    ({"light": {"space": "model"}}, "light.space"),
+    ({"light": {"color": "#12"}}, "light.color"),
+    ({"outline": {"silhouette": {"width": -1}}}, "outline.silhouette.width"),
+    ({"outline": {"silhouette": {"method": "magic"}}}, "outline.silhouette.method"),
+    ({"outline": {"crease": {"angle": 200}}}, "outline.crease.angle"),
+    ({"outline": {"glow": {}}}, "outline.glow"),
+    ({"shading": "flat"}, "shading"),
+    ({"mapping": "lambert"}, "mapping"),
+    ({"antialias": 3}, "antialias.msaa"),
+    ({"antialias": {"supersample": 5}}, "antialias.supersample"),
+    ({"soften": -1}, "soften"),
+    ({"specular": {"threshold": 2}}, "specular.threshold"),
+    ({"rim": {"lit_only": "yes"}}, "rim.lit_only"),
+    ({"base_color": 7}, "base_color"),
+    ({"sizee": [1, 1]}, "sizee"),
+])
+def test_bad_params_name_the_field(body, field):
+    with pytest.raises(ShadeTableError) as e:
+        RenderParams.from_dict(body)
+    assert e.value.field == field
+
+
+def test_limits():
+    with pytest.raises(LimitError) as e:
+        RenderParams.from_dict({"size": [4097, 10]})
+    assert e.value.field == "size"
+    assert RenderParams.from_dict({"size": [4096, 4096]}).size == (4096, 4096)
+    with pytest.raises(LimitError):
+        RenderParams.from_dict({"size": [4096, 4096], "antialias": {"supersample": 4}})
+
+
+def test_line_off_forms():
+    p = RenderParams.from_dict({"outline": {"silhouette": None, "crease": {"width": 0},
+                                            "boundary": True}})
+    assert p.outline.silhouette is None and p.outline.crease is None
+    assert p.outline.boundary.width == 1 and p.outline.material is not None
+    assert RenderParams.from_dict({"outline": None}).outline.silhouette is None
+
+
+def test_antialias_forms():
+    assert RenderParams.from_dict({"antialias": 2}).msaa == 2
+    p = RenderParams.from_dict({"antialias": {"supersample": 2}})
+    assert (p.msaa, p.supersample) == (1, 2)
+    assert RenderParams.from_dict({"antialias": "none"}).msaa == 1
+    assert RenderParams.from_dict({"background": "transparent"}).background is None
+
+
+def test_azimuth_elevation():
+    p = RenderParams.from_dict({"light": {"azimuth": 90, "elevation": 0}})
+    assert np.allclose(p.light.direction, [1, 0, 0], atol=1e-12)
+    p = RenderParams.from_dict({"light": {"elevation": 90}})
+    assert np.allclose(p.light.direction, [0, 1, 0], atol=1e-12)
+
+
+def _corners_of_sphere_silhouette(params, center, radius):
+    """Project many points of the sphere; return their pixel extent."""
+    rng = np.random.default_rng(1)
+    v = rng.normal(size=(20000, 3))
+    v = v / np.linalg.norm(v, axis=1, keepdims=True) * radius + center
+    fr = frame(params, center, radius)
+    return project(fr, v, params.size)
+
+
+@pytest.mark.parametrize("size", [(512, 512), (800, 300), (300, 800)])
+@pytest.mark.parametrize("fov", [10, 35, 90])
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_bounding_sphere_fills_the_frame(size, fov, projection):
+    params = RenderParams.from_dict({"size": list(size), "camera": {"fov": fov,
+                                                                    "projection": projection}})
+    center, radius = np.array([3.0, -2.0, 10.0]), 7.5
+    px = _corners_of_sphere_silhouette(params, center, radius)
+    w, h = size
+    assert px[:, 0].min() >= 0 and px[:, 0].max() <= w
+    assert px[:, 1].min() >= 0 and px[:, 1].max() <= h
+    extent_x = px[:, 0].max() - px[:, 0].min()
+    extent_y = px[:, 1].max() - px[:, 1].min()
+    # The shorter side is (nearly) filled: within the framing margin plus sampling slack.
+    fill = max(extent_x / w, extent_y / h)
+    assert 0.9 < fill <= 1.0
+
+
+def test_zoom_magnifies():
+    c, r = np.zeros(3), 1.0
+    a = _corners_of_sphere_silhouette(RenderParams.from_dict({}), c, r)
+    b = _corners_of_sphere_silhouette(RenderParams.from_dict({"camera": {"zoom": 2}}), c, r)
+    ea = a[:, 0].max() - a[:, 0].min()
+    eb = b[:, 0].max() - b[:, 0].min()
+    assert math.isclose(eb / ea, 2.0, rel_tol=0.01)
+
+
+def test_orbit_and_up_axis():
+    # yaw 0, pitch 0: looking down -z with y up; the eye sits on +z.
+    cam = Camera(yaw=0, pitch=0)
+    assert np.allclose(cam.eye_direction(), [0, 0, 1])
+    assert np.allclose(Camera(yaw=90, pitch=0).eye_direction(), [1, 0, 0], atol=1e-12)
+    assert np.allclose(Camera(yaw=0, pitch=90).eye_direction(), [0, 1, 0], atol=1e-12)
+    # z up: the front view looks along +y from -y, and world +z is screen up.
+    zup = Camera(yaw=0, pitch=0, up="z")
+    assert np.allclose(zup.eye_direction(), [0, -1, 0], atol=1e-12)
+    assert np.allclose(zup.rotation() @ [0, 0, 1], [0, 1, 0], atol=1e-12)
+
+
+def test_world_light_follows_the_camera_rotation():
+    p = RenderParams.from_dict({"camera": {"yaw": 90, "pitch": 0},
+                                "light": {"direction": [1, 0, 0], "space": "world"}})
+    fr = frame(p, np.zeros(3), 1.0)
+    assert np.allclose(fr.light_dir, [0, 0, 1], atol=1e-6)  # light at the eye
+
+
+def test_project_puts_the_centre_mid_frame():
+    p = RenderParams.from_dict({"size": [640, 480]})
+    fr = frame(p, np.array([1.0, 2.0, 3.0]), 2.0)
+    assert np.allclose(project(fr, [[1.0, 2.0, 3.0]], p.size), [[320, 240]], atol=1e-6)
