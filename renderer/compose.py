@@ -1,0 +1,158 @@
+"""Images out of rendered pixels, with PIL: encoding, contact sheets, animations. No GL.
+
+Images are (h, w, 4) uint8 sRGB RGBA arrays, as ``RenderResult.image`` holds them.
+"""
+
+import io
+from collections.abc import Sequence
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from renderer.errors import LimitError, UnsupportedFormatError
+
+IMAGE_FORMATS = {"png": "image/png", "webp": "image/webp", "jpeg": "image/jpeg"}
+ANIMATION_FORMATS = {"webp": "image/webp", "gif": "image/gif"}
+_ALIASES = {"jpg": "jpeg"}
+MAX_SHEET_PIXELS = 8192 * 8192
+
+LABEL_HEIGHT = 20
+GAP = 4
+
+
+def image_format(name: object, allowed: dict[str, str] = IMAGE_FORMATS,
+                 field: str = "format") -> str:
+    """Normalise an image format name ('jpg' -> 'jpeg'); UnsupportedFormatError otherwise."""
+    key = _ALIASES.get(str(name).lower(), str(name).lower()) if isinstance(name, str) else None
+    if key not in allowed:
+        raise UnsupportedFormatError(
+            f"image format must be one of {', '.join(allowed)}, got {name!r:.40}", field)
+    return key
+
+
+def _pil(image: np.ndarray) -> Image.Image:
+    a = np.ascontiguousarray(image, dtype=np.uint8)
+    if a.ndim != 3 or a.shape[2] not in (3, 4):
+        raise ValueError(f"expected (h, w, 3|4) uint8, got {a.shape}")
+    return Image.fromarray(a, "RGBA" if a.shape[2] == 4 else "RGB")
+
+
+def _flatten(img: Image.Image, background=(255, 255, 255)) -> Image.Image:
+    """RGBA -> RGB over ``background`` (for JPEG, which has no alpha)."""
+    if img.mode != "RGBA":
+        return img.convert("RGB")
+    base = Image.new("RGB", img.size, background)
+    base.paste(img, mask=img.getchannel("A"))
+    return base
+
+
+def encode(image: np.ndarray, fmt: str = "png", quality: int = 92) -> bytes:
+    """(h, w, 4) uint8 -> file bytes. WebP is lossless (band edges stay exact)."""
+    fmt = image_format(fmt)
+    img = _pil(image)
+    buf = io.BytesIO()
+    if fmt == "png":
+        img.save(buf, "PNG", compress_level=4)
+    elif fmt == "webp":
+        img.save(buf, "WEBP", lossless=True, quality=80, method=2)
+    else:
+        _flatten(img).save(buf, "JPEG", quality=quality)
+    return buf.getvalue()
+
+
+def _font(size: int = 13):
+    try:
+        return ImageFont.load_default(size)
+    except TypeError:  # Pillow without FreeType
+        return ImageFont.load_default()
+
+
+def _fit(draw: ImageDraw.ImageDraw, text: str, font, width: int) -> str:
+    if draw.textlength(text, font=font) <= width:
+        return text
+    while text and draw.textlength(text + "…", font=font) > width:
+        text = text[:-1]
+    return text + "…"
+
+
+def contact_sheet(
+    cells: Sequence[Sequence[np.ndarray]],
+    row_labels: Sequence[str] | None = None,
+    column_labels: Sequence[str] | None = None,
+    background: tuple[int, int, int, int] = (255, 255, 255, 255),
+    label_color: tuple[int, int, int, int] = (0, 0, 0, 255),
+) -> np.ndarray:
+    """A grid of equally sized images -> one (H, W, 4) uint8 image.
+
+    ``cells[r][c]``: row r (a ramp in the article's Figure 6), column c (a view). Labels, when
+    given, go in a left column (rows) and a top strip (columns).
+    """
+    if not cells or not cells[0]:
+        raise ValueError("a contact sheet needs at least one cell")
+    h, w = cells[0][0].shape[:2]
+    rows, cols = len(cells), max(len(r) for r in cells)
+    font = _font()
+    left = 0
+    if row_labels:
+        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
+        left = min(max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP, 240)
+    top = LABEL_HEIGHT if column_labels else 0
+    width = left + cols * w + (cols + 1) * GAP
+    height = top + rows * h + (rows + 1) * GAP
+    if width * height > MAX_SHEET_PIXELS:
+        raise LimitError(f"the sheet would be {width}×{height} pixels, over the limit",
+                         "ramps")
+    sheet = Image.new("RGBA", (width, height), tuple(background))
+    draw = ImageDraw.Draw(sheet)
+    for r, row in enumerate(cells):
+        y = top + GAP + r * (h + GAP)
+        for c, cell in enumerate(row):
+            if cell.shape[:2] != (h, w):
+                raise ValueError("contact sheet cells must share one size")
+            x = left + GAP + c * (w + GAP)
+            img = _pil(cell).convert("RGBA")
+            sheet.alpha_composite(img, (x, y))
+        if row_labels and r < len(row_labels):
+            text = _fit(draw, row_labels[r], font, left - 2 * GAP)
+            draw.text((GAP, y + h // 2), text, fill=tuple(label_color), font=font, anchor="lm")
+    if column_labels:
+        for c, label in enumerate(column_labels[:cols]):
+            x = left + GAP + c * (w + GAP)
+            text = _fit(draw, label, font, w)
+            draw.text((x + w // 2, top // 2 + 1), text, fill=tuple(label_color), font=font,
+                      anchor="mm")
+    return np.asarray(sheet, dtype=np.uint8).copy()
+
+
+def animate(frames: Sequence[np.ndarray], fmt: str = "webp", fps: float = 12.0,
+            loop: int = 0) -> bytes:
+    """Frames (each (h, w, 4) uint8) -> an animated WebP (lossless) or GIF."""
+    fmt = image_format(fmt, ANIMATION_FORMATS)
+    if not frames:
+        raise ValueError("an animation needs at least one frame")
+    duration = max(round(1000.0 / fps), 10)
+    images = [_pil(f).convert("RGBA") for f in frames]
+    buf = io.BytesIO()
+    if fmt == "webp":
+        images[0].save(buf, "WEBP", save_all=True, append_images=images[1:], duration=duration,
+                       loop=loop, lossless=True, quality=80, method=1)
+    else:
+        # GIF has 1-bit transparency and a 256-colour palette: a toon render fits easily.
+        pal = [_to_gif_frame(im) for im in images]
+        pal[0].save(buf, "GIF", save_all=True, append_images=pal[1:], duration=duration,
+                    loop=loop, disposal=2, optimize=False)
+    return buf.getvalue()
+
+
+def _to_gif_frame(img: Image.Image) -> Image.Image:
+    alpha = np.asarray(img.getchannel("A"))
+    if alpha.min() == 255:
+        return img.convert("RGB").quantize(255, method=Image.Quantize.MEDIANCUT)
+    q = img.convert("RGB").quantize(255, method=Image.Quantize.MEDIANCUT)
+    # Index 255 is kept free for transparency.
+    px = np.asarray(q).copy()
+    px[alpha < 128] = 255
+    out = Image.fromarray(px, "P")
+    out.putpalette([*q.getpalette()[: 255 * 3], 0, 0, 0])
+    out.info["transparency"] = 255
+    return out

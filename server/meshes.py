@@ -1,0 +1,253 @@
+"""Meshes for the service: built-ins, content-addressed uploads, and an in-process LRU.
+
+An upload is stored once per distinct byte string: its sha256 names the raw blob and (first
+32 hex digits) the mesh id. It is parsed once; the processed arrays go to ``meshes/<id>.npz`` so
+another process, or this one after a restart, loads arrays instead of parsing again.
+"""
+
+import hashlib
+import inspect
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import BinaryIO
+
+from renderer.errors import MeshError
+from server.errors import ApiError, not_found
+from server.settings import Settings
+from server.storage import BlobStore, MeshRecord, MeshStore, NotFound
+from server.storage.meshes import mesh_id_for
+
+UPLOADS, ARRAYS = "uploads", "meshes"
+COPY_CHUNK = 1024 * 1024
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    """What the API says about a mesh (built-in or uploaded)."""
+
+    id: str
+    name: str
+    format: str
+    builtin: bool
+    stats: dict
+    size_bytes: int | None = None
+
+    def to_dict(self) -> dict:
+        return {"id": self.id, "name": self.name, "format": self.format,
+                "builtin": self.builtin, **self.stats, "size_bytes": self.size_bytes}
+
+
+def _builtins() -> dict:
+    from renderer.builtins import BUILTINS
+
+    return BUILTINS
+
+
+def _make_builtin(name: str):
+    from renderer.builtins import builtin
+
+    return builtin(name)
+
+
+class MeshLRU:
+    """Loaded Mesh objects by id, bounded by count (a mesh is at most a few hundred MiB)."""
+
+    def __init__(self, capacity: int):
+        self.capacity = capacity
+        self._items: OrderedDict[str, object] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: str):
+        with self._lock:
+            mesh = self._items.get(key)
+            if mesh is not None:
+                self._items.move_to_end(key)
+            return mesh
+
+    def put(self, key: str, mesh) -> None:
+        if self.capacity <= 0:
+            return
+        with self._lock:
+            self._items[key] = mesh
+            self._items.move_to_end(key)
+            while len(self._items) > self.capacity:
+                self._items.popitem(last=False)
+
+    def discard(self, key: str) -> None:
+        with self._lock:
+            self._items.pop(key, None)
+
+
+class MeshService:
+    def __init__(self, settings: Settings, store: MeshStore, blobs: BlobStore):
+        self.settings = settings
+        self.store = store
+        self.blobs = blobs
+        self.cache = MeshLRU(settings.mesh_cache_items)
+        self._builtin_info: dict[str, MeshInfo] = {}
+        self._parse_lock = threading.Lock()
+        self._parsing: dict[str, threading.Lock] = {}
+
+    # -- built-ins ---------------------------------------------------------------------------
+
+    def builtin_names(self) -> list[str]:
+        try:
+            return list(_builtins())
+        except (ImportError, AttributeError):
+            return []
+
+    def _builtin(self, name: str):
+        mesh = self.cache.get(f"builtin:{name}")
+        if mesh is None:
+            mesh = _make_builtin(name)
+            self.cache.put(f"builtin:{name}", mesh)
+        return mesh
+
+    def _builtin_meta(self, name: str) -> MeshInfo:
+        info = self._builtin_info.get(name)
+        if info is None:
+            mesh = self._builtin(name)
+            stats = {**mesh.stats(), "description": getattr(_builtins()[name], "description", "")}
+            info = MeshInfo(name, mesh.name or name, "builtin", True, stats)
+            self._builtin_info[name] = info
+        return info
+
+    # -- queries -----------------------------------------------------------------------------
+
+    def list(self) -> list[MeshInfo]:
+        out = [self._builtin_meta(n) for n in self.builtin_names()]
+        out += [self._info(r) for r in self.store.list()]
+        return out
+
+    def info(self, mesh_id: str) -> MeshInfo:
+        if mesh_id in self.builtin_names():
+            return self._builtin_meta(mesh_id)
+        try:
+            return self._info(self.store.get(mesh_id))
+        except NotFound:
+            raise not_found("mesh", mesh_id, "mesh") from None
+
+    @staticmethod
+    def _info(r: MeshRecord) -> MeshInfo:
+        return MeshInfo(r.id, r.name, r.format, False, r.stats, r.size_bytes)
+
+    def mesh(self, mesh_id: str):
+        """The Mesh for an id (built-in name or upload id); 404 ApiError if unknown."""
+        if not isinstance(mesh_id, str) or not mesh_id:
+            raise ApiError(422, "invalid_request", "must be a mesh id or built-in name", "mesh")
+        if mesh_id in self.builtin_names():
+            return self._builtin(mesh_id)
+        mesh = self.cache.get(mesh_id)
+        if mesh is not None:
+            return mesh
+        try:
+            record = self.store.get(mesh_id)
+        except NotFound:
+            raise not_found("mesh", mesh_id, "mesh") from None
+        mesh = self._load_arrays(record)
+        self.cache.put(mesh_id, mesh)
+        return mesh
+
+    def content_key(self, mesh_id: str, mesh) -> str:
+        """The GPU cache key: the mesh content hash (stored for uploads, computed once)."""
+        if mesh_id in self.builtin_names():
+            return f"builtin:{mesh_id}"
+        return self.store.get(mesh_id).content_hash
+
+    def _load_arrays(self, record: MeshRecord):
+        from renderer.mesh import Mesh
+
+        npz = self.blobs.path(ARRAYS, record.id, ".npz")
+        try:
+            return Mesh.load_npz(npz)
+        except (MeshError, FileNotFoundError):
+            # The cache file is missing or damaged: parse the stored upload again.
+            raw = self.blobs.path(UPLOADS, record.sha256)
+            if not raw.is_file():
+                raise ApiError(410, "gone", f"the stored data of mesh {record.id!r} is missing",
+                               "mesh") from None
+            mesh = self._parse(raw, record.filename)
+            self.blobs.write_with(ARRAYS, record.id, ".npz", mesh.save_npz)
+            return mesh
+
+    # -- uploads -----------------------------------------------------------------------------
+
+    def _limits(self):
+        from renderer.mesh import MeshLimits
+
+        return MeshLimits(max_bytes=self.settings.max_upload_bytes,
+                          max_triangles=self.settings.max_triangles)
+
+    def _parse(self, path: Path, filename: str):
+        from renderer.mesh import load
+
+        kwargs = {}
+        if "limits" in inspect.signature(load).parameters:
+            kwargs["limits"] = self._limits()
+        return load(path, filename, **kwargs)
+
+    def ingest(self, source: BinaryIO, filename: str) -> tuple[MeshInfo, bool]:
+        """Store an uploaded file (a readable binary stream) -> (info, created).
+
+        Runs in a worker thread: hashing, parsing and writing are blocking.
+        """
+        suffix = Path(filename).suffix.lower()[:16]
+        h = hashlib.sha256()
+        size = 0
+        with self.blobs.temp_file(suffix) as tmp:
+            tmp_path = Path(tmp.name)
+            try:
+                while chunk := source.read(COPY_CHUNK):
+                    h.update(chunk)
+                    size += len(chunk)
+                    tmp.write(chunk)
+            except BaseException:
+                tmp.close()
+                tmp_path.unlink(missing_ok=True)
+                raise
+        try:
+            if size == 0:
+                raise MeshError("the uploaded file is empty", "file")
+            sha = h.hexdigest()
+            mesh_id = mesh_id_for(sha)
+            existing = self.store.find(mesh_id)
+            if existing is not None:
+                return self._info(existing), False
+            # One parse per distinct upload, even when the same file arrives twice at once.
+            with self._parse_lock:
+                lock = self._parsing.setdefault(mesh_id, threading.Lock())
+            with lock:
+                existing = self.store.find(mesh_id)
+                if existing is not None:
+                    return self._info(existing), False
+                mesh = self._parse(tmp_path, filename)
+                self.blobs.write_with(ARRAYS, mesh_id, ".npz", mesh.save_npz)
+                self.blobs.adopt(tmp_path, UPLOADS, sha)
+                stats = mesh.stats()
+                record = MeshRecord(
+                    id=mesh_id, sha256=sha, name=mesh.name or Path(filename).stem or mesh_id,
+                    filename=Path(filename).name or f"upload{suffix}",
+                    format=mesh.format or suffix.lstrip("."), size_bytes=size,
+                    content_hash=mesh.content_hash(), stats=stats, created_at=None)
+                record, created = self.store.add(record)
+                self.cache.put(mesh_id, mesh)
+                return self._info(record), created
+        finally:
+            tmp_path.unlink(missing_ok=True)
+            with self._parse_lock:
+                self._parsing.pop(mesh_id if size else "", None)
+
+    def delete(self, mesh_id: str) -> None:
+        if mesh_id in self.builtin_names():
+            raise ApiError(409, "builtin", f"{mesh_id!r} is a built-in mesh and can't be deleted",
+                           "id")
+        try:
+            record = self.store.delete(mesh_id)
+        except NotFound:
+            raise not_found("mesh", mesh_id) from None
+        self.cache.discard(mesh_id)
+        self.blobs.delete(ARRAYS, record.id, ".npz")
+        self.blobs.delete(UPLOADS, record.sha256)
+

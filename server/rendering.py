@@ -1,0 +1,84 @@
+"""The bridge from async handlers to the GL render worker.
+
+Handlers never touch GL: they hand (mesh, key, table, params) to the worker, whose one thread
+owns the context, and await the future with the per-render timeout. A full queue is the
+worker's ``QueueFullError`` (503 + Retry-After); a slow render is a 503 ``render_timeout``.
+"""
+
+import asyncio
+import logging
+import time
+
+from renderer.errors import ShadeTableError
+from server.errors import RenderUnavailable
+from server.settings import Settings
+
+log = logging.getLogger("shade_table.server")
+
+
+class RenderService:
+    def __init__(self, settings: Settings):
+        self.settings = settings
+        self.worker = None
+        self.error: str | None = None
+
+    def start(self) -> None:
+        if not self.settings.renderer:
+            self.error = "the renderer is turned off (SHADE_TABLE_RENDERER=0)"
+            return
+        try:
+            from renderer.gl.worker import RenderWorker
+
+            self.worker = RenderWorker(max_queue=self.settings.max_queue,
+                                       gpu_cache_bytes=self.settings.gpu_cache_bytes)
+        except Exception as exc:  # no EGL, no GPU driver...: serve everything but renders
+            self.error = f"{type(exc).__name__}: {exc}"
+            log.warning("render worker not started: %s", self.error)
+
+    def close(self) -> None:
+        if self.worker is not None:
+            try:
+                self.worker.close()
+            finally:
+                self.worker = None
+
+    def info(self) -> dict:
+        if self.worker is None:
+            return {"renderer": None, "renderer_error": self.error}
+        try:
+            info = dict(self.worker.info)
+        except Exception as exc:
+            return {"renderer": None, "renderer_error": str(exc)}
+        info.setdefault("renderer", info.get("GL_RENDERER"))
+        info["queued"] = getattr(self.worker, "queued", None)
+        info["stats"] = dict(getattr(self.worker, "stats", {}) or {})
+        return info
+
+    async def render(self, mesh, key: str, table, params):
+        """-> RenderResult; adds ``queue_ms`` / ``total_ms`` to its timings."""
+        if self.worker is None:
+            raise RenderUnavailable(f"rendering is unavailable on this server: {self.error}",
+                                    code="renderer_unavailable")
+        t0 = time.perf_counter()
+        timeout = self.settings.render_timeout_s
+        try:
+            future = self.worker.render(mesh, key, table, params, timeout=timeout)
+        except RuntimeError as exc:  # WorkerClosedError: the server is shutting down
+            if isinstance(exc, ShadeTableError):
+                raise
+            raise RenderUnavailable(str(exc), retry_after=self.settings.retry_after_s,
+                                    code="shutting_down") from None
+        try:
+            # A little slack over the worker's own deadline, which reports the late job itself.
+            result = await asyncio.wait_for(asyncio.wrap_future(future), timeout + 1.0)
+        except TimeoutError:
+            future.cancel()
+            raise RenderUnavailable(
+                f"the render took longer than {self.settings.render_timeout_s:g} s",
+                retry_after=self.settings.retry_after_s, code="render_timeout") from None
+        # The worker reports milliseconds under bare names; the API names the unit.
+        timings = {(k if k.endswith("_ms") else f"{k}_ms"): round(float(v), 3)
+                   for k, v in (getattr(result, "timings", None) or {}).items()}
+        timings["await_ms"] = round((time.perf_counter() - t0) * 1000.0, 3)
+        timings.setdefault("total_ms", timings["await_ms"])
+        return result, timings

@@ -1,0 +1,30 @@
+from fastapi import APIRouter
+
+from server import __version__
+from server.deps import MeshServiceDep, RendererDep, SettingsDep
+from server.documents import format_names
+
+router = APIRouter(prefix="/api", tags=["health"])
+
+
+@router.get("/health", summary="Liveness and what this server can do")
+def health(settings: SettingsDep, renderer: RendererDep, meshes: MeshServiceDep) -> dict:
+    info = renderer.info()
+    engine = meshes.store.engine
+    return {
+        "status": "ok",
+        "version": __version__,
+        "renderer": info.get("renderer"),
+        "gl": info,
+        "database": engine.dialect.name,
+        "formats": format_names(),
+        "builtins": meshes.builtin_names(),
+        "limits": {
+            "max_upload_bytes": settings.max_upload_bytes,
+            "max_triangles": settings.max_triangles,
+            "max_image": settings.max_image,
+            "max_queue": settings.max_queue,
+            "render_timeout_s": settings.render_timeout_s,
+        },
+        "writes_need_api_key": bool(settings.api_key),
+    }

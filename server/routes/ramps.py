@@ -1,0 +1,131 @@
+"""Stateless ramp tools: sample, export to a file, import from a file, presets."""
+
+from typing import Annotated
+
+from fastapi import APIRouter, File, Query, Request, UploadFile
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import Response
+
+from renderer.errors import FormatError, UnsupportedFormatError
+from server.documents import (
+    content_disposition,
+    extension_of,
+    file_stem,
+    format_for_extension,
+    get_format,
+    is_readable,
+    media_type_of,
+    parse_ramp,
+    sampled,
+)
+from server.errors import not_found
+from server.schemas import TWO_TONE, RampDocument, SampledTable, SampleRequest
+
+router = APIRouter(prefix="/api/ramps", tags=["ramps"])
+presets_router = APIRouter(prefix="/api/presets", tags=["ramps"])
+formats_router = APIRouter(prefix="/api/formats", tags=["ramps"])
+
+def export_options(request: Request, fmt: str) -> dict:
+    """The format's writer options from the query string (``?encoding=linear&height=4``);
+    the writer parses and checks them (errors name the option)."""
+    accepted = getattr(get_format(fmt), "options", None) or {}
+    return {k: v for k, v in request.query_params.items() if k in accepted}
+
+
+def ramp_file(ramp, fmt: str, options: dict, kind: str = "attachment") -> Response:
+    from renderer.formats import write
+
+    get_format(fmt)
+    data = write(ramp, fmt, **options)
+    filename = f"{file_stem(ramp.name)}.{extension_of(fmt)}"
+    return Response(data, media_type=media_type_of(fmt),
+                    headers={"Content-Disposition": content_disposition(filename, kind)})
+
+
+@router.post("/sample", summary="Sample a ramp to its shade table", response_model=SampledTable)
+def sample_ramp(body: SampleRequest) -> dict:
+    doc = body.raw()
+    mapping = doc.pop("mapping", "clamped")
+    encoding = doc.pop("encoding", "srgb")
+    return sampled(parse_ramp(doc), mapping, encoding)
+
+
+@router.post(
+    "/export",
+    summary="A ramp as a file in any format",
+    response_class=Response,
+    responses={200: {"description": "the file, as an attachment",
+                     "content": {"application/octet-stream": {}}}},
+)
+def export_ramp(
+    body: RampDocument,
+    request: Request,
+    format: Annotated[str, Query(description="json, png, png16, bin, npy, shd, ggr, tres, css, "
+                                 "glsl, hlsl, h, three (GET /api/formats lists them and their "
+                                 "options, which go in the query string too)",
+                                 examples=["png"])] = "json",
+) -> Response:
+    ramp = parse_ramp(body.raw())
+    return ramp_file(ramp, format, export_options(request, format))
+
+
+@router.post("/import", summary="A ramp file (json, png, shd, ggr, tres) -> a ramp document")
+async def import_ramp(
+    file: Annotated[UploadFile, File(description="the ramp file")],
+    format: Annotated[str | None, Query(description="default: from the file's extension")] = None,
+) -> dict:
+    from renderer.formats import read
+
+    filename = file.filename or ""
+    if format is None:
+        if "." not in filename:
+            raise UnsupportedFormatError("can't tell the format: the file name has no "
+                                         "extension; pass ?format=", "format")
+        try:
+            format = format_for_extension(filename.rsplit(".", 1)[1], "file")
+        except UnsupportedFormatError as e:
+            e.field = "file"
+            raise
+    get_format(format)
+    if not is_readable(format):
+        raise UnsupportedFormatError(f"{format} is export-only; importable: json, png, shd, "
+                                     "ggr, tres", "format")
+    data = await file.read()
+    if not data:
+        raise FormatError("the uploaded file is empty", "file")
+    ramp = await run_in_threadpool(read, data, format)
+    doc = ramp.to_dict()
+    if not doc.get("name") and filename:
+        doc["name"] = filename.rsplit(".", 1)[0][:200]
+    return doc
+
+
+@formats_router.get("", summary="Ramp file formats, their writer options and what they lose")
+def list_formats() -> dict:
+    from renderer.formats import FORMATS
+
+    return {"formats": [f.describe() if hasattr(f, "describe") else {"name": k}
+                        for k, f in sorted(FORMATS.items())]}
+
+
+def _presets() -> dict:
+    from renderer.presets import PRESETS
+
+    return PRESETS
+
+
+@presets_router.get("", summary="Built-in ramps")
+def list_presets() -> dict:
+    return {"presets": [{"id": key, "name": ramp.name or key, "ramp": ramp.to_dict()}
+                        for key, ramp in _presets().items()]}
+
+
+@presets_router.get("/{preset_id}", summary="One built-in ramp as a ramp document")
+def get_preset(preset_id: str) -> dict:
+    ramp = _presets().get(preset_id)
+    if ramp is None:
+        raise not_found("preset", preset_id, "preset_id")
+    return ramp.to_dict()
+
+
+EXAMPLE_DOC = TWO_TONE

@@ -1,0 +1,120 @@
+"""Bad input of every kind gets a 4xx naming the problem; the server keeps serving."""
+
+import pytest
+
+RAMP = {"stops": [{"position": 0, "color": "#000000"}, {"position": 0.5, "color": "#ffffff"}]}
+JSON = {"Content-Type": "application/json"}
+
+
+def _error(r, status):
+    assert r.status_code == status, f"{r.status_code}: {r.text}"
+    assert r.headers["content-type"] == "application/json"
+    err = r.json()["error"]
+    assert set(err) == {"code", "message", "field"} and err["message"]
+    return err
+
+
+@pytest.fixture(scope="module")
+def client(live_server):
+    with live_server.client() as c:
+        yield c
+        assert c.get("api/health").json()["status"] == "ok"  # still up after all of it
+
+
+@pytest.mark.parametrize("path", ["api/ramps/sample", "api/ramps", "api/render",
+                                  "api/ramps/export?format=png", "api/render/sheet"])
+@pytest.mark.parametrize("body", [b"{", b'{"stops": [', b"\xff\xfe", b"{'a': 1}"])
+def test_malformed_json_is_400(client, path, body):
+    err = _error(client.post(path, content=body, headers=JSON), 400)
+    assert err["code"] == "malformed_json"
+
+
+@pytest.mark.parametrize("body,status,field", [
+    (b'{"stops": [{"position": NaN, "color": "#ffffff"}]}', 422, "stops[0].position"),
+    (b'{"stops": [{"position": Infinity, "color": "#ffffff"}]}', 422, "stops[0].position"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": -3}', 413, "width"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 1e12}', 413, "width"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 2.5}', 422, "width"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": "32"}', 422, "width"),
+    (b'{"stops": [{"position": 0, "color": 16777215}]}', 422, "stops[0].color"),
+    (b'{"stops": [{"position": true, "color": "#ffffff"}]}', 422, "stops[0].position"),
+    (b'{"stops": [5]}', 422, "stops[0]"),
+    (b'{"stops": {}}', 422, "stops"),
+    (b'{"stops": []}', 422, "stops"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "color_space": "cmyk"}', 422,
+     "color_space"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "version": 7}', 422, "version"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "mapping": "x"}', 422, "mapping"),
+])
+def test_hostile_ramps(client, body, status, field):
+    err = _error(client.post("api/ramps/sample", content=body, headers=JSON), status)
+    assert err["field"] == field
+
+
+def test_ten_thousand_stops(client):
+    body = {"stops": [{"position": i / 10000, "color": "#808080"} for i in range(10_000)]}
+    err = _error(client.post("api/ramps/sample", json=body), 413)
+    assert err["field"] == "stops"
+
+
+def test_oversized_json_body(client):
+    big = b'{"stops": [' + b'{"position": 0, "color": "#ffffff"},' * 200_000 + b"]}"
+    err = _error(client.post("api/ramps/sample", content=big, headers=JSON), 413)
+    assert err["code"] == "too_large"
+
+
+@pytest.mark.parametrize("extra,status,field", [
+    ({"size": [100000, 100000]}, 413, "size"),
+    ({"size": [-5, 10]}, 422, "size"),
+    ({"size": "big"}, 422, "size"),
+    ({"camera": {"fov": float("inf")}}, None, "camera.fov"),
+    ({"camera": {"yaw": "left"}}, 422, "camera.yaw"),
+    ({"camera": "front"}, 422, "camera"),
+    ({"light": {"direction": [0, 0, 0]}}, 422, "light.direction"),
+    ({"outline": {"crease": {"angle": 500}}}, 422, "outline.crease.angle"),
+    ({"background": "#12"}, 422, "background"),
+    ({"format": "tiff"}, 415, "format"),
+    ({"zoom": 2}, 422, "zoom"),
+    ({"ramp": {"stops": [{"position": -1, "color": "#ffffff"}]}}, 422, "ramp.stops[0].position"),
+    ({"ramp": {"stops": [{"position": 0, "color": "#ffffff"}], "width": 99999}}, 413, "ramp.width"),
+    ({"mesh": 5}, 422, "mesh"),
+    ({"mesh": "nope"}, 404, "mesh"),
+])
+def test_hostile_render_params(client, extra, status, field):
+    import json
+
+    body = {"mesh": "sphere", "ramp": RAMP, **extra}
+    if status is None:  # JSON Infinity, which a strict encoder refuses to write
+        content = json.dumps(body, allow_nan=True).encode()
+        status = 422
+    else:
+        content = json.dumps(body).encode()
+    err = _error(client.post("api/render", content=content, headers=JSON), status)
+    assert err["field"] == field
+
+
+def test_missing_and_wrong_types(client):
+    err = _error(client.post("api/render", json={"ramp": RAMP}), 422)
+    assert err["field"] == "mesh" and err["message"] == "missing"
+    err = _error(client.post("api/render", json=[1, 2]), 422)
+    assert err["field"] is None and "JSON object" in err["message"]
+    _error(client.post("api/ramps/sample", content=b"", headers=JSON), 422)
+
+
+def test_unknown_paths_and_methods(client):
+    err = _error(client.get("api/nothing-here"), 404)
+    assert err["code"] == "not_found"
+    _error(client.get("api/ramps/does-not-exist"), 404)
+    r = client.delete("api/ramps/sample")
+    assert 400 <= r.status_code < 500
+
+
+def test_editor_is_served(client):
+    r = client.get("/")
+    if r.status_code == 404:
+        pytest.skip("web/index.html is not written yet")
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+    js = client.get("api.js")
+    assert js.status_code == 200 and "javascript" in js.headers["content-type"]
+    assert client.get("static/api.js").status_code == 200
+    assert client.get("__init__.py").status_code == 404

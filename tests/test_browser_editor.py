@@ -1,0 +1,449 @@
+"""The editor in real Chromium against the real server (``live_server``): ramp editing by mouse
+and keyboard, the sampled strip, the server-rendered preview, latest-wins rendering, field
+errors, export, import, mesh upload, the library and undo/redo.
+
+One browser for the session and one page for the module; every test starts from a reloaded
+editor with empty localStorage. ``SHADE_TABLE_SCREENSHOTS=DIR`` also writes editor*.png there
+(``docs/images`` for the README).
+"""
+
+import json
+import os
+import time
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import pytest
+
+from renderer.ramp import Ramp
+from tests.test_web_support import chromium  # noqa: F401  (fixture)
+
+pytestmark = pytest.mark.browser
+
+VIEWPORT = {"width": 1280, "height": 800}
+SCREENSHOTS = os.environ.get("SHADE_TABLE_SCREENSHOTS")
+TIMEOUT_MS = 20_000
+
+OBJ_TETRA = """# a small tetrahedron
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 0 0 1
+f 1 3 2
+f 1 2 4
+f 1 4 3
+f 2 3 4
+"""
+
+
+@pytest.fixture(scope="module")
+def session(chromium, live_server):  # noqa: F811
+    context = chromium.new_context(viewport=VIEWPORT, accept_downloads=True)
+    context.set_default_timeout(TIMEOUT_MS)
+    page = context.new_page()
+    log = {"errors": [], "requests": []}
+    page.on("console", lambda m: m.type == "error" and log["errors"].append(m.text))
+    page.on("pageerror", lambda e: log["errors"].append(f"pageerror: {e}"))
+    page.on("request", lambda r: log["requests"].append((r.method, r.url)))
+    yield page, log, live_server.url
+    context.close()
+
+
+@pytest.fixture
+def editor(session):
+    """The editor, freshly loaded with no stored session, its first preview rendered."""
+    page, log, url = session
+    page.goto(url)
+    page.evaluate("localStorage.clear()")
+    log["errors"].clear()
+    page.goto(url)
+    page.wait_for_selector("html[data-ready]")
+    wait_settled(page)
+    log["requests"].clear()
+    yield page
+    assert log["errors"] == [], log["errors"]
+
+
+# ------------------------------------------------------------------ helpers
+
+def wait_settled(page):
+    """Until the strip and the preview show the ramp now in the store."""
+    page.wait_for_function(
+        """() => {
+            const s = window.shadeTable?.store.get();
+            const v = document.querySelector('#view');
+            if (!s || !v.dataset.stops || v.hasAttribute('busy')) return false;
+            const stops = JSON.stringify([...s.ramp.stops].sort((a, b) => a.position - b.position)
+                                       .map(({position, color}) => ({position, color})));
+            const strip = document.querySelector('#strip');
+            return v.dataset.stops === stops && v.dataset.mesh === s.view.mesh
+                   && strip.dataset.stops === stops;
+        }"""
+    )
+
+
+def stops(page):
+    return page.eval_on_selector_all(
+        "#editor >> .stop",
+        "els => els.map(e => [Number(e.getAttribute('aria-valuenow')),"
+        "                     e.style.getPropertyValue('--c')])",
+    )
+
+
+def strip_texels(page):
+    return page.get_attribute("#strip", "data-texels").split()
+
+
+def strip_pixels(page):
+    """The strip canvas, one RGBA pixel per texel."""
+    return page.evaluate(
+        """() => {
+            const c = document.querySelector('#strip').shadowRoot.querySelector('canvas');
+            const d = c.getContext('2d').getImageData(0, 0, c.width, 1).data;
+            const out = [];
+            for (let i = 0; i < c.width; i++) out.push(Array.from(d.slice(i * 4, i * 4 + 4)));
+            return out;
+        }"""
+    )
+
+
+def centre_pixel(page):
+    return page.evaluate(
+        """async () => {
+            const img = document.querySelector('#view').image;
+            await img.decode();
+            const c = document.createElement('canvas');
+            c.width = img.naturalWidth; c.height = img.naturalHeight;
+            const ctx = c.getContext('2d');
+            ctx.drawImage(img, 0, 0);
+            return Array.from(ctx.getImageData(c.width >> 1, c.height >> 1, 1, 1).data);
+        }"""
+    )
+
+
+def hex_rgb(h):
+    return [int(h[i:i + 2], 16) for i in (1, 3, 5)]
+
+
+def set_hex(page, value, enter=True):
+    field = page.locator("#picker >> input.hex")
+    field.fill(value)
+    if enter:
+        field.press("Enter")
+
+
+def use_sphere_white(page):
+    """Sphere, white surface override: the centre pixel is then the ramp at u = N·L."""
+    page.locator("#mesh >> select").select_option("sphere")
+    page.check("#base-on")  # the override colour defaults to white
+    wait_settled(page)
+
+
+def api_requests(log, path):
+    """Requests to exactly /api/{path} (query strings aside)."""
+    return [(m, u) for m, u in log["requests"] if urlsplit(u).path == f"/api/{path}"]
+
+
+# ------------------------------------------------------------------ tests
+
+def test_editor_loads_without_errors(editor):
+    assert editor.title().endswith("shade-table")
+    assert len(stops(editor)) == 2
+    assert strip_texels(editor) == ["#66667fff"] * 12 + ["#ffffffff"] * 20
+    handles = editor.locator("#editor >> .stop")
+    assert handles.first.get_attribute("role") == "slider"
+    assert handles.first.get_attribute("tabindex") == "0"
+    assert "Stop 1 of 2" in handles.first.get_attribute("aria-label")
+    assert editor.get_attribute("#view", "data-seq")
+
+
+def test_preset_sets_the_strip_to_its_texels(editor):
+    presets = editor.request.get(editor.url + "api/presets").json()["presets"]
+    current = strip_texels(editor)
+    chosen = None
+    for p in presets:
+        table = Ramp.from_dict(p["ramp"]).sample()
+        want = [[round(float(v) * 255) for v in t] for t in table]
+        if len(want) <= 256 and ["#" + bytes(t).hex() for t in want] != current:
+            chosen = (p, want)
+            break
+    assert chosen, "no preset differs from the default ramp"
+    preset, want = chosen
+    editor.select_option("#preset", preset["id"])
+    wait_settled(editor)
+    got = strip_pixels(editor)
+    assert len(got) == len(want)
+    assert max(abs(a - b) for g, w in zip(got, want, strict=True)
+               for a, b in zip(g, w, strict=True)) <= 1
+    assert editor.input_value("#ramp-name") == preset["ramp"]["name"]
+
+
+def test_drag_moves_a_stop_and_the_strip_follows(editor):
+    handle = editor.locator("#editor >> .stop").nth(1)
+    track = editor.locator("#editor >> .track").bounding_box()
+    box = handle.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    dx = track["width"] * 0.25
+    editor.mouse.move(x, y)
+    editor.mouse.down()
+    for i in range(1, 9):
+        editor.mouse.move(x + dx * i / 8, y + 3)
+    editor.mouse.up()
+    (pos, _), = [s for s in stops(editor) if s[1] == "#ffffff"]
+    assert pos == pytest.approx(0.625, abs=0.01)
+    wait_settled(editor)
+    dark = sum((i + 0.5) / 32 < pos for i in range(32))
+    assert strip_texels(editor) == ["#66667fff"] * dark + ["#ffffffff"] * (32 - dark)
+    # one drag is one undo step
+    editor.keyboard.press("Control+z")
+    assert [p for p, _ in stops(editor)] == [0, 0.375]
+
+
+def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
+    handle = editor.locator("#editor >> .stop").nth(1)
+    handle.focus()
+    editor.keyboard.press("ArrowRight")
+    assert handle.get_attribute("aria-valuenow") == "0.40625"  # one texel at W = 32
+    editor.keyboard.press("Shift+ArrowRight")
+    assert float(handle.get_attribute("aria-valuenow")) == pytest.approx(0.50625)
+    wait_settled(editor)
+    assert strip_texels(editor).count("#66667fff") == 16
+    editor.keyboard.press("Control+z")
+    editor.keyboard.press("Control+z")
+    assert handle.get_attribute("aria-valuenow") == "0.375"
+    editor.keyboard.press("Control+Shift+z")
+    assert handle.get_attribute("aria-valuenow") == "0.40625"
+    handle.focus()
+    editor.keyboard.press("Delete")
+    assert len(stops(editor)) == 1
+    wait_settled(editor)
+    assert strip_texels(editor) == ["#66667fff"] * 32
+    # the remaining stop has focus, and the last stop can't be deleted
+    editor.keyboard.press("Backspace")
+    assert len(stops(editor)) == 1
+
+
+def test_click_on_the_bar_adds_a_stop(editor):
+    track = editor.locator("#editor >> .track")
+    box = track.bounding_box()
+    track.click(position={"x": box["width"] * 0.75, "y": box["height"] / 2})
+    got = stops(editor)
+    assert len(got) == 3
+    pos, colour = got[2]
+    assert pos == pytest.approx(0.75, abs=0.01)
+    assert colour == "#ffffff"  # the ramp's colour where it was added
+    selected = editor.locator("#editor >> .stop[aria-selected=true]")
+    assert float(selected.get_attribute("aria-valuenow")) == pos
+    # the colour picker edits the new stop
+    set_hex(editor, "#ff8800")
+    wait_settled(editor)
+    assert strip_texels(editor)[-1] == "#ff8800ff"
+    assert strip_texels(editor)[12] == "#ffffffff"
+
+
+def test_preview_image_follows_an_edit(editor):
+    use_sphere_white(editor)
+    before = editor.get_attribute("#view >> img", "src")
+    # u at the sphere's centre is L·z ≈ 0.62 for the default light: the stop at 0.375 lights it
+    editor.locator("#editor >> .stop").nth(1).click()
+    set_hex(editor, "#2080e0")
+    wait_settled(editor)
+    assert editor.get_attribute("#view >> img", "src") != before
+    r, g, b, _ = centre_pixel(editor)
+    assert [r, g, b] == pytest.approx([0x20, 0x80, 0xE0], abs=6)
+    assert editor.locator("#view >> .timings").inner_text().endswith("ms")
+
+
+def test_latest_edit_wins_even_when_old_responses_arrive_last(editor):
+    use_sphere_white(editor)
+    # Hold back every render response but the last one asked for, so stale answers land
+    # after the newest: the preview must still end on the newest ramp.
+    editor.evaluate(
+        """() => {
+            const real = window.fetch;
+            let n = 0;
+            window.__renders = 0;
+            window.fetch = async (url, init) => {
+              if (!String(url).includes('/api/render')) return real(url, init);
+              const mine = ++n;
+              window.__renders++;
+              const response = await real(url, {...init, signal: undefined});
+              await new Promise((r) => setTimeout(r, Math.max(0, 900 - mine * 150)));
+              return response;
+            };
+        }"""
+    )
+    editor.locator("#editor >> .stop").nth(1).click()
+    for colour in ["#ff0000", "#00ff00", "#0000ff", "#ffff00", "#10c040"]:
+        set_hex(editor, colour, enter=False)
+        editor.wait_for_timeout(60)
+    wait_settled(editor)
+    editor.wait_for_timeout(1000)  # every held response has landed by now
+    wait_settled(editor)
+    assert editor.evaluate("window.__renders") >= 2
+    r, g, b, _ = centre_pixel(editor)
+    assert [r, g, b] == pytest.approx([0x10, 0xC0, 0x40], abs=6)
+    assert "#10c040" in editor.get_attribute("#view", "data-stops")
+
+
+def test_bad_hex_shows_an_error_and_posts_nothing(editor, session):
+    _, log, _ = session
+    set_hex(editor, "#12zz45")
+    error = editor.locator("#picker >> .error")
+    assert "#rrggbb" in error.inner_text()
+    assert editor.get_attribute("#picker >> input.hex", "aria-invalid") == "true"
+    editor.wait_for_timeout(300)
+    assert api_requests(log, "ramps/sample") == [] and api_requests(log, "render") == []
+    assert [c for _, c in stops(editor)] == ["#66667f", "#ffffff"]
+    # a bad width is caught the same way
+    editor.fill("#width", "5000")
+    editor.press("#width", "Enter")
+    assert "2 to 4096" in editor.inner_text("#width-error")
+    editor.wait_for_timeout(300)
+    assert api_requests(log, "ramps/sample") == [] and api_requests(log, "render") == []
+    # fixing it clears the error
+    set_hex(editor, "#123456")
+    assert error.inner_text() == ""
+
+
+def test_export_downloads_the_file(editor):
+    editor.fill("#ramp-name", "Test Ramp")
+    editor.press("#ramp-name", "Enter")
+    editor.select_option("#export-format", "shd")
+    with editor.expect_download() as info:
+        editor.click("#export")
+    download = info.value
+    assert download.suggested_filename == "test-ramp.shd"
+    lines = Path(download.path()).read_text().split()
+    assert len(lines) == 32
+    assert float(lines[0]) < float(lines[-1])
+
+
+def test_import_shd_sets_the_stops(editor, tmp_path):
+    # Lander's default.shd: 0.4 ×8, 0.9 ×21, 1.0 ×3
+    path = tmp_path / "default.shd"
+    path.write_text("\n".join(["0.4"] * 8 + ["0.9"] * 21 + ["1.0"] * 3) + "\n")
+    editor.set_input_files("#import-file", str(path))
+    editor.wait_for_function("() => document.querySelectorAll('#editor').length && "
+                             "document.querySelector('#editor').ramp.stops.length === 3")
+    wait_settled(editor)
+    greys = [round(0.4 * 255), round(0.9 * 255), 255]
+    want = [greys[0]] * 8 + [greys[1]] * 21 + [greys[2]] * 3
+    assert [p[0] for p in strip_pixels(editor)] == want
+    assert editor.input_value("#width") == "32"
+    assert editor.input_value("#ramp-name") == "default"
+
+
+def test_dropping_a_file_imports_it(editor):
+    editor.evaluate(
+        """() => {
+            const text = Array(16).fill("0.25").concat(Array(16).fill("0.75")).join("\\n");
+            const dt = new DataTransfer();
+            dt.items.add(new File([text], "halves.shd", {type: "text/plain"}));
+            for (const type of ["dragenter", "dragover", "drop"]) {
+              window.dispatchEvent(new DragEvent(type, {dataTransfer: dt, bubbles: true,
+                                                        cancelable: true}));
+            }
+        }"""
+    )
+    editor.wait_for_function("() => document.querySelector('#editor').ramp.name === 'halves'")
+    wait_settled(editor)
+    want = [round(0.25 * 255)] * 16 + [round(0.75 * 255)] * 16
+    assert [p[0] for p in strip_pixels(editor)] == want
+    assert editor.locator("#drop").is_hidden()
+
+
+def test_upload_obj_lists_and_renders_it(editor, tmp_path, session):
+    _, log, _ = session
+    path = tmp_path / "tetra.obj"
+    path.write_text(OBJ_TETRA)
+    editor.set_input_files("#mesh >> input[type=file]", str(path))
+    select = editor.locator("#mesh >> select")
+    editor.wait_for_function(
+        "() => [...document.querySelector('#mesh').shadowRoot.querySelectorAll('option')]"
+        ".some(o => o.textContent.includes('tetra'))")
+    mesh_id = select.input_value()
+    assert "tetra" in select.locator("option:checked").inner_text()
+    assert any(m == "POST" for m, _ in api_requests(log, "meshes"))
+    wait_settled(editor)
+    assert editor.get_attribute("#view", "data-mesh") == mesh_id
+    assert editor.locator("#view >> [role=alert]").inner_text() == ""
+
+
+def test_save_then_reload_keeps_the_library_entry_and_updates_in_place(editor, session):
+    _, log, _ = session
+    name = f"Library test {time.time_ns()}"
+    editor.fill("#ramp-name", name)
+    editor.press("#ramp-name", "Enter")
+    editor.click("#save")
+    entry = editor.locator("#library li", has_text=name)
+    entry.wait_for()
+    assert [m for m, _ in api_requests(log, "ramps") if m in ("POST", "PUT")] == ["POST"]
+    ramp_id = entry.get_attribute("data-id")
+    tokens = json.loads(editor.evaluate("localStorage.getItem('shade-table.tokens')"))
+    assert tokens.get(ramp_id)
+
+    editor.reload()
+    editor.wait_for_selector("html[data-ready]")
+    wait_settled(editor)
+    entry = editor.locator("#library li", has_text=name)
+    entry.wait_for()
+    assert entry.get_attribute("aria-current") == "true"
+    # a later save is a PUT with the stored edit token
+    log["requests"].clear()
+    handle = editor.locator("#editor >> .stop").nth(1)
+    handle.focus()
+    editor.keyboard.press("ArrowRight")
+    with editor.expect_response(lambda r: r.request.method == "PUT") as resp:
+        editor.keyboard.press("Control+s")
+    assert resp.value.status == 200
+    assert resp.value.request.headers["x-edit-token"] == tokens[ramp_id]
+    saved = editor.request.get(editor.url + f"api/ramps/{ramp_id}").json()
+    assert saved["ramp"]["stops"][1]["position"] == 0.40625
+
+
+def test_layout_holds_at_1000px(editor):
+    editor.set_viewport_size({"width": 1000, "height": 720})
+    try:
+        overflow = editor.evaluate(
+            """() => [document.documentElement.scrollWidth,
+                      ...[...document.querySelectorAll('.panel')]
+                         .map(p => p.scrollWidth - p.clientWidth)]""")
+        assert overflow[0] <= 1000
+        assert all(x <= 1 for x in overflow[1:]), overflow
+    finally:
+        editor.set_viewport_size(VIEWPORT)
+
+
+@pytest.mark.skipif(not SCREENSHOTS, reason="set SHADE_TABLE_SCREENSHOTS=DIR to write screenshots")
+def test_screenshots(editor, tmp_path):
+    out = Path(SCREENSHOTS)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {"name": "Dusk bands", "interpolation": "constant", "color_space": "srgb", "width": 32,
+           "stops": [{"position": 0, "color": "#2d2a4a"},
+                     {"position": 0.3, "color": "#7c5a8c"},
+                     {"position": 0.62, "color": "#f0b58a"},
+                     {"position": 0.93, "color": "#fff6e8"}]}
+    path = tmp_path / "dusk-bands.json"
+    path.write_text(json.dumps(doc))
+    editor.set_input_files("#import-file", str(path))
+    editor.wait_for_function("() => document.querySelector('#editor').ramp.stops.length === 4")
+    if editor.locator("#mesh >> option[value=knot]").count():
+        editor.locator("#mesh >> select").select_option("knot")
+    editor.check("#ol-crease")
+    wait_settled(editor)
+    editor.locator("#editor >> .stop").nth(2).click()
+    editor.click("#save")
+    editor.locator("#library li", has_text="Dusk bands").wait_for()
+    editor.wait_for_selector("#toast:not(.on)", state="attached", timeout=10_000)
+    editor.mouse.move(200, 214)  # hover the strip: the texel readout
+    editor.wait_for_timeout(400)
+    editor.screenshot(path=str(out / "editor.png"))
+    editor.set_viewport_size({"width": 1000, "height": 720})
+    try:
+        wait_settled(editor)
+        editor.wait_for_timeout(300)
+        wait_settled(editor)
+        editor.screenshot(path=str(out / "editor-1000.png"))
+    finally:
+        editor.set_viewport_size(VIEWPORT)

@@ -1,0 +1,251 @@
+// <ramp-editor>: the gradient bar with draggable stops.
+//
+// It is controlled: set ``ramp`` (the editor's ramp, see ramp-math.js) and ``selected`` (a stop
+// id); it never changes them itself but dispatches intents, which bubble out of the shadow root:
+//   stop-select {id}                 a stop was pressed or focused
+//   stop-add    {position, color}    the bar was clicked where no stop is
+//   stop-move   {id, position, phase: "start" | "move" | "end" | "key"}
+//   stop-remove {id}                 Delete / Backspace on a focused stop
+// Each stop is a focusable role="slider"; arrows move it by one texel (Shift: 0.1), Home/End
+// to the ends, PageUp/PageDown by 0.1.
+
+import { formatHex } from "../color.js";
+import { evaluate, positionForKey, texelIndex } from "../ramp-math.js";
+
+const template = document.createElement("template");
+template.innerHTML = `
+<style>
+  :host { display: block; user-select: none; -webkit-user-select: none; touch-action: none;
+          --stop-size: 14px; }
+  .frame { position: relative; padding: 0 calc(var(--stop-size) / 2 + 1px); }
+  .track { position: relative; height: 48px; border-radius: 4px; overflow: hidden;
+           cursor: copy; box-shadow: inset 0 0 0 1px rgba(255,255,255,.08);
+           background: repeating-conic-gradient(#3a3d42 0 25%, #2b2e33 0 50%) 0 0 / 12px 12px; }
+  canvas { position: absolute; inset: 0; width: 100%; height: 100%; display: block; }
+  .ticks { position: absolute; left: 0; right: 0; bottom: 0; height: 6px; pointer-events: none;
+           opacity: .55; }
+  .lane { position: relative; height: 30px; cursor: copy; }
+  .stop { position: absolute; top: 2px; width: var(--stop-size); height: 24px;
+          margin-left: calc(var(--stop-size) / -2); cursor: grab; outline: none;
+          box-sizing: border-box; }
+  .stop::before { content: ""; position: absolute; left: 50%; top: -1px; width: 0; height: 0;
+                  margin-left: -5px; border: 5px solid transparent; border-top: 0;
+                  border-bottom: 6px solid var(--ring, #8b9099); }
+  .stop .chip { position: absolute; left: 0; right: 0; top: 6px; bottom: 0; border-radius: 3px;
+                background: var(--c); box-shadow: 0 0 0 1.5px var(--ring, #8b9099),
+                0 1px 3px rgba(0,0,0,.5); }
+  .stop[aria-selected="true"] { --ring: var(--accent, #e8b45a); z-index: 2; }
+  .stop:focus-visible .chip { box-shadow: 0 0 0 1.5px var(--ring, #8b9099),
+                              0 0 0 4px var(--focus, rgba(232,180,90,.45)); }
+  .stop.dragging { cursor: grabbing; }
+</style>
+<div class="frame">
+  <div class="track" part="track"><canvas></canvas><canvas class="ticks"></canvas></div>
+  <div class="lane" part="lane"></div>
+</div>`;
+
+export class RampEditor extends HTMLElement {
+  #ramp = null;
+  #selected = null;
+  #handles = new Map(); // id -> element; reused across renders so focus survives a re-sort
+  #drag = null;
+  #resize = null;
+
+  constructor() {
+    super();
+    const root = this.attachShadow({ mode: "open" });
+    root.append(template.content.cloneNode(true));
+    this.track = root.querySelector(".track");
+    this.canvas = root.querySelector("canvas");
+    this.ticks = root.querySelector(".ticks");
+    this.lane = root.querySelector(".lane");
+    this.track.addEventListener("click", (e) => this.#addAt(e));
+    this.lane.addEventListener("click", (e) => e.target === this.lane && this.#addAt(e));
+  }
+
+  connectedCallback() {
+    if (!this.hasAttribute("role")) this.setAttribute("role", "group");
+    if (!this.hasAttribute("aria-label")) this.setAttribute("aria-label", "Ramp stops");
+    this.#resize = new ResizeObserver(() => this.#paint());
+    this.#resize.observe(this.track);
+  }
+
+  disconnectedCallback() {
+    this.#resize?.disconnect();
+  }
+
+  get ramp() {
+    return this.#ramp;
+  }
+
+  set ramp(ramp) {
+    this.#ramp = ramp;
+    this.#render();
+  }
+
+  get selected() {
+    return this.#selected;
+  }
+
+  set selected(id) {
+    this.#selected = id;
+    this.#render();
+  }
+
+  /** Focus the handle of a stop (after a keyboard add or a delete). */
+  focusStop(id) {
+    this.#handles.get(id)?.focus();
+  }
+
+  #positionAt(clientX) {
+    const r = this.track.getBoundingClientRect();
+    return r.width > 0 ? (clientX - r.left) / r.width : 0;
+  }
+
+  #emit(type, detail) {
+    this.dispatchEvent(new CustomEvent(type, { detail, bubbles: true, composed: true }));
+  }
+
+  #addAt(e) {
+    if (!this.#ramp || this.#drag?.moved) return;
+    const position = Math.min(1, Math.max(0, this.#positionAt(e.clientX)));
+    const [r, g, b, a] = evaluate(this.#ramp, position);
+    this.#emit("stop-add", { position, color: formatHex({ r, g, b, a }) });
+  }
+
+  #handleFor(stop) {
+    let el = this.#handles.get(stop.id);
+    if (el) return el;
+    el = document.createElement("div");
+    el.className = "stop";
+    el.tabIndex = 0;
+    el.dataset.id = stop.id;
+    el.setAttribute("role", "slider");
+    el.setAttribute("aria-valuemin", "0");
+    el.setAttribute("aria-valuemax", "1");
+    el.setAttribute("aria-orientation", "horizontal");
+    el.innerHTML = `<span class="chip"></span>`;
+    el.addEventListener("pointerdown", (e) => this.#dragStart(e, el));
+    el.addEventListener("pointermove", (e) => this.#dragMove(e, el));
+    el.addEventListener("pointerup", (e) => this.#dragEnd(e, el));
+    el.addEventListener("pointercancel", (e) => this.#dragEnd(e, el));
+    el.addEventListener("lostpointercapture", (e) => this.#dragEnd(e, el));
+    el.addEventListener("keydown", (e) => this.#key(e, el));
+    el.addEventListener("focus", () => {
+      if (this.#selected !== el.dataset.id) this.#emit("stop-select", { id: el.dataset.id });
+    });
+    el.addEventListener("click", (e) => e.stopPropagation());
+    this.#handles.set(stop.id, el);
+    return el;
+  }
+
+  #dragStart(e, el) {
+    if (e.button !== 0) return;
+    e.preventDefault();
+    el.focus({ preventScroll: true });
+    const id = el.dataset.id;
+    const stop = this.#ramp.stops.find((s) => s.id === id);
+    // Grab offset: pressing off-centre on a handle must not make it jump.
+    this.#drag = { id, offset: this.#positionAt(e.clientX) - stop.position, moved: false,
+                   pointer: e.pointerId, x: e.clientX };
+    el.setPointerCapture(e.pointerId);
+    el.classList.add("dragging");
+    this.#emit("stop-select", { id });
+  }
+
+  #dragMove(e, el) {
+    const d = this.#drag;
+    if (!d || d.pointer !== e.pointerId || d.id !== el.dataset.id) return;
+    if (!d.moved) {
+      if (Math.abs(e.clientX - d.x) < 2) return;
+      d.moved = true;
+      this.#emit("stop-move", { id: d.id, position: this.#ramp.stops.find((s) => s.id === d.id).position, phase: "start" });
+    }
+    const position = Math.min(1, Math.max(0, this.#positionAt(e.clientX) - d.offset));
+    this.#emit("stop-move", { id: d.id, position, phase: "move" });
+  }
+
+  #dragEnd(e, el) {
+    const d = this.#drag;
+    if (!d || d.pointer !== e.pointerId) return;
+    this.#drag = null;
+    el.classList.remove("dragging");
+    if (el.hasPointerCapture?.(e.pointerId)) el.releasePointerCapture(e.pointerId);
+    if (d.moved) {
+      const stop = this.#ramp.stops.find((s) => s.id === d.id);
+      this.#emit("stop-move", { id: d.id, position: stop ? stop.position : 0, phase: "end" });
+    }
+  }
+
+  #key(e, el) {
+    const id = el.dataset.id;
+    const stop = this.#ramp.stops.find((s) => s.id === id);
+    if (!stop) return;
+    if (e.key === "Delete" || e.key === "Backspace") {
+      e.preventDefault();
+      this.#emit("stop-remove", { id });
+      return;
+    }
+    if (e.ctrlKey || e.metaKey || e.altKey) return; // leave undo/redo to the app
+    const position = positionForKey(e.key, stop.position, this.#ramp.width, e.shiftKey);
+    if (position === null) return;
+    e.preventDefault();
+    this.#emit("stop-move", { id, position, phase: "key" });
+  }
+
+  #render() {
+    const ramp = this.#ramp;
+    if (!ramp) return;
+    const live = new Set(ramp.stops.map((s) => s.id));
+    for (const [id, el] of this.#handles) {
+      if (!live.has(id)) {
+        el.remove();
+        this.#handles.delete(id);
+      }
+    }
+    const n = ramp.stops.length;
+    ramp.stops.forEach((stop, i) => {
+      const el = this.#handleFor(stop);
+      el.style.left = `${stop.position * 100}%`;
+      el.style.setProperty("--c", stop.color);
+      const texel = texelIndex(stop.position, ramp.width);
+      el.setAttribute("aria-valuenow", String(stop.position));
+      el.setAttribute("aria-valuetext", `${stop.position.toFixed(3)}, texel ${texel}, ${stop.color}`);
+      el.setAttribute("aria-label", `Stop ${i + 1} of ${n}, ${stop.color}`);
+      el.setAttribute("aria-selected", String(stop.id === this.#selected));
+      el.title = `${stop.color} at ${stop.position.toFixed(3)} (texel ${texel})`;
+      // Keep DOM order = position order, so Tab walks the stops left to right. Moving a
+      // focused node would blur it, so only reorder when the order actually changed.
+      if (this.lane.children[i] !== el) this.lane.insertBefore(el, this.lane.children[i] || null);
+    });
+    this.#paint();
+  }
+
+  #paint() {
+    const ramp = this.#ramp;
+    if (!ramp) return;
+    const w = Math.max(2, Math.round(this.track.clientWidth * Math.min(devicePixelRatio, 2)));
+    if (this.canvas.width !== w) this.canvas.width = w;
+    this.canvas.height = 1;
+    const ctx = this.canvas.getContext("2d");
+    const img = ctx.createImageData(w, 1);
+    for (let x = 0; x < w; x++) {
+      const c = evaluate(ramp, (x + 0.5) / w);
+      for (let k = 0; k < 4; k++) img.data[x * 4 + k] = Math.round(c[k] * 255);
+    }
+    ctx.putImageData(img, 0, 0);
+
+    // Texel boundaries: where a band edge can fall at this width.
+    const tw = this.track.clientWidth;
+    this.ticks.width = Math.max(1, tw);
+    this.ticks.height = 6;
+    const t = this.ticks.getContext("2d");
+    t.clearRect(0, 0, tw, 6);
+    if (ramp.width <= 128 && tw / ramp.width >= 3) {
+      t.fillStyle = "rgba(0,0,0,.55)";
+      for (let i = 1; i < ramp.width; i++) t.fillRect(Math.round((i / ramp.width) * tw), 0, 1, i % 8 ? 3 : 6);
+    }
+  }
+}
+
+customElements.define("ramp-editor", RampEditor);
