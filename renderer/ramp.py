@@ -247,9 +247,11 @@ def _width(value: object) -> int:
     if (isinstance(value, bool) or not isinstance(value, int | float)
             or not math.isfinite(value) or value != int(value)):
         raise RampError(f"must be a whole number of texels, got {value!r:.40}", "width")
-    if not MIN_WIDTH <= value <= MAX_WIDTH:
-        raise LimitError(f"must be between {MIN_WIDTH} and {MAX_WIDTH} texels, got {int(value)}",
-                         "width")
+    # Too narrow is a malformed ramp; too wide is over a limit a deployment could raise.
+    error = RampError if value < MIN_WIDTH else LimitError if value > MAX_WIDTH else None
+    if error:
+        raise error(f"must be between {MIN_WIDTH} and {MAX_WIDTH} texels, got {int(value)}",
+                    "width")
     return int(value)
 
 

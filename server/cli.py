@@ -27,7 +27,7 @@ def load_ramp(spec: str) -> Ramp:
         if path.suffix:
             raise ShadeTableError(f"no such file: {spec}", "RAMP")
         return presets.get_preset(spec)  # raises, listing the preset names
-    return formats.read(_read_bytes(path), formats.format_for_path(path))
+    return formats.read(_read_bytes(path), filename=path)
 
 
 def _read_bytes(path: Path) -> bytes:
@@ -71,9 +71,8 @@ def cmd_export(args) -> int:
 def cmd_convert(args) -> int:
     from renderer import formats
 
-    source = formats.format_for_path(args.input) if args.source is None else args.source
     target = formats.format_for_path(args.output) if args.target is None else args.target
-    ramp = formats.read(_read_bytes(Path(args.input)), source)
+    ramp = formats.read(_read_bytes(Path(args.input)), args.source, filename=args.input)
     if args.width:
         ramp = ramp.with_width(args.width)
     _write_output(formats.write(ramp, target, **_options(args.option)), args.output)

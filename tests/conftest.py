@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-pytest_plugins = ["tests.fixtures_gl", "tests.fixtures_server"]
+pytest_plugins = ["tests.fixtures_gl", "tests.fixtures_server", "tests.fixtures_web"]
 
 _DEFAULT_CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", _DEFAULT_CORPUS))

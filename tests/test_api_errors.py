@@ -32,7 +32,7 @@ def test_malformed_json_is_400(client, path, body):
 @pytest.mark.parametrize("body,status,field", [
     (b'{"stops": [{"position": NaN, "color": "#ffffff"}]}', 422, "stops[0].position"),
     (b'{"stops": [{"position": Infinity, "color": "#ffffff"}]}', 422, "stops[0].position"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": -3}', 413, "width"),
+    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": -3}', 422, "width"),
     (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 1e12}', 413, "width"),
     (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 2.5}', 422, "width"),
     (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": "32"}', 422, "width"),

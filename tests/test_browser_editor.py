@@ -16,7 +16,6 @@ from urllib.parse import urlsplit
 import pytest
 
 from renderer.ramp import Ramp
-from tests.test_web_support import chromium  # noqa: F401  (fixture)
 
 pytestmark = pytest.mark.browser
 
@@ -37,7 +36,7 @@ f 2 3 4
 
 
 @pytest.fixture(scope="module")
-def session(chromium, live_server):  # noqa: F811
+def session(chromium, live_server):
     context = chromium.new_context(viewport=VIEWPORT, accept_downloads=True)
     context.set_default_timeout(TIMEOUT_MS)
     page = context.new_page()
@@ -359,9 +358,11 @@ def test_upload_obj_lists_and_renders_it(editor, tmp_path, session):
     path.write_text(OBJ_TETRA)
     editor.set_input_files("#mesh >> input[type=file]", str(path))
     select = editor.locator("#mesh >> select")
+    # Wait for the selection, not just the option: an API test may have uploaded the same
+    # bytes to this server already, so the option can exist before this upload finishes.
     editor.wait_for_function(
-        "() => [...document.querySelector('#mesh').shadowRoot.querySelectorAll('option')]"
-        ".some(o => o.textContent.includes('tetra'))")
+        "() => { const s = document.querySelector('#mesh').shadowRoot.querySelector('select');"
+        " return s.selectedOptions[0]?.textContent.includes('tetra'); }")
     mesh_id = select.input_value()
     assert "tetra" in select.locator("option:checked").inner_text()
     assert any(m == "POST" for m, _ in api_requests(log, "meshes"))

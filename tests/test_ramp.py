@@ -165,7 +165,7 @@ def test_document_round_trip():
     ({"stops": "no"}, RampError, "stops"),
     ({"stops": [{"position": i / 9999, "color": "#000000"} for i in range(10000)]},
      LimitError, "stops"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "width": 1}, LimitError, "width"),
+    ({"stops": [{"position": 0, "color": "#000000"}], "width": 1}, RampError, "width"),
     ({"stops": [{"position": 0, "color": "#000000"}], "width": 10000}, LimitError, "width"),
     ({"stops": [{"position": 0, "color": "#000000"}], "width": math.nan}, RampError, "width"),
     ({"stops": [{"position": 0, "color": "#000000"}], "width": 3.5}, RampError, "width"),

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from renderer.ramp import Ramp
-from tests.test_web_support import chromium, static_web  # noqa: F401  (fixtures)
 
 pytestmark = pytest.mark.browser
 
@@ -14,7 +13,7 @@ MODULES = ["color", "ramp-math", "store", "schedule", "render-request", "api"]
 
 
 @pytest.fixture(scope="module")
-def js(chromium, static_web):  # noqa: F811
+def js(chromium, static_web):
     """``js(body, arg)``: run an async function body with ``M`` (the modules) and ``arg``."""
     page = chromium.new_page()
     errors = []

@@ -2,20 +2,23 @@
 
     write(ramp, "ggr") -> bytes           write(ramp, "png", height=8, width=64)
     read(data, "shd") -> Ramp             format_for_path("toon.tres") -> "tres"
+    read(data, filename="oneshad.shd")    -> Ramp named "oneshad" (format from the ending)
 
 Every writer takes ``width`` (resample the ramp to that many texels first) and the options its
 ``Format.options`` lists; values may be strings, as from a query string. Readers turn damaged
 input into ``FormatError`` naming the line or field, and input over a limit into ``LimitError``.
 """
 
-from pathlib import PurePath
+from dataclasses import replace
+from pathlib import PurePath, PureWindowsPath
 
 from renderer.errors import FormatError, UnsupportedFormatError
 from renderer.formats import code, document, ggr, godot, image, raw, shd
 from renderer.formats.base import Format, int_option
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
 
-__all__ = ["FORMATS", "Format", "format_for_path", "names", "read", "readable", "write"]
+__all__ = ["FORMATS", "Format", "format_for_path", "name_from_path", "names", "read", "readable",
+           "write"]
 
 FORMATS: dict[str, Format] = {
     **document.FORMATS,
@@ -77,14 +80,44 @@ def write(ramp: Ramp, name: str, **options) -> bytes:
     return fmt.write(ramp, **options)
 
 
-def read(data: bytes, name: str) -> Ramp:
-    """A file in format ``name`` -> Ramp. Formats without a reader -> UnsupportedFormatError."""
+def read(data: bytes, name: str | None = None, *, filename: object = None) -> Ramp:
+    """A file in format ``name`` -> Ramp. Formats without a reader -> UnsupportedFormatError.
+
+    ``filename`` (the file's name or path, e.g. an upload's): the format when ``name`` is not
+    given, and the ramp's name when the file carries none (``.shd``, an untitled PNG...):
+    its stem without the format's ending, ``oneshad.shd`` -> ``"oneshad"``.
+    """
+    if name is None:
+        if filename is None:
+            raise UnsupportedFormatError("give the format or a file name to tell it from",
+                                         "format")
+        name = format_for_path(filename)
     fmt = get(name)
     if fmt.read is None:
         raise UnsupportedFormatError(
             f"format {fmt.name} can be written but not read; readable formats: "
             f"{', '.join(readable())}", "format")
-    return fmt.read(data)
+    ramp = fmt.read(data)
+    if not ramp.name and filename is not None:
+        stem = name_from_path(filename)
+        if stem:
+            ramp = replace(ramp, name=stem)
+    return ramp
+
+
+def name_from_path(path: object) -> str:
+    """A ramp name from a file name: the last path part (``/`` or ``\\``, as browsers may send
+    Windows paths) without its format ending (``toon.three.png`` -> ``toon``), at most 200
+    characters; ``""`` when nothing is left."""
+    base = PureWindowsPath(str(path)).name  # splits on both separators
+    lower = base.lower()
+    for suffix in sorted(_SUFFIXES, key=len, reverse=True):
+        if lower.endswith(suffix):
+            base = base[: -len(suffix)]
+            break
+    else:
+        base = PurePath(base).stem if "." in base.lstrip(".") else base
+    return " ".join(base.split())[:200]
 
 
 def format_for_path(path) -> str:

@@ -13,7 +13,16 @@ import numpy as np
 
 from renderer.color import linear_to_srgb, srgb_to_linear
 from renderer.errors import FormatError, LimitError, RampError
-from renderer.ramp import MAX_STOPS, MAX_WIDTH, MIN_WIDTH, Ramp, Stop, sample
+from renderer.ramp import (
+    ENCODINGS,
+    MAPPINGS,
+    MAX_STOPS,
+    MAX_WIDTH,
+    MIN_WIDTH,
+    Ramp,
+    Stop,
+    sample,
+)
 
 MAX_TEXT_BYTES = 4 * 1024 * 1024  # a 4096-texel .shd is about 30 KiB; leave room for comments
 MAX_IMAGE_BYTES = 16 * 1024 * 1024
@@ -82,6 +91,32 @@ def choice_option(options: Mapping, key: str, default: str, choices: tuple) -> s
     if value not in choices:
         raise FormatError(f"must be one of {', '.join(map(str, choices))}, got {value!r:.40}", key)
     return value
+
+
+MAPPING_OPTION = ("clamped (u = max(N·L, 0), default) or half_lambert (for consumers that "
+                  "index with u = 0.5·N·L + 0.5: three.js, Unity Toon): the table resampled so "
+                  "it shades as the clamped one does")
+ENCODING_OPTION = "srgb (default) or linear: linear-light colour channels"
+
+
+def mapping_option(value: object) -> str:
+    """The ``mapping`` writer option (DESIGN.md §2), validated; ``FormatError`` otherwise."""
+    return choice_option({"mapping": value}, "mapping", "clamped", MAPPINGS)
+
+
+def texels(ramp: Ramp, mapping: object = "clamped", encoding: object = "srgb") -> np.ndarray:
+    """The (W, 4) float32 table a texel writer writes, for the ``mapping`` and ``encoding``
+    options (strings from a query string, or already parsed). Every writer that writes texels
+    goes through here, so the options mean the same in each."""
+    mapping = mapping_option(mapping)
+    encoding = choice_option({"encoding": encoding}, "encoding", "srgb", ENCODINGS)
+    return sample(ramp, mapping=mapping, encoding=encoding)
+
+
+def map_position(p: float, mapping: str) -> float:
+    """Where a clamped-mapping position ``p`` lands for ``mapping``: half-Lambert shows the
+    clamped ramp at max(2u − 1, 0), so p moves to (1 + p) / 2 (all of [0, ½] shows u = 0)."""
+    return p if mapping == "clamped" else 0.5 + 0.5 * p
 
 
 # --- reading text --------------------------------------------------------------------------

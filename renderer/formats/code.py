@@ -11,15 +11,19 @@ import re
 
 from renderer.color import format_hex
 from renderer.formats.base import (
+    ENCODING_OPTION,
+    MAPPING_OPTION,
     Format,
     FormatError,
-    choice_option,
     constant_runs,
     grey,
+    map_position,
+    mapping_option,
     shortest_float,
     shortest_level,
+    texels,
 )
-from renderer.ramp import Ramp, sample
+from renderer.ramp import Ramp, evaluate
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 _CSS_SPACE = {"srgb": "", "linear": " in srgb-linear", "oklab": " in oklab"}
@@ -32,9 +36,10 @@ def _symbol(symbol: str) -> str:
 
 
 def _table(ramp: Ramp, options: dict):
-    encoding = choice_option(options, "encoding", "srgb", ("srgb", "linear"))
-    mapping = choice_option(options, "mapping", "clamped", ("clamped", "half_lambert"))
-    return sample(ramp, mapping=mapping, encoding=encoding), encoding, mapping
+    encoding = options.get("encoding", "srgb")
+    mapping = options.get("mapping", "clamped")
+    table = texels(ramp, mapping, encoding)  # validates both
+    return table, str(encoding), str(mapping)
 
 
 def _header(ramp: Ramp, encoding: str, mapping: str, open_: str, close: str, line: str) -> str:
@@ -52,31 +57,44 @@ def _percent(p: float) -> str:
     return f"{round(p * 100, 4):g}%"
 
 
-def write_css(ramp: Ramp, selector: str = ".shade-table-ramp") -> bytes:
+def write_css(ramp: Ramp, selector: str = ".shade-table-ramp", mapping: str = "clamped") -> bytes:
     """A rule whose ``--shade-table-ramp`` custom property holds the gradient (left = u 0).
 
     Constant ramps get hard stops at the stop positions. Linear ramps use their stops, with
     CSS Color 4's ``in srgb-linear`` / ``in oklab`` for those colour spaces. Smooth and cubic
-    ramps (no CSS equivalent) are written as their texels, one stop at each texel centre."""
+    ramps (no CSS equivalent) are written as their texels, one stop at each texel centre.
+    ``mapping=half_lambert`` moves every position p to (1 + p) / 2 and fills [0, ½] with the
+    colour at u = 0 (the texel writers' resampling, without a texel grid)."""
     if not isinstance(selector, str) or not selector.strip() or any(c in selector for c in "{}"):
         raise FormatError("must be a CSS selector", "selector")
+    mapping = mapping_option(mapping)
     parts = []
     if ramp.interpolation == "constant":
-        for start, end, color in constant_runs(ramp):
+        for k, (start, end, color) in enumerate(constant_runs(ramp)):
             hexa = format_hex(color)
-            parts += [f"{hexa} {_percent(start)}", f"{hexa} {_percent(end)}"]
+            start = 0.0 if k == 0 else map_position(start, mapping)
+            parts += [f"{hexa} {_percent(start)}", f"{hexa} {_percent(map_position(end, mapping))}"]
         space = ""
     elif ramp.interpolation == "linear":
-        parts = [f"{format_hex(s.color)} {_percent(s.position)}" for s in ramp.stops]
+        if mapping != "clamped":
+            # [0, ½] shows u = 0: flat to 50%, unless the first stop (now at 50% or past it)
+            # has that colour anyway (it differs only under a hard edge at 0).
+            first = format_hex(tuple(float(c) for c in evaluate(ramp, [0.0])[0]))
+            parts = [f"{first} 0%"]
+            if first != format_hex(ramp.stops[0].color):
+                parts.append(f"{first} 50%")
+        parts += [f"{format_hex(s.color)} {_percent(map_position(s.position, mapping))}"
+                  for s in ramp.stops]
         space = _CSS_SPACE[ramp.color_space]
     else:
-        table = sample(ramp)
+        table = texels(ramp, mapping)
         w = len(table)
         parts = [f"{format_hex(t)} {_percent((i + 0.5) / w)}" for i, t in enumerate(table)]
         space = _CSS_SPACE[ramp.color_space]
     body = ",\n    ".join(parts)
     name = (ramp.name or "untitled").replace("*/", "* /")
-    return (f"/* shade-table: \"{name}\", {ramp.interpolation} ramp; u = 0 at the left. */\n"
+    u = "" if mapping == "clamped" else " (half-Lambert: u = 0.5·N·L + 0.5)"
+    return (f"/* shade-table: \"{name}\", {ramp.interpolation} ramp; u = 0 at the left{u}. */\n"
             f"{selector.strip()} {{\n"
             f"  --shade-table-ramp: linear-gradient(to right{space},\n    {body});\n"
             f"  background-image: var(--shade-table-ramp);\n}}\n").encode()
@@ -140,8 +158,8 @@ def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
 
 _CODE_OPTIONS = {
     "symbol": "identifier for the table and lookup function (default shade_table)",
-    "encoding": "srgb (default) or linear: linear-light colour channels",
-    "mapping": "clamped (u = max(N·L, 0), default) or half_lambert (u = 0.5·N·L + 0.5)",
+    "encoding": ENCODING_OPTION,
+    "mapping": MAPPING_OPTION,
 }
 
 FORMATS = {
@@ -152,7 +170,8 @@ FORMATS = {
         description="a CSS linear-gradient (hard stops for constant ramps) in a custom property",
         write=write_css,
         lossy="no texel width; smooth and cubic ramps become one stop per texel",
-        options={"selector": "the rule's selector (default .shade-table-ramp)"},
+        options={"selector": "the rule's selector (default .shade-table-ramp)",
+                 "mapping": MAPPING_OPTION},
     ),
     "glsl": Format(
         name="glsl",

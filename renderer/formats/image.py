@@ -14,6 +14,7 @@ from PIL import Image, PngImagePlugin
 
 from renderer.errors import RampError
 from renderer.formats.base import (
+    MAPPING_OPTION,
     MAX_IMAGE_BYTES,
     MAX_IMAGE_HEIGHT,
     Format,
@@ -23,6 +24,7 @@ from renderer.formats.base import (
     grey,
     int_option,
     ramp_from_table,
+    texels,
 )
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp, sample
 
@@ -60,19 +62,19 @@ def _encode_png8(rgba: np.ndarray, text: dict[str, str]) -> bytes:
     return out.getvalue()
 
 
-def write_png(ramp: Ramp, height: int = 1) -> bytes:
+def write_png(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     """(W, H) 8-bit sRGB RGBA strip of the ramp's table."""
     height = int_option({"height": height}, "height", 1, 1, MAX_IMAGE_HEIGHT)
-    rgba = _strip(sample(ramp), height, 255, np.uint8)
+    rgba = _strip(texels(ramp, mapping), height, 255, np.uint8)
     return _encode_png8(rgba, {"Software": "shade-table", "Title": ramp.name} if ramp.name
                         else {"Software": "shade-table"})
 
 
-def write_png16(ramp: Ramp, height: int = 1) -> bytes:
+def write_png16(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     """(W, H) 16-bit-per-channel sRGB RGBA strip (Pillow can't write 16-bit RGBA, so the PNG
     is assembled here: IHDR, sRGB, IDAT with filter 0 rows, IEND)."""
     height = int_option({"height": height}, "height", 1, 1, MAX_IMAGE_HEIGHT)
-    rgba = _strip(sample(ramp), height, 65535, ">u2")
+    rgba = _strip(texels(ramp, mapping), height, 65535, ">u2")
     h, w = rgba.shape[:2]
     raw = b"".join(b"\x00" + row.tobytes() for row in rgba)
     return b"".join([
@@ -104,7 +106,8 @@ def write_three(ramp: Ramp) -> bytes:
 def read_png(data: bytes) -> Ramp:
     """An image strip -> ramp. The first row is the table (a W×H strip has equal rows). Runs of
     equal texels become a constant ramp; a smooth strip a linear ramp with stops at texel
-    centres, only where a straight line doesn't already reproduce the texels."""
+    centres, only where a straight line doesn't already reproduce the texels. The ``Title``
+    text chunk (which the writer sets to the ramp's name) names the ramp."""
     if not isinstance(data, bytes | bytearray | memoryview) or not bytes(data):
         raise FormatError("the PNG file is empty", "file")
     data = bytes(data)
@@ -127,6 +130,7 @@ def read_png(data: bytes) -> Ramp:
             raise FormatError(f"a ramp strip needs at least {MIN_WIDTH} texels across, got {w}",
                               "width")
         image.load()
+        title = image.text.get("Title", "") if hasattr(image, "text") else ""
         if image.mode in ("I;16", "I;16B", "I;16L", "I"):
             row = np.asarray(image, dtype=np.float64)[0] / 65535.0
             table = np.stack([row, row, row, np.ones_like(row)], axis=1)
@@ -142,7 +146,7 @@ def read_png(data: bytes) -> Ramp:
     if not np.all(np.isfinite(table)) or np.any((table < 0) | (table > 1)):
         raise FormatError("texel values out of range", "file")
     try:
-        return ramp_from_table(table, quantum=quantum)
+        return ramp_from_table(table, quantum=quantum, name=" ".join(str(title).split())[:200])
     except RampError as exc:
         raise as_format_error(exc) from None
 
@@ -157,7 +161,7 @@ FORMATS = {
         read=read_png,
         lossy="8 bits per channel; import recovers stops from runs (constant) or texel "
               "centres (linear)",
-        options={"height": "rows, 1..4096 (all the same)"},
+        options={"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION},
     ),
     "png16": Format(
         name="png16",
@@ -166,7 +170,7 @@ FORMATS = {
         description="W×1 (or W×height) 16-bit-per-channel sRGB RGBA strip, for smooth ramps",
         write=write_png16,
         lossy="16 bits per channel",
-        options={"height": "rows, 1..4096 (all the same)"},
+        options={"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION},
     ),
     "three": Format(
         name="three",

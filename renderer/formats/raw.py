@@ -10,31 +10,40 @@ import io
 
 import numpy as np
 
-from renderer.formats.base import Format, choice_option
-from renderer.ramp import Ramp, sample
+from renderer.formats.base import (
+    ENCODING_OPTION,
+    MAPPING_OPTION,
+    Format,
+    choice_option,
+    texels,
+)
+from renderer.ramp import Ramp
 
 
-def _texels(ramp: Ramp, channels, encoding) -> np.ndarray:
+def _texels(ramp: Ramp, channels, encoding, mapping) -> np.ndarray:
     channels = int(choice_option({"channels": channels}, "channels", "4", ("3", "4")))
-    encoding = choice_option({"encoding": encoding}, "encoding", "srgb", ("srgb", "linear"))
-    return np.ascontiguousarray(sample(ramp, encoding=encoding)[:, :channels], dtype="<f4")
+    table = texels(ramp, mapping, encoding)
+    return np.ascontiguousarray(table[:, :channels], dtype="<f4")
 
 
-def write_bin(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb") -> bytes:
+def write_bin(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb",
+              mapping: str = "clamped") -> bytes:
     """W × channels little-endian float32, texel by texel, no header."""
-    return _texels(ramp, channels, encoding).tobytes()
+    return _texels(ramp, channels, encoding, mapping).tobytes()
 
 
-def write_npy(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb") -> bytes:
+def write_npy(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb",
+              mapping: str = "clamped") -> bytes:
     """``np.load`` gives a (W, channels) float32 array."""
     out = io.BytesIO()
-    np.save(out, _texels(ramp, channels, encoding), allow_pickle=False)
+    np.save(out, _texels(ramp, channels, encoding, mapping), allow_pickle=False)
     return out.getvalue()
 
 
 _OPTIONS = {
     "channels": "3 (RGB) or 4 (RGBA, default)",
-    "encoding": "srgb (default) or linear: linear-light colour channels",
+    "encoding": ENCODING_OPTION,
+    "mapping": MAPPING_OPTION,
 }
 
 FORMATS = {

@@ -17,6 +17,7 @@ import numpy as np
 
 from renderer.errors import LimitError
 from renderer.formats.base import (
+    MAPPING_OPTION,
     Format,
     FormatError,
     check_unit,
@@ -26,17 +27,19 @@ from renderer.formats.base import (
     parse_float,
     ramp_from_table,
     shortest_level,
+    texels,
 )
-from renderer.ramp import MAX_WIDTH, Ramp, sample
+from renderer.ramp import MAX_WIDTH, Ramp
 
 
-def write_shd(ramp: Ramp, channel: str = "luma", alpha: str = "auto") -> bytes:
+def write_shd(ramp: Ramp, channel: str = "luma", alpha: str = "auto",
+              mapping: str = "clamped") -> bytes:
     """``channel``: ``luma`` or ``red`` for a coloured ramp (a grey one is written as is);
     ``alpha``: ``auto`` (a second column only when some texel is not opaque), ``always``,
-    ``never``."""
+    ``never``; ``mapping``: see ``base.texels``."""
     channel = choice_option({"channel": channel}, "channel", "luma", ("luma", "red"))
     alpha = choice_option({"alpha": alpha}, "alpha", "auto", ("auto", "always", "never"))
-    table = sample(ramp)
+    table = texels(ramp, mapping)
     levels = grey(table, channel)
     alphas = table[:, 3]
     two = alpha == "always" or (alpha == "auto" and bool(np.any(alphas != 1.0)))
@@ -87,6 +90,7 @@ FORMATS = {
         options={
             "channel": "luma | red: the grey of a coloured ramp",
             "alpha": "auto | always | never: the second (alpha) column",
+            "mapping": MAPPING_OPTION,
         },
     ),
 }

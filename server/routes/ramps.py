@@ -11,9 +11,7 @@ from server.documents import (
     content_disposition,
     extension_of,
     file_stem,
-    format_for_extension,
     get_format,
-    is_readable,
     media_type_of,
     parse_ramp,
     sampled,
@@ -76,28 +74,15 @@ async def import_ramp(
 ) -> dict:
     from renderer.formats import read
 
-    filename = file.filename or ""
-    if format is None:
-        if "." not in filename:
-            raise UnsupportedFormatError("can't tell the format: the file name has no "
-                                         "extension; pass ?format=", "format")
-        try:
-            format = format_for_extension(filename.rsplit(".", 1)[1], "file")
-        except UnsupportedFormatError as e:
-            e.field = "file"
-            raise
-    get_format(format)
-    if not is_readable(format):
-        raise UnsupportedFormatError(f"{format} is export-only; importable: json, png, shd, "
-                                     "ggr, tres", "format")
+    filename = file.filename or None
+    if format is None and filename is None:
+        raise UnsupportedFormatError("can't tell the format without a file name; pass ?format=",
+                                     "format")
     data = await file.read()
     if not data:
         raise FormatError("the uploaded file is empty", "file")
-    ramp = await run_in_threadpool(read, data, format)
-    doc = ramp.to_dict()
-    if not doc.get("name") and filename:
-        doc["name"] = filename.rsplit(".", 1)[0][:200]
-    return doc
+    ramp = await run_in_threadpool(read, data, format, filename=filename)
+    return ramp.to_dict()
 
 
 @formats_router.get("", summary="Ramp file formats, their writer options and what they lose")

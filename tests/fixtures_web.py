@@ -1,9 +1,8 @@
-"""Shared browser plumbing for the editor tests (test_browser_editor.py, test_web_modules.py).
+"""Browser fixtures for the editor tests (test_browser_editor.py, test_web_modules.py).
 
-One Chromium per session: the fixtures below are imported by both modules, and pytest makes a
-fixture per importing module, so the browser itself is reference-counted here and closed when
-the last user is done. Debian's /usr/bin/chromium is used (no downloaded browser builds); where
-it is missing the tests skip locally and fail in CI (``skip_or_fail``).
+A pytest plugin (see conftest.py), so one Chromium serves the whole session. Debian's
+/usr/bin/chromium is used (no downloaded browser builds); where it is missing the tests skip
+locally and fail in CI (``skip_or_fail``).
 """
 
 import functools
@@ -29,42 +28,19 @@ CHROMIUM_ARGS = [
 ]
 WEB_ROOT = Path(__file__).resolve().parents[1] / "web"
 
-_shared: dict = {"users": 0, "playwright": None, "browser": None}
-
-
-def _acquire():
+@pytest.fixture(scope="session")
+def chromium():
+    """One headless Debian Chromium for the whole session."""
     if not Path(CHROMIUM).exists():
         skip_or_fail(f"Chromium not found at {CHROMIUM} (apt-get install chromium)")
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         skip_or_fail("playwright is not installed (pip install -e .[test])")
-    if _shared["browser"] is None:
-        pw = sync_playwright().start()
-        try:
-            _shared["browser"] = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        except Exception:
-            pw.stop()
-            raise
-        _shared["playwright"] = pw
-    _shared["users"] += 1
-    return _shared["browser"]
-
-
-def _release():
-    _shared["users"] -= 1
-    if _shared["users"] <= 0 and _shared["browser"] is not None:
-        _shared["browser"].close()
-        _shared["playwright"].stop()
-        _shared.update(users=0, playwright=None, browser=None)
-
-
-@pytest.fixture(scope="session")
-def chromium():
-    """A headless Chromium (shared by every module that imports this fixture)."""
-    browser = _acquire()
-    yield browser
-    _release()
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
