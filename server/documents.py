@@ -1,7 +1,6 @@
 """Ramp documents and files as the HTTP layer handles them: parsing through the renderer (so
-errors match the CLI), sampled tables, file names and format look-ups."""
+errors match the CLI), sampled tables, file names and URL endings."""
 
-import mimetypes
 import re
 import unicodedata
 from urllib.parse import quote
@@ -9,15 +8,6 @@ from urllib.parse import quote
 from renderer.errors import UnsupportedFormatError
 from renderer.ramp import Ramp, sample
 from server.errors import field_prefix
-
-_MEDIA_FALLBACK = {
-    "json": "application/json", "png": "image/png", "png16": "image/png",
-    "bin": "application/octet-stream", "npy": "application/octet-stream",
-    "shd": "text/plain; charset=utf-8", "ggr": "text/plain; charset=utf-8",
-    "tres": "text/plain; charset=utf-8", "css": "text/css; charset=utf-8",
-    "glsl": "text/plain; charset=utf-8", "hlsl": "text/plain; charset=utf-8",
-    "h": "text/x-c; charset=utf-8", "three": "image/png",
-}
 
 
 def parse_ramp(doc: object, prefix: str | None = None) -> Ramp:
@@ -33,67 +23,24 @@ def sampled(ramp: Ramp, mapping: str = "clamped", encoding: str = "srgb") -> dic
             "texels": table.tolist()}
 
 
-def _formats():
+def format_for_extension(ext: str, field: str = "format") -> str:
+    """A URL ending (``texture.png``, ``texture.three.png``, ``texture.png16``) -> format name."""
     from renderer import formats
 
-    return formats
-
-
-def format_names() -> list[str]:
-    try:
-        return sorted(_formats().FORMATS)
-    except (ImportError, AttributeError):  # a build without the formats package
-        return []
-
-
-def get_format(name: object, field: str = "format"):
-    """The registered Format for a name, or UnsupportedFormatError (415) naming the field."""
-    registry = _formats().FORMATS
-    if not isinstance(name, str) or name.lower() not in registry:
-        raise UnsupportedFormatError(
-            f"unknown format {name!r:.40}; one of {', '.join(sorted(registry))}", field)
-    return registry[name.lower()]
-
-
-def extension_of(name: str) -> str:
-    fmt = get_format(name)
-    ext = getattr(fmt, "extension", None) or getattr(fmt, "ext", None) or name
-    return str(ext).lstrip(".")
-
-
-def media_type_of(name: str) -> str:
-    fmt = get_format(name)
-    mt = getattr(fmt, "media_type", None) or getattr(fmt, "mime", None)
-    if mt:
-        return mt if "charset" in mt or not mt.startswith("text/") else f"{mt}; charset=utf-8"
-    if name in _MEDIA_FALLBACK:
-        return _MEDIA_FALLBACK[name]
-    guess = mimetypes.guess_type(f"x.{extension_of(name)}")[0]
-    return guess or "application/octet-stream"
-
-
-def is_readable(name: str) -> bool:
-    fmt = get_format(name)
-    for attr in ("read", "reader", "readable", "can_read"):
-        if hasattr(fmt, attr):
-            return bool(getattr(fmt, attr))
-    return True
-
-
-def format_for_extension(ext: str, field: str = "format") -> str:
-    """A URL or file extension ('png', 'tres', 'three.png'...) -> registered format name."""
-    formats = _formats()
     ext = ext.lower().lstrip(".")
     if ext in formats.FORMATS:
         return ext
-    for name in formats.FORMATS:
-        if extension_of(name).lower() == ext:
-            return name
     try:
-        return formats.format_for_path(f"file.{ext}")
+        return formats.format_for_path(f"texture.{ext}")
     except UnsupportedFormatError as e:
         e.field = field
         raise
+
+
+def media_type_of(fmt) -> str:
+    """The Content-Type for a format; text formats say they are UTF-8."""
+    text = fmt.media_type.startswith("text/") and "charset" not in fmt.media_type
+    return f"{fmt.media_type}; charset=utf-8" if text else fmt.media_type
 
 
 def file_stem(name: str, fallback: str = "ramp") -> str:

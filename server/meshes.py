@@ -6,14 +6,15 @@ another process, or this one after a restart, loads arrays instead of parsing ag
 """
 
 import hashlib
-import inspect
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
+from renderer import builtins
 from renderer.errors import MeshError
+from renderer.mesh import Mesh, MeshLimits, load
 from server.errors import ApiError, not_found
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore, NotFound
@@ -37,18 +38,6 @@ class MeshInfo:
     def to_dict(self) -> dict:
         return {"id": self.id, "name": self.name, "format": self.format,
                 "builtin": self.builtin, **self.stats, "size_bytes": self.size_bytes}
-
-
-def _builtins() -> dict:
-    from renderer.builtins import BUILTINS
-
-    return BUILTINS
-
-
-def _make_builtin(name: str):
-    from renderer.builtins import builtin
-
-    return builtin(name)
 
 
 class MeshLRU:
@@ -92,16 +81,14 @@ class MeshService:
 
     # -- built-ins ---------------------------------------------------------------------------
 
-    def builtin_names(self) -> list[str]:
-        try:
-            return list(_builtins())
-        except (ImportError, AttributeError):
-            return []
+    @staticmethod
+    def builtin_names() -> list[str]:
+        return list(builtins.BUILTINS)
 
     def _builtin(self, name: str):
         mesh = self.cache.get(f"builtin:{name}")
         if mesh is None:
-            mesh = _make_builtin(name)
+            mesh = builtins.builtin(name)
             self.cache.put(f"builtin:{name}", mesh)
         return mesh
 
@@ -109,7 +96,7 @@ class MeshService:
         info = self._builtin_info.get(name)
         if info is None:
             mesh = self._builtin(name)
-            stats = {**mesh.stats(), "description": getattr(_builtins()[name], "description", "")}
+            stats = {**mesh.stats(), "description": builtins.BUILTINS[name].description}
             info = MeshInfo(name, mesh.name or name, "builtin", True, stats)
             self._builtin_info[name] = info
         return info
@@ -156,9 +143,7 @@ class MeshService:
             return f"builtin:{mesh_id}"
         return self.store.get(mesh_id).content_hash
 
-    def _load_arrays(self, record: MeshRecord):
-        from renderer.mesh import Mesh
-
+    def _load_arrays(self, record: MeshRecord) -> Mesh:
         npz = self.blobs.path(ARRAYS, record.id, ".npz")
         try:
             return Mesh.load_npz(npz)
@@ -174,19 +159,10 @@ class MeshService:
 
     # -- uploads -----------------------------------------------------------------------------
 
-    def _limits(self):
-        from renderer.mesh import MeshLimits
-
-        return MeshLimits(max_bytes=self.settings.max_upload_bytes,
-                          max_triangles=self.settings.max_triangles)
-
-    def _parse(self, path: Path, filename: str):
-        from renderer.mesh import load
-
-        kwargs = {}
-        if "limits" in inspect.signature(load).parameters:
-            kwargs["limits"] = self._limits()
-        return load(path, filename, **kwargs)
+    def _parse(self, path: Path, filename: str) -> Mesh:
+        limits = MeshLimits(max_bytes=self.settings.max_upload_bytes,
+                            max_triangles=self.settings.max_triangles)
+        return load(path, filename, limits=limits)
 
     def ingest(self, source: BinaryIO, filename: str) -> tuple[MeshInfo, bool]:
         """Store an uploaded file (a readable binary stream) -> (info, created).

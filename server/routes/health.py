@@ -1,8 +1,8 @@
 from fastapi import APIRouter
 
+from renderer.formats import FORMATS
 from server import __version__
 from server.deps import MeshServiceDep, RendererDep, SettingsDep
-from server.documents import format_names
 
 router = APIRouter(prefix="/api", tags=["health"])
 
@@ -17,7 +17,7 @@ def health(settings: SettingsDep, renderer: RendererDep, meshes: MeshServiceDep)
         "renderer": info.get("renderer"),
         "gl": info,
         "database": engine.dialect.name,
-        "formats": format_names(),
+        "formats": sorted(FORMATS),
         "builtins": meshes.builtin_names(),
         "limits": {
             "max_upload_bytes": settings.max_upload_bytes,

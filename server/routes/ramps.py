@@ -6,18 +6,11 @@ from fastapi import APIRouter, File, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 
+from renderer import formats, presets
 from renderer.errors import FormatError, UnsupportedFormatError
-from server.documents import (
-    content_disposition,
-    extension_of,
-    file_stem,
-    get_format,
-    media_type_of,
-    parse_ramp,
-    sampled,
-)
+from server.documents import content_disposition, file_stem, media_type_of, parse_ramp, sampled
 from server.errors import not_found
-from server.schemas import TWO_TONE, RampDocument, SampledTable, SampleRequest
+from server.schemas import RampDocument, SampledTable, SampleRequest
 
 router = APIRouter(prefix="/api/ramps", tags=["ramps"])
 presets_router = APIRouter(prefix="/api/presets", tags=["ramps"])
@@ -26,17 +19,15 @@ formats_router = APIRouter(prefix="/api/formats", tags=["ramps"])
 def export_options(request: Request, fmt: str) -> dict:
     """The format's writer options from the query string (``?encoding=linear&height=4``);
     the writer parses and checks them (errors name the option)."""
-    accepted = getattr(get_format(fmt), "options", None) or {}
+    accepted = {"width", *formats.get(fmt).options}
     return {k: v for k, v in request.query_params.items() if k in accepted}
 
 
 def ramp_file(ramp, fmt: str, options: dict, kind: str = "attachment") -> Response:
-    from renderer.formats import write
-
-    get_format(fmt)
-    data = write(ramp, fmt, **options)
-    filename = f"{file_stem(ramp.name)}.{extension_of(fmt)}"
-    return Response(data, media_type=media_type_of(fmt),
+    data = formats.write(ramp, fmt, **options)
+    format_ = formats.get(fmt)
+    filename = f"{file_stem(ramp.name)}{format_.extension}"
+    return Response(data, media_type=media_type_of(format_),
                     headers={"Content-Disposition": content_disposition(filename, kind)})
 
 
@@ -72,8 +63,6 @@ async def import_ramp(
     file: Annotated[UploadFile, File(description="the ramp file")],
     format: Annotated[str | None, Query(description="default: from the file's extension")] = None,
 ) -> dict:
-    from renderer.formats import read
-
     filename = file.filename or None
     if format is None and filename is None:
         raise UnsupportedFormatError("can't tell the format without a file name; pass ?format=",
@@ -81,36 +70,26 @@ async def import_ramp(
     data = await file.read()
     if not data:
         raise FormatError("the uploaded file is empty", "file")
-    ramp = await run_in_threadpool(read, data, format, filename=filename)
+    ramp = await run_in_threadpool(formats.read, data, format, filename=filename)
     return ramp.to_dict()
 
 
 @formats_router.get("", summary="Ramp file formats, their writer options and what they lose")
 def list_formats() -> dict:
-    from renderer.formats import FORMATS
-
-    return {"formats": [f.describe() if hasattr(f, "describe") else {"name": k}
-                        for k, f in sorted(FORMATS.items())]}
-
-
-def _presets() -> dict:
-    from renderer.presets import PRESETS
-
-    return PRESETS
+    return {"formats": [f.describe() for _, f in sorted(formats.FORMATS.items())]}
 
 
 @presets_router.get("", summary="Built-in ramps")
 def list_presets() -> dict:
     return {"presets": [{"id": key, "name": ramp.name or key, "ramp": ramp.to_dict()}
-                        for key, ramp in _presets().items()]}
+                        for key, ramp in presets.PRESETS.items()]}
 
 
 @presets_router.get("/{preset_id}", summary="One built-in ramp as a ramp document")
 def get_preset(preset_id: str) -> dict:
-    ramp = _presets().get(preset_id)
+    ramp = presets.PRESETS.get(preset_id)
     if ramp is None:
         raise not_found("preset", preset_id, "preset_id")
     return ramp.to_dict()
 
 
-EXAMPLE_DOC = TWO_TONE
