@@ -416,9 +416,10 @@ def test_layout_holds_at_1000px(editor):
         editor.set_viewport_size(VIEWPORT)
 
 
-@pytest.mark.skipif(not SCREENSHOTS, reason="set SHADE_TABLE_SCREENSHOTS=DIR to write screenshots")
 def test_screenshots(editor, tmp_path):
-    out = Path(SCREENSHOTS)
+    """The README's pictures; they land in SHADE_TABLE_SCREENSHOTS=DIR when set (docs/images).
+    Either way the shot must show the rendered knot in the preview, not an empty box."""
+    out = Path(SCREENSHOTS) if SCREENSHOTS else tmp_path
     out.mkdir(parents=True, exist_ok=True)
     doc = {"name": "Dusk bands", "interpolation": "constant", "color_space": "srgb", "width": 32,
            "stops": [{"position": 0, "color": "#2d2a4a"},
@@ -440,6 +441,7 @@ def test_screenshots(editor, tmp_path):
     editor.mouse.move(200, 214)  # hover the strip: the texel readout
     editor.wait_for_timeout(400)
     editor.screenshot(path=str(out / "editor.png"))
+    _assert_preview_shows_the_ramp(out / "editor.png", editor, doc)
     editor.set_viewport_size({"width": 1000, "height": 720})
     try:
         wait_settled(editor)
@@ -448,3 +450,19 @@ def test_screenshots(editor, tmp_path):
         editor.screenshot(path=str(out / "editor-1000.png"))
     finally:
         editor.set_viewport_size(VIEWPORT)
+
+
+def _assert_preview_shows_the_ramp(png: Path, editor, doc):
+    """Most of the preview's object pixels are ramp colours (× a white surface)."""
+    from PIL import Image
+
+    box = editor.locator("#view").bounding_box()
+    with Image.open(png) as shot:
+        view = shot.convert("RGB").crop((int(box["x"]), int(box["y"]),
+                                         int(box["x"] + box["width"]),
+                                         int(box["y"] + box["height"])))
+    colours = [tuple(int(s["color"][i:i + 2], 16) for i in (1, 3, 5)) for s in doc["stops"]]
+    pixels = view.resize((view.width // 4, view.height // 4), Image.NEAREST).getdata()
+    near = sum(1 for p in pixels
+               if any(max(abs(a - b) for a, b in zip(p, c, strict=True)) <= 6 for c in colours))
+    assert near / len(pixels) > 0.10, f"{near} of {len(pixels)} preview pixels are ramp colours"
