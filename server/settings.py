@@ -5,11 +5,10 @@ made with ``create_app(settings)`` uses the object it was given, so tests never 
 environment.
 """
 
-import os
-import sys
 from functools import lru_cache
 from pathlib import Path
 
+import platformdirs
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
@@ -17,15 +16,8 @@ MiB = 1024 * 1024
 
 
 def default_data_dir() -> Path:
-    """The per-user data folder, following each platform's convention (no platformdirs dep)."""
-    home = Path.home()
-    if sys.platform == "win32":
-        base = Path(os.environ.get("LOCALAPPDATA") or home / "AppData" / "Local")
-    elif sys.platform == "darwin":
-        base = home / "Library" / "Application Support"
-    else:
-        base = Path(os.environ.get("XDG_DATA_HOME") or home / ".local" / "share")
-    return base / "shade-table"
+    """The per-user data folder (``~/.local/share/shade-table`` on Linux)."""
+    return Path(platformdirs.user_data_dir("shade-table", appauthor=False))
 
 
 class Settings(BaseSettings):
