@@ -6,7 +6,12 @@ For each mesh size (1k, 10k, 100k, 300k triangles; UV spheres) and image size (2
 1024²) it measures, in milliseconds of wall time including readback to a numpy array:
 
   first   a render of a mesh the GPU cache hasn't seen (upload + edge extraction + draw)
-  ramp    a render of the cached mesh with a different ramp (only the 1D table is rewritten)
+  ramp    ramp-only: the previous request with a different ramp, the editor's hot path (an
+          artist dragging a stop): only the 1D table is rewritten and, the G-buffer of that
+          (mesh, params) being cached, only the composite pass runs (no geometry)
+  redraw  the cached mesh with the camera nudged (yaw + 0.01° per repeat): the geometry passes
+          into the G-buffer, then the composite; what every ramp change cost before the
+          G-buffer (geometry and composite medians are reported separately)
   pyr     pyrender 0.1.45 OffscreenRenderer (PYOPENGL_PLATFORM=egl) drawing the same mesh with
           one directional light and a flat, non-metallic material, scene kept between frames
           (its best case: no re-upload), median of the repeats; pyr_first is its first frame
@@ -106,6 +111,7 @@ def main():
 
     meshes = ["1k", "10k"] if args.quick else list(SPHERES)
     sizes = (256, 512) if args.quick else SIZES
+    load_before = os.getloadavg()
     ctx = create_context()
     info = renderer_info(ctx)
     ramps = [Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
@@ -116,21 +122,38 @@ def main():
         for size in sizes:
             params = RenderParams.from_dict({"size": [size, size]})
             r = CelRenderer(ctx)  # empty cache: the first render uploads
+            key = mesh.content_hash()  # as the server does: the mesh store's key
             t = time.perf_counter()
-            first = r.render(mesh, None, ramps[0], params)
+            first = r.render(mesh, key, ramps[0], params)
             first_ms = (time.perf_counter() - t) * 1000
-            times = []
+            times, comp = [], []
             for i in range(args.repeats):
                 t = time.perf_counter()
-                res = r.render(mesh, None, ramps[(i + 1) % 2], params)
+                res = r.render(mesh, key, ramps[(i + 1) % 2], params)
                 times.append((time.perf_counter() - t) * 1000)
-                assert res.info["cache_hit"]
-            results[f"{mname}/{size}"] = {"triangles": len(mesh.indices), "first": first_ms,
-                                         "upload": first.timings["upload"],
-                                         "ramp": statistics.median(times)}
+                assert res.info["cache_hit"] and res.info["gbuffer_hit"]
+                comp.append(res.timings["composite"])
+            redraw, geo, rcomp = [], [], []
+            for i in range(args.repeats):
+                moved = RenderParams.from_dict({"size": [size, size],
+                                                "camera": {"yaw": 30 + 0.01 * (i + 1)}})
+                t = time.perf_counter()
+                res = r.render(mesh, key, ramps[i % 2], moved)
+                redraw.append((time.perf_counter() - t) * 1000)
+                assert res.info["cache_hit"] and not res.info["gbuffer_hit"]
+                geo.append(res.timings["geometry"])
+                rcomp.append(res.timings["composite"])
+            row = results[f"{mname}/{size}"] = {
+                "triangles": len(mesh.indices), "first": first_ms,
+                "upload": first.timings["upload"], "ramp": statistics.median(times),
+                "ramp_composite": statistics.median(comp),
+                "redraw": statistics.median(redraw), "redraw_geometry": statistics.median(geo),
+                "redraw_composite": statistics.median(rcomp)}
             r.release()
             print(f"{mname:>5} {size:>5}  first {first_ms:8.1f} ms  ramp-only "
-                  f"{results[f'{mname}/{size}']['ramp']:8.1f} ms", flush=True)
+                  f"{row['ramp']:8.1f} ms  redraw {row['redraw']:8.1f} ms "
+                  f"(geometry {row['redraw_geometry']:.1f} + composite "
+                  f"{row['redraw_composite']:.1f})", flush=True)
 
     pyr, why = run_pyrender(meshes, sizes, args.repeats)
     if pyr:
@@ -138,8 +161,9 @@ def main():
             results[k]["pyr"] = v["median"]
             results[k]["pyr_first"] = v["first"]
     methods = silhouette_costs(ctx, args.repeats, quick=args.quick)
-    report = {"machine": machine(info), "results": results, "pyrender_error": why,
-              "silhouettes": methods}
+    report = {"machine": machine(info) | {"loadavg_before": load_before,
+                                          "loadavg_after": os.getloadavg()},
+              "results": results, "pyrender_error": why, "silhouettes": methods}
     print(json.dumps(report, indent=1))
     if args.json:
         args.json.write_text(json.dumps(report, indent=1))
@@ -171,14 +195,18 @@ def silhouette_costs(ctx, repeats, quick=False):
         row = {"triangles": len(mesh.indices)}
         for method in ("none", "edges", "hull", "backface"):
             sil = None if method == "none" else {"width": 2, "method": method}
-            params = RenderParams.from_dict({"size": [512, 512],
-                                             "outline": {"silhouette": sil}})
-            r.render(mesh, None, table, params)
+
+            def params(i, sil=sil):  # a new camera each time: the geometry is redrawn
+                return RenderParams.from_dict({"size": [512, 512], "outline": {"silhouette": sil},
+                                               "camera": {"yaw": 30 + 0.01 * i}})
+
+            r.render(mesh, None, table, params(0))
             times = []
-            for _ in range(repeats):
+            for i in range(repeats):
                 t = time.perf_counter()
-                r.render(mesh, None, table, params)
+                res = r.render(mesh, None, table, params(i + 1))
                 times.append((time.perf_counter() - t) * 1000)
+                assert not res.info["gbuffer_hit"]
             row[method] = statistics.median(times)
         out[name] = row
     r.release()
@@ -200,22 +228,29 @@ def machine(info):
 
 
 def print_table(report):
-    print("\n| triangles | size | first (ms) | ramp-only (ms) | pyrender (ms) | "
-          "pyrender / ramp-only | pyrender first (ms) |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
+    m = report["machine"]
+    print(f"\nload average before {fmt_load(m['loadavg_before'])}, "
+          f"after {fmt_load(m['loadavg_after'])}")
+    print("\n| triangles | size | first (ms) | ramp-only (ms) | redraw (ms) | geometry (ms) | "
+          "composite (ms) | pyrender (ms) | pyrender / ramp-only | pyrender first (ms) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for key, v in report["results"].items():
         _mname, size = key.split("/")
         pyr = v.get("pyr")
-        ratio = f"{pyr / v['ramp']:.2f}" if pyr else "n/a"
+        tail = (f"{pyr:.1f} | {pyr / v['ramp']:.2f} | {v['pyr_first']:.1f}" if pyr
+                else "n/a | n/a | n/a")
         print(f"| {v['triangles']:,} | {size}² | {v['first']:.1f} | {v['ramp']:.1f} | "
-              f"{pyr:.1f} | {ratio} | {v['pyr_first']:.1f} |" if pyr else
-              f"| {v['triangles']:,} | {size}² | {v['first']:.1f} | {v['ramp']:.1f} | n/a | "
-              f"n/a | n/a |")
+              f"{v['redraw']:.1f} | {v['redraw_geometry']:.1f} | {v['redraw_composite']:.1f} | "
+              f"{tail} |")
     print("\n| mesh | triangles | no silhouette | edges | hull | backface |")
     print("|---|---:|---:|---:|---:|---:|")
     for name, row in report["silhouettes"].items():
         print(f"| {name} | {row['triangles']:,} | {row['none']:.1f} | {row['edges']:.1f} | "
               f"{row['hull']:.1f} | {row['backface']:.1f} |")
+
+
+def fmt_load(load):
+    return " / ".join(f"{x:.2f}" for x in load)
 
 
 if __name__ == "__main__":

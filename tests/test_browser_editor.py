@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 from urllib.parse import urlsplit
 
+import numpy as np
 import pytest
 
 from renderer.ramp import Ramp
@@ -462,7 +463,6 @@ def _assert_preview_shows_the_ramp(png: Path, editor, doc):
                                          int(box["x"] + box["width"]),
                                          int(box["y"] + box["height"])))
     colours = [tuple(int(s["color"][i:i + 2], 16) for i in (1, 3, 5)) for s in doc["stops"]]
-    pixels = view.resize((view.width // 4, view.height // 4), Image.NEAREST).getdata()
-    near = sum(1 for p in pixels
-               if any(max(abs(a - b) for a, b in zip(p, c, strict=True)) <= 6 for c in colours))
-    assert near / len(pixels) > 0.10, f"{near} of {len(pixels)} preview pixels are ramp colours"
+    pixels = np.asarray(view, dtype=int).reshape(-1, 1, 3)
+    near = (np.abs(pixels - np.array(colours)).max(-1) <= 6).any(-1).mean()
+    assert near > 0.10, f"only {near:.1%} of the preview's pixels are ramp colours"

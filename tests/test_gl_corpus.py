@@ -1,5 +1,8 @@
 """Every real mesh of the corpus renders, with its own colours; Lander's donut looks like his."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -94,12 +97,8 @@ def test_lander_donut_is_two_tone_purple_with_black_silhouettes(corpus, render):
     assert table.shape == (32, 4)
     mesh = load(corpus / "lander" / "Donut.obj")
     res = render(mesh, table, size=[512, 512], camera={"yaw": 0, "pitch": 35})
-    out = Image.fromarray(res.image)
-    from pathlib import Path
-
-    docs = Path(__file__).resolve().parents[1] / "docs" / "images"
-    if docs.is_dir():
-        out.save(docs / "donut.png")
+    if os.environ.get("SHADE_TABLE_SCREENSHOTS"):  # docs/images/donut.png, on request only
+        Image.fromarray(res.image).save(Path(os.environ["SHADE_TABLE_SCREENSHOTS"]) / "donut.png")
     kd = np.array([0.7, 0.0, 0.7])  # Donut.mtl Kd, sRGB
     want = [np.round(linear_to_srgb(srgb_to_linear(np.array([g] * 3)) * srgb_to_linear(kd)) * 255)
             for g in (0.4, 1.0)]

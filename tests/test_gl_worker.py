@@ -79,6 +79,20 @@ def test_worker_renders_and_reports(worker):
     assert res.timings["total"] >= res.timings["draw"]
 
 
+def test_worker_ramp_drag_takes_the_gbuffer_fast_path(worker):
+    mesh = builtins.torus()
+    first = worker.render(mesh, "drag", A.sample(), SMALL).result(timeout=60)
+    assert first.info["gbuffer_hit"] is False and first.timings["geometry"] > 0
+    res = worker.render(mesh, "drag", B.sample(), SMALL).result(timeout=60)
+    assert res.info["gbuffer_hit"] is True
+    assert res.timings["geometry"] == 0.0 and res.timings["composite"] > 0.0
+    assert set(res.timings) >= {"queue", "upload", "geometry", "composite", "draw", "readback",
+                                "total"}
+    moved = worker.render(mesh, "drag", B.sample(),
+                          RenderParams.from_dict({"size": [96, 96], "camera": {"yaw": 50}}))
+    assert moved.result(timeout=60).info["gbuffer_hit"] is False
+
+
 def test_worker_thread_owns_the_context(worker):
     # Rendering from several threads at once goes through the one GL thread.
     mesh = builtins.sphere(24, 12)

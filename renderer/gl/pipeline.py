@@ -3,15 +3,22 @@
 ``CelRenderer(ctx).render(mesh, key, table, params) -> RenderResult``. The renderer assumes a
 current context (see ``renderer.gl.context``) and is used from one thread.
 
-Passes, into a linear-light RGBA16F target (multisampled when MSAA is on), supersampled by
-``params.supersample``:
-  1. cel: u = max(N·L, 0) (or half-Lambert) → texel floor(u W) of the table → × surface × light
+Geometry passes, into a G-buffer (``renderer.gl.gbuffer``; multisampled when MSAA is on,
+supersampled by ``params.supersample``) that holds per sample only what the shade table does
+not change:
+  1. cel: u = max(N·L, 0) (or half-Lambert), fwidth(u), surface × light, specular/rim bands
   2. crease, material and boundary lines: screen-space quads from a geometry shader,
      depth-tested with a small pull towards the camera so only visible edges show
   3. silhouettes: by default from edge adjacency (see silhouette_edges.geom), or Lander's
      back-face lines, or an inverted hull
-  4. resolve (MSAA), then box-filter (supersampling), composite over the background in linear
-     light and encode sRGB into an RGBA8 target that is read back top row first.
+then one full-screen pass, the only one that reads the table:
+  4. composite: per sample texel floor(u W) of the table × surface (+ extras), or the line
+     colour; average of the samples and supersamples, over the background in linear light,
+     sRGB encode into an RGBA8 target that is read back top row first.
+
+G-buffers are kept (a small LRU) by (mesh key, params): the table is not a parameter, so a
+request that changes only the ramp finds its G-buffer and runs pass 4 alone (Lander: "I only
+need to update the table"); its cost is O(pixels × samples), independent of the triangles.
 """
 
 import re
@@ -25,6 +32,7 @@ import numpy as np
 
 from renderer.color import srgb_to_linear
 from renderer.gl.cache import DEFAULT_MAX_BYTES, GpuMesh, MeshCache
+from renderer.gl.gbuffer import DEFAULT_GBUFFER_BYTES, GBuffer, GBufferCache
 from renderer.scene import Frame, RenderParams, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
@@ -36,7 +44,9 @@ HULL_PUSH = 0.002  # clip-space depth push of the inverted hull, times w
 
 @dataclass
 class RenderResult:
-    """image: (h, w, 4) uint8 sRGB RGBA, top row first. timings: milliseconds."""
+    """image: (h, w, 4) uint8 sRGB RGBA, top row first. timings: milliseconds: ``geometry``
+    (the G-buffer passes; 0 when ``info["gbuffer_hit"]``), ``composite`` (table lookup,
+    resolve, encode), ``draw`` (their sum), ``upload``, ``readback``, ``total``."""
 
     image: np.ndarray
     timings: dict[str, float]
@@ -47,19 +57,26 @@ class GLError(RuntimeError):
     pass
 
 
-def _shader_source(name: str) -> str:
+def _shader_source(name: str, defines: dict[str, int] | None = None) -> str:
     text = resources.files("renderer.shaders").joinpath(name).read_text(encoding="utf-8")
 
     def include(m: re.Match) -> str:
         return _shader_source(m.group(1))
 
-    return re.sub(r'^#include "([^"]+)"\s*$', include, text, flags=re.MULTILINE)
+    text = re.sub(r'^#include "([^"]+)"\s*$', include, text, flags=re.MULTILINE)
+    if defines:
+        version, rest = text.split("\n", 1)
+        text = "\n".join([version, *(f"#define {k} {v}" for k, v in defines.items()), rest])
+    return text
 
 
 class CelRenderer:
-    def __init__(self, ctx: moderngl.Context, cache_bytes: int = DEFAULT_MAX_BYTES):
+    def __init__(self, ctx: moderngl.Context, cache_bytes: int = DEFAULT_MAX_BYTES,
+                 gbuffer_bytes: int = DEFAULT_GBUFFER_BYTES):
         self.ctx = ctx
         self.cache = MeshCache(ctx, cache_bytes)
+        self.gbuffers = GBufferCache(ctx, gbuffer_bytes, before_release=self._unbind)
+        self.geometry_passes = 0  # renders that drew geometry (the rest were G-buffer hits)
         self.max_samples = max(int(ctx.info.get("GL_MAX_SAMPLES", 1)), 1)
         src = _shader_source
         self.programs = {
@@ -74,15 +91,13 @@ class CelRenderer:
                                     geometry_shader=src("silhouette_backface.geom"),
                                     fragment_shader=src("flat.frag")),
             "hull": ctx.program(vertex_shader=src("hull.vert"), fragment_shader=src("flat.frag")),
-            "resolve": ctx.program(vertex_shader=src("resolve.vert"),
-                                   fragment_shader=src("resolve.frag")),
         }
-        self._fullscreen = ctx.vertex_array(self.programs["resolve"], [])
+        self._composite: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._table: moderngl.Texture | None = None
         self._table_data: bytes | None = None
         self.table_writes = 0
         self._white = ctx.texture((1, 1), 4, bytes([255, 255, 255, 255]))
-        self._targets: OrderedDict[tuple, _Target] = OrderedDict()
+        self._targets: OrderedDict[tuple, _Output] = OrderedDict()
 
     # -- resources -----------------------------------------------------------------------
 
@@ -110,21 +125,27 @@ class CelRenderer:
         self._table_data = data
         self.table_writes += 1
 
-    def _target(self, size: tuple[int, int], samples: int) -> "_Target":
-        key = (size, samples)
-        t = self._targets.get(key)
+    def _output(self, size: tuple[int, int]) -> "_Output":
+        t = self._targets.get(size)
         if t is None:
-            # Two targets serve one render (the scene and the output), so keep a few more.
             while len(self._targets) >= 4:
                 self._unbind()
                 self._targets.pop(next(iter(self._targets))).release()
-            t = self._targets[key] = _Target(self.ctx, size, samples)
+            t = self._targets[size] = _Output(self.ctx, size)
         else:
-            self._targets.move_to_end(key)
+            self._targets.move_to_end(size)
         return t
 
-    def _output(self, size: tuple[int, int]) -> "_Target":
-        return self._target(size, -1)
+    def _composite_program(self, samples: int) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The composite shader for a sample count (a compile-time loop bound)."""
+        entry = self._composite.get(samples)
+        if entry is None:
+            frag = _shader_source("composite.frag",
+                                  {"MSAA": int(samples > 1), "SAMPLES": max(samples, 1)})
+            prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
+                                    fragment_shader=frag)
+            entry = self._composite[samples] = (prog, self.ctx.vertex_array(prog, []))
+        return entry
 
     def _vao(self, gm: GpuMesh, name: str) -> moderngl.VertexArray:
         vao = gm.vaos.get(name)
@@ -165,55 +186,95 @@ class CelRenderer:
         out_size = params.size
         size = (out_size[0] * ss, out_size[1] * ss)
         samples = min(params.msaa, self.max_samples)
-        target = self._target(size, samples)
-        fr = frame(params, gm.center, gm.radius)
-
-        target.fbo.use()
-        ctx.viewport = (0, 0, *size)
-        target.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
-        ctx.depth_func = "<="
-        self._draw_cel(gm, params, fr, ss)
-        self._draw_lines(gm, params, fr, size, ss)
-        self._draw_silhouette(gm, params, fr, size, ss)
-        ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
-
-        if samples > 1:
-            ctx.copy_framebuffer(target.resolved_fbo, target.fbo)
-        out = self._output(out_size)
-        out.fbo.use()
-        ctx.viewport = (0, 0, *out_size)
-        prog = self.programs["resolve"]
-        target.resolved.use(0)
-        prog["u_src"] = 0
-        prog["u_factor"] = ss
-        transparent = params.background is None
-        prog["u_transparent"] = int(transparent)
-        bg = (0.0, 0.0, 0.0) if transparent else tuple(
-            float(c) for c in srgb_to_linear(np.asarray(params.background[:3])))
-        prog["u_background"] = bg
-        self._fullscreen.render(moderngl.TRIANGLES, vertices=3)
-        ctx.finish()
+        # Everything but the table is in params, so (mesh, params) names the G-buffer's
+        # contents. repr: RenderParams is a frozen dataclass of numbers, strings and tuples.
+        gkey = (gm.key, repr(params))
+        gb, hit = self.gbuffers.get(gkey, size, samples)
+        hit = hit and not uploaded
+        if not hit:
+            try:
+                self._draw_geometry(gm, params, gb, ss)
+            except BaseException:
+                self.gbuffers.invalidate(gkey)
+                raise
+            self.geometry_passes += 1
+            ctx.finish()
         t2 = time.perf_counter()
+
+        out = self._output(out_size)
+        self._draw_composite(gb, out, params, ss)
+        ctx.finish()
+        t3 = time.perf_counter()
 
         raw = out.fbo.read(components=4, alignment=1)
         image = np.frombuffer(raw, dtype=np.uint8).reshape(out_size[1], out_size[0], 4)[::-1]
         image = np.ascontiguousarray(image)
         err = ctx.error
         if err != "GL_NO_ERROR":
+            self.gbuffers.invalidate(gkey)
             raise GLError(f"OpenGL error after render: {err}")
-        t3 = time.perf_counter()
+        t4 = time.perf_counter()
         ms = 1000.0
         timings = {
             "upload": (t1 - t0) * ms if uploaded else 0.0,
-            "draw": (t2 - t1) * ms,
-            "readback": (t3 - t2) * ms,
-            "total": (t3 - t0) * ms,
+            "geometry": 0.0 if hit else (t2 - t1) * ms,
+            "composite": (t3 - t2) * ms,
+            "draw": (t3 - t1) * ms,
+            "readback": (t4 - t3) * ms,
+            "total": (t4 - t0) * ms,
         }
-        info = {"cache_hit": not uploaded, "msaa": samples, "supersample": ss,
-                "triangles": gm.triangles, "vertices": gm.vertices}
+        info = {"cache_hit": not uploaded, "gbuffer_hit": hit, "msaa": samples,
+                "supersample": ss, "triangles": gm.triangles, "vertices": gm.vertices}
         return RenderResult(image, timings, info)
+
+    def _draw_geometry(self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int) -> None:
+        """Passes 1-3 into the G-buffer."""
+        ctx = self.ctx
+        size = gb.size
+        fr = frame(params, gm.center, gm.radius)
+        gb.fbo.use()
+        ctx.viewport = (0, 0, *size)
+        gb.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        ctx.depth_func = "<="
+        try:
+            self._draw_cel(gm, params, fr)
+            self._draw_lines(gm, params, fr, size, ss)
+            self._draw_silhouette(gm, params, fr, size, ss)
+        finally:
+            ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
+
+    def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int
+                        ) -> None:
+        """Pass 4: shade table × G-buffer, resolve, background, sRGB encode."""
+        ctx = self.ctx
+        prog, vao = self._composite_program(gb.samples)
+        out.fbo.use()
+        ctx.viewport = (0, 0, *out.size)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        s = self._set
+        gb.surface.use(0)
+        gb.fwidth.use(1)
+        self._table.use(2)
+        s(prog, "u_gsurface", 0)
+        s(prog, "u_gfwidth", 1)
+        s(prog, "u_ramp", 2)
+        s(prog, "u_ramp_width", self._table.width)
+        s(prog, "u_soften", float(params.soften) * ss)
+        light = params.light.linear_color()
+        sp, rim = params.specular, params.rim
+        spec = (np.zeros(3) if sp is None else srgb_to_linear(np.asarray(sp.color)) * light)
+        rimc = np.zeros(3) if rim is None else srgb_to_linear(np.asarray(rim.color))
+        s(prog, "u_spec", tuple(float(c) for c in spec))
+        s(prog, "u_rim", tuple(float(c) for c in rimc))
+        s(prog, "u_factor", ss)
+        transparent = params.background is None
+        s(prog, "u_transparent", int(transparent))
+        bg = (0.0, 0.0, 0.0) if transparent else tuple(
+            float(c) for c in srgb_to_linear(np.asarray(params.background[:3])))
+        s(prog, "u_background", bg)
+        vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:
         prog["u_view"].write(np.ascontiguousarray(fr.view.T, dtype=np.float32).tobytes())
@@ -223,7 +284,7 @@ class CelRenderer:
         if name in prog:
             prog[name] = value
 
-    def _draw_cel(self, gm: GpuMesh, params: RenderParams, fr: Frame, ss: int) -> None:
+    def _draw_cel(self, gm: GpuMesh, params: RenderParams, fr: Frame) -> None:
         prog = self.programs["cel"]
         self._common(prog, fr)
         s = self._set
@@ -231,21 +292,15 @@ class CelRenderer:
         s(prog, "u_light_color", tuple(float(c) for c in params.light.linear_color()))
         s(prog, "u_mapping", 1 if params.mapping == "half_lambert" else 0)
         s(prog, "u_vertex_shading", 1 if params.shading == "vertex" else 0)
-        s(prog, "u_ramp_width", self._table.width)
-        s(prog, "u_soften", float(params.soften) * ss)
         s(prog, "u_ortho", int(fr.orthographic))
         sp, rim = params.specular, params.rim
         s(prog, "u_spec_on", int(sp is not None))
         if sp is not None:
-            s(prog, "u_spec_color", tuple(float(c) for c in srgb_to_linear(np.asarray(sp.color))))
             s(prog, "u_spec_threshold", float(sp.threshold))
         s(prog, "u_rim_on", int(rim is not None))
         if rim is not None:
-            s(prog, "u_rim_color", tuple(float(c) for c in srgb_to_linear(np.asarray(rim.color))))
             s(prog, "u_rim_width", float(rim.width))
             s(prog, "u_rim_lit_only", int(rim.lit_only))
-        self._table.use(0)
-        s(prog, "u_ramp", 0)
         s(prog, "u_texture", 1)
         vao = self._vao(gm, "cel")
         override = None
@@ -330,42 +385,29 @@ class CelRenderer:
     def release(self) -> None:
         self._unbind()
         self.cache.clear()
+        self.gbuffers.clear()
         for t in self._targets.values():
             t.release()
         self._targets.clear()
         if self._table is not None:
             self._table.release()
         self._white.release()
-        self._fullscreen.release()
+        for prog, vao in self._composite.values():
+            vao.release()
+            prog.release()
+        self._composite.clear()
         for p in self.programs.values():
             p.release()
 
 
-class _Target:
-    """Render target of one size: samples > 1 multisampled renderbuffers plus a resolved
-    texture; samples == 1 a texture with a depth buffer; samples == -1 the RGBA8 output."""
+class _Output:
+    """The RGBA8 sRGB target of one output size that the composite pass writes."""
 
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int):
-        self._objects = []
-        if samples == -1:
-            self.color = ctx.texture(size, 4, dtype="f1")
-            self.fbo = ctx.framebuffer([self.color])
-            self._objects += [self.fbo, self.color]
-            return
-        self.resolved = ctx.texture(size, 4, dtype="f2")
-        self.resolved.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        if samples > 1:
-            self.color = ctx.renderbuffer(size, 4, samples=samples, dtype="f2")
-            self.depth = ctx.depth_renderbuffer(size, samples=samples)
-            self.fbo = ctx.framebuffer([self.color], self.depth)
-            self.resolved_fbo = ctx.framebuffer([self.resolved])
-            self._objects += [self.fbo, self.resolved_fbo, self.color, self.depth]
-        else:
-            self.depth = ctx.depth_renderbuffer(size)
-            self.fbo = ctx.framebuffer([self.resolved], self.depth)
-            self._objects += [self.fbo, self.depth]
-        self._objects.append(self.resolved)
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int]):
+        self.size = size
+        self.color = ctx.texture(size, 4, dtype="f1")
+        self.fbo = ctx.framebuffer([self.color])
 
     def release(self) -> None:
-        for o in self._objects:
-            o.release()
+        self.fbo.release()
+        self.color.release()

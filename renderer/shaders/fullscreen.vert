@@ -1,5 +1,5 @@
 #version 330 core
-// A full-screen triangle, no vertex buffer needed.
+// A full-screen triangle, no vertex buffer needed (the composite pass).
 void main() {
     vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
     gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);

@@ -1,0 +1,86 @@
+#version 330 core
+// The only pass that reads the shade table. Per sample of the G-buffer (gbuffer.glsl):
+//   surface: ramp(u) x (surface x light) + specular x light + rim     (linear light)
+//   line:    the line colour
+//   nothing: transparent black (premultiplied), the background goes in below
+// then the average of the MSAA samples and of the u_factor x u_factor supersamples (a box
+// filter in linear light), the composite over the background (or un-premultiplied, straight
+// alpha for PNG with a transparent background) and the sRGB encode, into an RGBA8 target.
+// A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
+// MSAA (1 or 0) and SAMPLES are defined by the renderer when it compiles this shader.
+
+#if MSAA
+uniform sampler2DMS u_gsurface;
+uniform sampler2DMS u_gfwidth;
+#define FETCH(t, p, s) texelFetch(t, p, s)
+#else
+uniform sampler2D u_gsurface;
+uniform sampler2D u_gfwidth;
+#define FETCH(t, p, s) texelFetch(t, p, 0)
+#endif
+
+uniform sampler2D u_ramp;     // W x 1, linear light, read with texelFetch (GL_NEAREST)
+uniform int u_ramp_width;
+uniform float u_soften;       // band-edge softening width in render-target pixels; 0 = hard
+uniform vec3 u_spec;          // linear specular colour x light colour
+uniform vec3 u_rim;           // linear rim colour
+uniform int u_factor;         // supersampling factor
+uniform int u_transparent;
+uniform vec3 u_background;    // linear
+
+out vec4 f_color;
+
+vec3 texel(int i) {
+    return texelFetch(u_ramp, ivec2(clamp(i, 0, u_ramp_width - 1), 0), 0).rgb;
+}
+
+// Texel floor(u W), exactly a GL_NEAREST clamp-to-edge 1D lookup (DESIGN.md section 2); with
+// soften, the two texels either side of the nearest texel boundary blended over u_soften px.
+vec3 ramp(float u, float fw) {
+    float t = u * float(u_ramp_width);
+    if (u_soften <= 0.0) {
+        return texel(int(floor(t)));
+    }
+    float w = max(fw * float(u_ramp_width) * u_soften, 1e-6);
+    float b = floor(t + 0.5);
+    float k = clamp((t - b) / w + 0.5, 0.0, 1.0);
+    return mix(texel(int(b) - 1), texel(int(b)), k);
+}
+
+vec3 encode_srgb(vec3 c) {
+    c = clamp(c, 0.0, 1.0);
+    vec3 lo = c * 12.92;
+    vec3 hi = 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055;
+    return mix(lo, hi, step(vec3(0.0031308), c));
+}
+
+void main() {
+    ivec2 o = ivec2(gl_FragCoord.xy) * u_factor;
+    vec4 acc = vec4(0.0);
+    for (int y = 0; y < u_factor; ++y) {
+        for (int x = 0; x < u_factor; ++x) {
+            ivec2 p = o + ivec2(x, y);
+            for (int s = 0; s < SAMPLES; ++s) {
+                vec4 g = FETCH(u_gsurface, p, s);
+                if (g.a < -0.5) { acc += vec4(g.rgb, 1.0); continue; }  // line
+                if (g.a < 0.5) continue;                                // nothing drawn
+                float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
+                float u = g.a - 1.0 - 2.0 * k;
+                float fw = u_soften > 0.0 ? FETCH(u_gfwidth, p, s).r : 0.0;
+                vec3 c = ramp(u, fw) * g.rgb + mod(k, 2.0) * u_spec + floor(k * 0.5) * u_rim;
+                acc += vec4(c, 1.0);
+            }
+        }
+    }
+    acc /= float(u_factor * u_factor * SAMPLES);
+    vec3 rgb;
+    float a;
+    if (u_transparent == 1) {
+        a = acc.a;
+        rgb = a > 0.0 ? acc.rgb / a : vec3(0.0);   // PNG wants straight alpha
+    } else {
+        a = 1.0;
+        rgb = acc.rgb + (1.0 - acc.a) * u_background;
+    }
+    f_color = vec4(encode_srgb(rgb), a);
+}

@@ -1,0 +1,167 @@
+"""The ramp-only fast path: a request that changes only the shade table re-runs the composite
+pass over the cached G-buffer, draws no geometry, and gives the image a full render gives."""
+
+import numpy as np
+import pytest
+
+from renderer import builtins
+from renderer.ramp import Ramp
+from renderer.scene import RenderParams
+
+pytestmark = pytest.mark.gl
+
+A = Ramp.create([(0.0, (0.25, 0.25, 0.35)), (0.375, (1.0, 1.0, 1.0))])
+B = Ramp.create([(0.0, (0.5, 0.1, 0.1)), (0.3, (0.9, 0.5, 0.2)), (0.7, (1.0, 0.95, 0.7))],
+                width=64)
+SMOOTH = Ramp.from_dict({"stops": [{"position": 0.0, "color": "#1b2a4a"},
+                                   {"position": 1.0, "color": "#ffffff"}],
+                         "interpolation": "smooth", "width": 16})
+
+SCENES = {
+    "defaults_msaa4_lines": ("torus", {}),
+    "msaa_off": ("knot", {"antialias": 1}),
+    "supersample2_msaa": ("two_material", {
+        "antialias": {"msaa": 4, "supersample": 2},
+        "outline": {"material": {"width": 2, "color": "#00ff00"},
+                    "crease": {"width": 1.5, "color": "#202020"}}}),
+    "transparent_ortho": ("cube", {"background": "transparent",
+                                   "camera": {"projection": "orthographic", "yaw": 20}}),
+    "vertex_half_lambert": ("sphere", {"shading": "vertex", "mapping": "half_lambert"}),
+    "soften": ("knot", {"soften": 1.5}),
+    "specular_rim": ("torus", {"base_color": "#ffd27f", "light": {"color": "#ffe0c0"},
+                               "specular": {"threshold": 0.9},
+                               "rim": {"color": "#404080", "width": 0.3, "lit_only": False}}),
+    "hull_boundary": ("capsule", {"outline": {"silhouette": {"method": "hull", "width": 3},
+                                              "boundary": {"width": 2}}}),
+    "backface_no_msaa": ("knot", {"antialias": 1, "outline": {
+        "silhouette": {"method": "backface", "width": 2, "color": "#ff0000"}}}),
+}
+
+
+def _table(r):
+    return r.sample()
+
+
+def _assert_same(a, b, levels=1):
+    diff = np.abs(a.astype(int) - b.astype(int)).max()
+    assert diff <= levels, f"fast path differs from a full render by {diff} levels"
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_ramp_only_change_equals_a_full_render(renderer, name):
+    mesh_name, body = SCENES[name]
+    mesh = builtins.builtin(mesh_name)
+    params = RenderParams.from_dict({"size": [160, 128]} | body)
+    key = f"gbuffer-test/{mesh_name}"
+    first = renderer.render(mesh, key, _table(A), params)
+    passes = renderer.geometry_passes
+    for ramp in (B, SMOOTH):
+        fast = renderer.render(mesh, key, _table(ramp), params)
+        assert fast.info["gbuffer_hit"] is True
+        assert renderer.geometry_passes == passes, "no geometry drawn"
+        assert fast.timings["geometry"] == 0.0 and fast.timings["composite"] > 0.0
+        renderer.gbuffers.clear()  # a fresh, full render with the same ramp
+        full = renderer.render(mesh, key, _table(ramp), params)
+        assert full.info["gbuffer_hit"] is False and full.timings["geometry"] > 0.0
+        passes = renderer.geometry_passes
+        _assert_same(fast.image, full.image)
+        assert not np.array_equal(fast.image, first.image), "the ramp did change the picture"
+    # And back to the first ramp: the first image again.
+    again = renderer.render(mesh, key, _table(A), params)
+    assert again.info["gbuffer_hit"]
+    _assert_same(again.image, first.image)
+
+
+def test_textured_and_vertex_coloured_meshes_take_the_fast_path(renderer, corpus):
+    from renderer.mesh import load
+
+    for name in ("Duck.glb", "cube_with_vertexcolors.obj"):
+        mesh = load(corpus / "ok" / name)
+        params = RenderParams.from_dict({"size": [128, 128]})
+        renderer.render(mesh, name, _table(A), params)
+        fast = renderer.render(mesh, name, _table(B), params)
+        assert fast.info["gbuffer_hit"]
+        renderer.gbuffers.clear()
+        full = renderer.render(mesh, name, _table(B), params)
+        assert not full.info["gbuffer_hit"]
+        _assert_same(fast.image, full.image)
+
+
+CHANGES = {
+    "camera": {"camera": {"yaw": 31}},
+    "zoom": {"camera": {"zoom": 1.1}},
+    "light": {"light": {"direction": [0.1, 0.5, 0.8]}},
+    "light_color": {"light": {"color": "#ff0000"}},
+    "size": {"size": [100, 96]},
+    "outline": {"outline": {"silhouette": {"width": 3}}},
+    "crease_angle": {"outline": {"crease": {"angle": 20}}},
+    "shading": {"shading": "vertex"},
+    "mapping": {"mapping": "half_lambert"},
+    "base_color": {"base_color": "#ff8040"},
+    "background": {"background": "transparent"},
+    "antialias": {"antialias": 1},
+    "supersample": {"antialias": {"supersample": 2}},
+    "soften": {"soften": 1.0},
+    "specular": {"specular": {"threshold": 0.9}},
+    "rim": {"rim": {"width": 0.3}},
+}
+
+
+@pytest.mark.parametrize("change", sorted(CHANGES))
+def test_any_other_change_redraws_the_geometry(renderer, change):
+    mesh = builtins.torus()
+    base = {"size": [96, 96]}
+    renderer.render(mesh, "gbuffer-test/torus", _table(A), RenderParams.from_dict(base))
+    hit = renderer.render(mesh, "gbuffer-test/torus", _table(B), RenderParams.from_dict(base))
+    assert hit.info["gbuffer_hit"]
+    passes = renderer.geometry_passes
+    other = RenderParams.from_dict(base | CHANGES[change])
+    res = renderer.render(mesh, "gbuffer-test/torus", _table(B), other)
+    assert res.info["gbuffer_hit"] is False and res.timings["geometry"] > 0.0
+    assert renderer.geometry_passes == passes + 1
+    # ... and it is right: the same as a render with an empty G-buffer cache.
+    renderer.gbuffers.clear()
+    _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B),
+                                            other).image)
+
+
+def test_another_mesh_misses_and_both_stay_cached(renderer):
+    params = RenderParams.from_dict({"size": [96, 96]})
+    torus, knot = builtins.torus(), builtins.knot()
+    renderer.gbuffers.clear()
+    assert not renderer.render(torus, "g/torus", _table(A), params).info["gbuffer_hit"]
+    assert not renderer.render(knot, "g/knot", _table(A), params).info["gbuffer_hit"]
+    assert renderer.render(torus, "g/torus", _table(B), params).info["gbuffer_hit"]
+    assert renderer.render(knot, "g/knot", _table(B), params).info["gbuffer_hit"]
+
+
+def test_gbuffer_cache_is_bounded_and_recycles(gl_ctx, renderer):
+    from renderer.gl.gbuffer import BYTES_PER_SAMPLE, GBufferCache
+
+    size = (64, 48)
+    one = size[0] * size[1] * 4 * BYTES_PER_SAMPLE
+    cache = GBufferCache(gl_ctx, max_bytes=2 * one, max_entries=4,
+                         before_release=renderer._unbind)
+    for i in range(6):  # an orbit: a new key every frame
+        g, hit = cache.get(("mesh", i), size, 4)
+        assert not hit and g.nbytes == one
+    assert len(cache) == 2 and cache.nbytes <= 2 * one
+    assert cache.allocations == 2, "evicted buffers of the same shape are reused"
+    assert cache.get(("mesh", 5), size, 4)[1] and not cache.get(("mesh", 0), size, 4)[1]
+    # The newest entry always stays, however large.
+    tiny = GBufferCache(gl_ctx, max_bytes=1, before_release=renderer._unbind)
+    tiny.get(("a",), size, 1)
+    tiny.get(("b",), size, 1)
+    assert len(tiny) == 1 and ("b",) in tiny
+    cache.clear()
+    tiny.clear()
+    assert gl_ctx.error == "GL_NO_ERROR"
+
+
+def test_session_renderer_keeps_the_gbuffer_cache_bounded(renderer):
+    mesh = builtins.cube()
+    for yaw in range(0, 60, 10):
+        renderer.render(mesh, "g/cube", _table(A),
+                        RenderParams.from_dict({"size": [64, 64], "camera": {"yaw": yaw}}))
+    assert len(renderer.gbuffers) <= renderer.gbuffers.max_entries
+    assert renderer.gbuffers.nbytes <= renderer.gbuffers.max_bytes
