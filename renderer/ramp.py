@@ -98,6 +98,12 @@ class Ramp:
         width = _width(width)
         if not isinstance(name, str) or len(name) > 200:
             raise RampError("must be a string of at most 200 characters", "name")
+        if not name.isascii():
+            try:
+                name.encode("utf-8")
+            except UnicodeEncodeError:  # a lone surrogate, e.g. from "\\ud800" in JSON
+                raise RampError("must be Unicode text; this holds an unpaired surrogate",
+                                "name") from None
         # sorted() is stable, so stops sharing a position keep their order: the later one wins.
         stops = tuple(sorted(stops, key=lambda s: s.position))
         return cls(stops, interpolation, color_space, width, name)
@@ -237,7 +243,10 @@ def _from_space(values: np.ndarray, space: str) -> np.ndarray:
 def _position(value: object, field: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise RampError(f"must be a number in [0, 1], got {value!r:.40}", field)
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer past the float range
+        raise RampError(f"must be a number in [0, 1], got {value!r:.40}", field) from None
     if not math.isfinite(value) or not 0.0 <= value <= 1.0:
         raise RampError(f"must be a number in [0, 1], got {value!r}", field)
     return value
@@ -245,7 +254,7 @@ def _position(value: object, field: str) -> float:
 
 def _width(value: object) -> int:
     if (isinstance(value, bool) or not isinstance(value, int | float)
-            or not math.isfinite(value) or value != int(value)):
+            or (isinstance(value, float) and not value.is_integer())):  # NaN, ±inf, 2.5
         raise RampError(f"must be a whole number of texels, got {value!r:.40}", "width")
     # Too narrow is a malformed ramp; too wide is over a limit a deployment could raise.
     error = RampError if value < MIN_WIDTH else LimitError if value > MAX_WIDTH else None

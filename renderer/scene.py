@@ -394,7 +394,10 @@ def _no_unknown(d: Mapping, allowed: set[str], prefix: str | None) -> None:
 def _number(value: object, fld: str, lo: float, hi: float, *, lo_open: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ParamsError(f"must be a number, got {value!r:.40}", fld)
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer past the float range
+        v = math.inf
     if not math.isfinite(v) or v < lo or v > hi or (lo_open and v <= lo):
         bound = f"({lo}, {hi}]" if lo_open else f"[{lo}, {hi}]"
         raise ParamsError(f"must be in {bound}, got {v!r}", fld)
@@ -511,7 +514,8 @@ def _size(value: object) -> tuple[int, int]:
         raise ParamsError("must be [width, height]", "size")
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, int | float) or v != int(v) or v < 1:
+        if (isinstance(v, bool) or not isinstance(v, int | float)
+                or (isinstance(v, float) and not v.is_integer()) or v < 1):  # NaN, ±inf, 2.5
             raise ParamsError(f"must be whole numbers of pixels ≥ 1, got {v!r:.40}", "size")
         if v > MAX_SIZE:
             raise LimitError(f"{int(v)} pixels is over the limit of {MAX_SIZE}", "size")

@@ -38,7 +38,9 @@ def require_write_access(
                                             "sets SHADE_TABLE_API_KEY")] = None,
 ) -> None:
     expected = request.app.state.settings.api_key
-    if expected and not (x_api_key and secrets.compare_digest(x_api_key, expected)):
+    # Bytes, not str: compare_digest refuses non-ASCII str. Header values arrive latin-1 decoded.
+    given = (x_api_key or "").encode("latin-1")
+    if expected and not (given and secrets.compare_digest(given, expected.encode())):
         raise ApiError(401, "unauthorized", "this server needs an X-API-Key header for writes",
                        "X-API-Key")
 

@@ -5,6 +5,7 @@ import re
 import unicodedata
 from urllib.parse import quote
 
+from renderer import formats
 from renderer.errors import UnsupportedFormatError
 from renderer.ramp import Ramp, sample
 from server.errors import field_prefix
@@ -25,8 +26,6 @@ def sampled(ramp: Ramp, mapping: str = "clamped", encoding: str = "srgb") -> dic
 
 def format_for_extension(ext: str, field: str = "format") -> str:
     """A URL ending (``texture.png``, ``texture.three.png``, ``texture.png16``) -> format name."""
-    from renderer import formats
-
     ext = ext.lower().lstrip(".")
     if ext in formats.FORMATS:
         return ext

@@ -16,6 +16,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from renderer.errors import LimitError, ShadeTableError, UnsupportedFormatError
+from renderer.gl.worker import QueueFullError, RenderTimeoutError
 
 log = logging.getLogger("shade_table.server")
 
@@ -96,14 +97,9 @@ _HTTP_CODES = {
 }
 
 
-# The worker's overload errors are LimitErrors (they are limits) but not the caller's fault.
-_UNAVAILABLE = {"QueueFullError", "RenderTimeoutError"}
-
-
 def status_for(exc: ShadeTableError) -> int:
-    if getattr(exc, "http_status", None):
-        return exc.http_status
-    if type(exc).__name__ in _UNAVAILABLE:
+    # The worker's overload errors are LimitErrors (they are limits) but not the caller's fault.
+    if isinstance(exc, QueueFullError | RenderTimeoutError):
         return 503
     if isinstance(exc, LimitError):
         return 413
@@ -116,10 +112,8 @@ async def _shade_table_error(request: Request, exc: ShadeTableError) -> JSONResp
     status = status_for(exc)
     headers = None
     if status == 503:
-        retry = getattr(request.app.state, "settings", None)
-        headers = {"Retry-After": str(retry.retry_after_s if retry else 2)}
-    code = exc.code
-    return error_response(status, code, exc.message, exc.field, headers)
+        headers = {"Retry-After": str(request.app.state.settings.retry_after_s)}
+    return error_response(status, exc.code, exc.message, exc.field, headers)
 
 
 async def _api_error(request: Request, exc: ApiError) -> JSONResponse:

@@ -9,7 +9,7 @@ import asyncio
 import logging
 import time
 
-from renderer.errors import ShadeTableError
+from renderer.gl.worker import RenderWorker, WorkerClosedError
 from server.errors import RenderUnavailable
 from server.settings import Settings
 
@@ -19,7 +19,7 @@ log = logging.getLogger("shade_table.server")
 class RenderService:
     def __init__(self, settings: Settings):
         self.settings = settings
-        self.worker = None
+        self.worker: RenderWorker | None = None
         self.error: str | None = None
 
     def start(self) -> None:
@@ -27,8 +27,6 @@ class RenderService:
             self.error = "the renderer is turned off (SHADE_TABLE_RENDERER=0)"
             return
         try:
-            from renderer.gl.worker import RenderWorker
-
             self.worker = RenderWorker(max_queue=self.settings.max_queue,
                                        gpu_cache_bytes=self.settings.gpu_cache_bytes)
         except Exception as exc:  # no EGL, no GPU driver...: serve everything but renders
@@ -45,14 +43,8 @@ class RenderService:
     def info(self) -> dict:
         if self.worker is None:
             return {"renderer": None, "renderer_error": self.error}
-        try:
-            info = dict(self.worker.info)
-        except Exception as exc:
-            return {"renderer": None, "renderer_error": str(exc)}
-        info.setdefault("renderer", info.get("GL_RENDERER"))
-        info["queued"] = getattr(self.worker, "queued", None)
-        info["stats"] = dict(getattr(self.worker, "stats", {}) or {})
-        return info
+        return {**self.worker.info, "queued": self.worker.queued,
+                "stats": dict(self.worker.stats)}
 
     async def render(self, mesh, key: str, table, params):
         """-> RenderResult; adds ``queue_ms`` / ``total_ms`` to its timings."""
@@ -63,9 +55,7 @@ class RenderService:
         timeout = self.settings.render_timeout_s
         try:
             future = self.worker.render(mesh, key, table, params, timeout=timeout)
-        except RuntimeError as exc:  # WorkerClosedError: the server is shutting down
-            if isinstance(exc, ShadeTableError):
-                raise
+        except WorkerClosedError as exc:  # the server is shutting down
             raise RenderUnavailable(str(exc), retry_after=self.settings.retry_after_s,
                                     code="shutting_down") from None
         try:
@@ -78,7 +68,7 @@ class RenderService:
                 retry_after=self.settings.retry_after_s, code="render_timeout") from None
         # The worker reports milliseconds under bare names; the API names the unit.
         timings = {(k if k.endswith("_ms") else f"{k}_ms"): round(float(v), 3)
-                   for k, v in (getattr(result, "timings", None) or {}).items()}
+                   for k, v in result.timings.items()}
         timings["await_ms"] = round((time.perf_counter() - t0) * 1000.0, 3)
         timings.setdefault("total_ms", timings["await_ms"])
         return result, timings

@@ -118,3 +118,84 @@ def test_editor_is_served(client):
     assert js.status_code == 200 and "javascript" in js.headers["content-type"]
     assert client.get("static/api.js").status_code == 200
     assert client.get("__init__.py").status_code == 404
+
+
+# Found by fuzzing (schemathesis plus hand-made hostile requests): each was a 500 once.
+
+BIG = "1" + "0" * 400  # a JSON integer past the float range (BIG in a body below)
+
+
+@pytest.mark.parametrize("path,body,status,code,field", [
+    # an integer too big for a float: OverflowError in the renderer's number checks
+    ("api/ramps/sample", '{"stops": [{"position": 0, "color": "#ffffff"}], "width": BIG}',
+     413, "too_large", "width"),
+    ("api/ramps", '{"stops": [{"position": BIG, "color": "#ffffff"}]}',
+     422, "invalid_ramp", "stops[0].position"),
+    ("api/render", '{"mesh": "sphere", "camera": {"zoom": BIG}}',
+     422, "invalid_params", "camera.zoom"),
+    ("api/render", '{"mesh": "sphere", "light": {"direction": [BIG, 0, 0]}}',
+     422, "invalid_params", "light.direction[0]"),
+    ("api/render/turntable", '{"mesh": "sphere", "soften": -BIG}',
+     422, "invalid_params", "soften"),
+    # a size of Infinity or NaN: int() of it raised
+    ("api/render", '{"mesh": "sphere", "size": [Infinity, 64]}', 422, "invalid_params", "size"),
+    ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "size": [64, NaN]}',
+     422, "invalid_params", "size"),
+    # the sheet's shared camera merged into each view with ** before anyone checked it
+    ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "views": [{}], '
+     '"camera": "front"}', 422, "invalid_params", "camera"),
+    ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "views": [{"yaw": 1}], '
+     '"camera": [1, 2]}', 422, "invalid_params", "camera"),
+    # a lone UTF-16 surrogate: no UTF-8 encoder writes it (database, error body, PNG text)
+    ("api/ramps", '{"stops": [{"position": 0, "color": "#ffffff"}], "name": "\\ud800"}',
+     400, "malformed_json", None),
+    ("api/render", '{"mesh": "\\ud800"}', 400, "malformed_json", None),
+    ("api/render", '{"mesh": "sphere", "ramp_id": "\\udbff"}', 400, "malformed_json", None),
+    ("api/render", '{"mesh": "sphere", "camera": {"\\udfff": 1}}', 400, "malformed_json", None),
+    ("api/ramps/export?format=png",
+     b'{"stops": [{"position": 0, "color": "#ffffff"}], "name": "\xed\xa0\x80"}',
+     400, "malformed_json", None),
+])
+def test_fuzzed_bodies(client, path, body, status, code, field):
+    content = body.replace("BIG", BIG).encode() if isinstance(body, str) else body
+    err = _error(client.post(path, content=content, headers=JSON), status)
+    assert (err["code"], err["field"]) == (code, field)
+    assert client.post("api/ramps/sample", json=RAMP).status_code == 200  # serving on
+
+
+@pytest.mark.parametrize("query,status,code,field", [
+    ({"format": "png", "width": "²"}, 422, "invalid_file", "width"),  # "²".isdigit()
+    ({"format": "bin", "width": BIG}, 413, "too_large", "width"),
+    ({"format": "png", "height": "-" + BIG}, 422, "invalid_file", "height"),
+    ({"format": "css", "width": "9" * 5000}, 422, "invalid_file", "width"),  # int() refuses
+])
+def test_fuzzed_writer_options(client, query, status, code, field):
+    err = _error(client.post("api/ramps/export", params=query, json=RAMP), status)
+    assert (err["code"], err["field"]) == (code, field)
+    made = client.post("api/ramps", json=RAMP).json()
+    fmt = query.pop("format")
+    err = _error(client.get(f"api/ramps/{made['id']}/texture.{fmt}", params=query), status)
+    assert (err["code"], err["field"]) == (code, field)
+
+
+@pytest.mark.parametrize("if_match", [b"\xb2", b'W/"\xb2"', b"9" * 5000, b"9" * 20])
+def test_fuzzed_if_match(client, if_match):
+    made = client.post("api/ramps", json=RAMP).json()
+    r = client.put(f"api/ramps/{made['id']}", json=RAMP,
+                   headers={"X-Edit-Token": made["edit_token"], "If-Match": if_match})
+    assert _error(r, 400)["field"] == "If-Match"
+
+
+def test_fuzzed_import_with_surrogate(client):
+    doc = b'{"name": "\\ud800", "stops": [{"position": 0, "color": "#ffffff"}]}'
+    r = client.post("api/ramps/import", files={"file": ("x.json", doc)})
+    err = _error(r, 422)
+    assert (err["code"], err["field"]) == ("invalid_file", "file")
+
+
+def test_fuzzed_api_key_bytes(start_server):
+    with start_server(api_key="s3cret").client() as c:  # compare_digest refused non-ASCII str
+        for key in ["é".encode(), b"\xff\xfe"]:
+            r = c.post("api/ramps", json=RAMP, headers={"X-API-Key": key})
+            assert _error(r, 401)["field"] == "X-API-Key"
+        assert c.post("api/ramps", json=RAMP, headers={"X-API-Key": "s3cret"}).status_code == 201

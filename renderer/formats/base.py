@@ -6,6 +6,7 @@ over a limit, ``LimitError``; nothing else may escape them.
 """
 
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -69,13 +70,18 @@ class Format:
 
 # --- writer options ------------------------------------------------------------------------
 
+# ASCII digits only ("²".isdigit() is true, but int() refuses it), and under Python's
+# 4300-digit limit for int(str).
+_INTEGER = re.compile(r"\s*[+-]?[0-9]{1,4000}\s*")
+
+
 def int_option(options: Mapping, key: str, default: int, lo: int, hi: int) -> int:
     """An integer option; strings of digits (query parameters) are accepted."""
     value = options.get(key, default)
-    if isinstance(value, str) and value.strip().lstrip("+-").isdigit():
+    if isinstance(value, str) and _INTEGER.fullmatch(value):
         value = int(value)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
-            or value != int(value):
+    if isinstance(value, bool) or not isinstance(value, int | float) \
+            or (isinstance(value, float) and not value.is_integer()):  # NaN, ±inf, 2.5
         raise FormatError(f"must be a whole number, got {value!r:.40}", key)
     value = int(value)
     if not lo <= value <= hi:

@@ -25,6 +25,12 @@ def read_json(data: bytes) -> Ramp:
                           ) from None
     except RecursionError:
         raise FormatError("not a ramp document: nested too deeply", "file") from None
+    if "\\u" in text:  # "\\ud800" decodes to a str no UTF-8 encoder will write
+        try:
+            json.dumps(doc, ensure_ascii=False).encode("utf-8")
+        except UnicodeEncodeError:
+            raise FormatError("not Unicode text: a string holds an unpaired surrogate",
+                              "file") from None
     try:
         return Ramp.from_dict(doc)
     except RampError as exc:

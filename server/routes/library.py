@@ -6,6 +6,7 @@ back in ``If-Match`` makes a PUT conditional (409 if someone saved in between). 
 If-Match the PUT replaces the document atomically (last write wins, nothing is half-written).
 """
 
+import re
 from typing import Annotated
 
 from fastapi import APIRouter, Path, Query, Request, status
@@ -15,11 +16,12 @@ from fastapi.responses import Response
 from server.deps import EditToken, IfMatch, RampStoreDep, WriteAccess
 from server.documents import format_for_extension, parse_ramp
 from server.errors import ApiError, not_found
+from server.jsonbody import JSONRoute
 from server.routes.ramps import export_options, ramp_file
 from server.schemas import CreatedRamp, RampDocument, RampPage, SavedRampOut
 from server.storage import Conflict, Forbidden, NotFound, SavedRamp
 
-router = APIRouter(prefix="/api/ramps", tags=["library"])
+router = APIRouter(prefix="/api/ramps", tags=["library"], route_class=JSONRoute)
 
 RampId = Annotated[str, Path(description="the id returned on create", max_length=64)]
 
@@ -42,11 +44,14 @@ def _etag(saved: SavedRamp) -> dict[str, str]:
     return {"ETag": f'"{saved.version}"'}
 
 
+_VERSION = re.compile(r"[0-9]{1,18}")  # a version fits the database's 64-bit integer
+
+
 def _version(if_match: str | None) -> int | None:
     if if_match is None or if_match.strip() == "*":
         return None
     text = if_match.strip().removeprefix("W/").strip('"')
-    if not text.isdigit():
+    if not _VERSION.fullmatch(text):  # not str.isdigit(): "²" is a digit int() refuses
         raise ApiError(400, "bad_request", 'If-Match must be a version, e.g. "3"', "If-Match")
     return int(text)
 

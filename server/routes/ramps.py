@@ -10,9 +10,10 @@ from renderer import formats, presets
 from renderer.errors import FormatError, UnsupportedFormatError
 from server.documents import content_disposition, file_stem, media_type_of, parse_ramp, sampled
 from server.errors import not_found
+from server.jsonbody import JSONRoute
 from server.schemas import RampDocument, SampledTable, SampleRequest
 
-router = APIRouter(prefix="/api/ramps", tags=["ramps"])
+router = APIRouter(prefix="/api/ramps", tags=["ramps"], route_class=JSONRoute)
 presets_router = APIRouter(prefix="/api/presets", tags=["ramps"])
 formats_router = APIRouter(prefix="/api/formats", tags=["ramps"])
 
