@@ -19,7 +19,7 @@ from renderer.color import (
     parse_hex,
     srgb_to_linear,
 )
-from renderer.errors import LimitError, RampError
+from renderer.errors import LimitError, RampError, whole_number
 
 INTERPOLATIONS = ("constant", "linear", "smooth", "cubic")
 COLOR_SPACES = ("srgb", "linear", "oklab")
@@ -253,15 +253,7 @@ def _position(value: object, field: str) -> float:
 
 
 def _width(value: object) -> int:
-    if (isinstance(value, bool) or not isinstance(value, int | float)
-            or (isinstance(value, float) and not value.is_integer())):  # NaN, ±inf, 2.5
-        raise RampError(f"must be a whole number of texels, got {value!r:.40}", "width")
-    # Too narrow is a malformed ramp; too wide is over a limit a deployment could raise.
-    error = RampError if value < MIN_WIDTH else LimitError if value > MAX_WIDTH else None
-    if error:
-        raise error(f"must be between {MIN_WIDTH} and {MAX_WIDTH} texels, got {int(value)}",
-                    "width")
-    return int(value)
+    return whole_number(value, "width", MIN_WIDTH, MAX_WIDTH, RampError, " texels")
 
 
 def _stop_from_pair(pair) -> Stop:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from renderer.color import parse_hex, srgb_to_linear
-from renderer.errors import LimitError, ShadeTableError
+from renderer.errors import LimitError, ShadeTableError, whole_number
 
 MAX_SIZE = 4096
 PROJECTIONS = ("perspective", "orthographic")
@@ -512,15 +512,8 @@ def _size(value: object) -> tuple[int, int]:
         value = [value, value]
     if not isinstance(value, list | tuple) or len(value) != 2:
         raise ParamsError("must be [width, height]", "size")
-    out = []
-    for v in value:
-        if (isinstance(v, bool) or not isinstance(v, int | float)
-                or (isinstance(v, float) and not v.is_integer()) or v < 1):  # NaN, ±inf, 2.5
-            raise ParamsError(f"must be whole numbers of pixels ≥ 1, got {v!r:.40}", "size")
-        if v > MAX_SIZE:
-            raise LimitError(f"{int(v)} pixels is over the limit of {MAX_SIZE}", "size")
-        out.append(int(v))
-    return out[0], out[1]
+    width, height = (whole_number(v, "size", 1, MAX_SIZE, ParamsError, " pixels") for v in value)
+    return width, height
 
 
 def _background(value: object) -> tuple[float, float, float, float] | None:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from renderer.color import linear_to_srgb, srgb_to_linear
-from renderer.errors import FormatError, LimitError, RampError
+from renderer.errors import FormatError, LimitError, RampError, whole_number
 from renderer.ramp import (
     ENCODINGS,
     MAPPINGS,
@@ -80,14 +80,7 @@ def int_option(options: Mapping, key: str, default: int, lo: int, hi: int) -> in
     value = options.get(key, default)
     if isinstance(value, str) and _INTEGER.fullmatch(value):
         value = int(value)
-    if isinstance(value, bool) or not isinstance(value, int | float) \
-            or (isinstance(value, float) and not value.is_integer()):  # NaN, ±inf, 2.5
-        raise FormatError(f"must be a whole number, got {value!r:.40}", key)
-    value = int(value)
-    if not lo <= value <= hi:
-        raise (LimitError if value > hi else FormatError)(
-            f"must be between {lo} and {hi}, got {value}", key)
-    return value
+    return whole_number(value, key, lo, hi, FormatError)
 
 
 def choice_option(options: Mapping, key: str, default: str, choices: tuple) -> str:
