@@ -107,6 +107,13 @@ class LiveServer:
         self.stop()
         return self.start()
 
+    def crash(self) -> "LiveServer":
+        """SIGKILL the server (no shutdown, no flush), then start it again on the same data."""
+        self.proc.kill()
+        self.proc.wait(10)
+        self.proc = None
+        return self.start()
+
     def close(self) -> None:
         self.stop()
 

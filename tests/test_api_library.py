@@ -118,6 +118,20 @@ def test_survives_restart(any_server):
         assert r.status_code == 200
 
 
+def test_every_acknowledged_write_survives_a_crash(any_server):
+    """What the server answered 201/200 for is on disk: SIGKILL right after, nothing lost."""
+    with any_server.client() as c:
+        made = [c.post("api/ramps", json={**DOC, "name": f"crash {i}"}).json() for i in range(20)]
+        edited = c.put(f"api/ramps/{made[0]['id']}", json={**DOC, "name": "edited", "width": 64},
+                       headers={"X-Edit-Token": made[0]["edit_token"]})
+        assert edited.status_code == 200
+    any_server.crash()
+    with any_server.client() as c:
+        names = [c.get(f"api/ramps/{m['id']}").json()["name"] for m in made]
+        assert names == ["edited"] + [f"crash {i}" for i in range(1, 20)]
+        assert c.get(f"api/ramps/{made[0]['id']}").json()["ramp"]["width"] == 64
+
+
 def test_api_key_for_writes(start_server):
     server = start_server(api_key="s3cret")
     with server.client() as c:

@@ -143,3 +143,50 @@ def test_render_batch_skips_bad_file_and_renders_the_rest(corpus, tmp_path):
     assert "malformed.obj" in result.stderr
     assert "rendered 1 of 2" in result.stderr
     assert Path(out / "Donut.png").is_file()
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_serve_with_two_workers_prints_the_url_and_renders(tmp_path):
+    """The README's first command: a printed URL, the editor, and renders from each process."""
+    import socket
+    import time
+
+    import httpx
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from server.cli import main; sys.exit(main())",
+         "serve", "--port", str(port), "--data-dir", str(tmp_path), "--workers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert proc.stdout.readline().strip() == f"shade-table editor: http://127.0.0.1:{port}/"
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                health = httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=5)
+                if health.status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            assert time.monotonic() < deadline, "the server did not come up"
+            time.sleep(0.2)
+        if not health.json()["renderer"]:
+            from tests.conftest import skip_or_fail
+
+            skip_or_fail("no EGL renderer in the served process")
+        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        workers = [c for c in children
+                   if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+        assert len(workers) == 2, "one process per worker, each with its own GL context"
+        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client:
+            assert "<ramp-editor" in client.get("/").text
+            for _ in range(4):
+                r = client.post("/api/render", json={"mesh": "sphere", "size": [64, 64]})
+                assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    finally:
+        proc.terminate()
+        proc.wait(30)
+        proc.stdout.close()
