@@ -57,18 +57,27 @@ def _mesh(name, positions, normals, faces, uv=None, materials=None, face_materia
     return mesh
 
 
+def _unit_sphere(theta: np.ndarray, phi: np.ndarray):
+    """Grid of unit vectors at polar angles ``theta`` (0 = +y) by azimuths ``phi``, flattened
+    row by row, and the (theta, phi) grids they came from."""
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    n = np.stack([np.sin(t) * np.cos(p), np.cos(t), -np.sin(t) * np.sin(p)], -1).reshape(-1, 3)
+    return n, t, p
+
+
+def _without_pole_slivers(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``faces`` less the zero-area triangles a latitude grid has where a ring is a pole."""
+    p3 = positions[faces]
+    area = np.linalg.norm(np.cross(p3[:, 1] - p3[:, 0], p3[:, 2] - p3[:, 0]), axis=1)
+    return faces[area > 1e-12]
+
+
 def sphere(segments: int = 64, rings: int = 32) -> Mesh:
     """UV sphere of radius 1, y up, poles split per segment so uv is continuous."""
     theta = np.linspace(0, np.pi, rings + 1)  # from +y down
-    phi = np.linspace(0, 2 * np.pi, segments + 1)
-    t, p = np.meshgrid(theta, phi, indexing="ij")
-    n = np.stack([np.sin(t) * np.cos(p), np.cos(t), -np.sin(t) * np.sin(p)], -1).reshape(-1, 3)
+    n, t, p = _unit_sphere(theta, np.linspace(0, 2 * np.pi, segments + 1))
     uv = np.stack([p / (2 * np.pi), 1 - t / np.pi], -1).reshape(-1, 2)
-    faces = _grid_faces(rings, segments, wrap_cols=False)
-    # drop the zero-area triangles at the poles
-    p3 = n[faces]
-    area = np.linalg.norm(np.cross(p3[:, 1] - p3[:, 0], p3[:, 2] - p3[:, 0]), axis=1)
-    faces = faces[area > 1e-12]
+    faces = _without_pole_slivers(n, _grid_faces(rings, segments, wrap_cols=False))
     return _mesh("sphere", n, n, faces, uv)
 
 
@@ -93,11 +102,8 @@ def _tube(curve: np.ndarray, tangent: np.ndarray, radius: float, sides: int, nam
     offs = np.cos(angle)[..., None] * normal[:, None] + np.sin(angle)[..., None] * binormal[:, None]
     positions = (curve[:, None] + radius * offs).reshape(-1, 3)
     normals = offs.reshape(-1, 3)
+    # the winding depends on the frame's handedness: _mesh orients the faces outwards
     faces = _grid_faces(count, sides, wrap_cols=True) % (count * sides)
-    # orient outwards: the rule depends on the frame's handedness, so check one face
-    p = positions[faces[0]]
-    if np.cross(p[1] - p[0], p[2] - p[0]) @ normals[faces[0, 0]] < 0:
-        faces = faces[:, [0, 2, 1]]
     return _mesh(name, positions, normals, faces)
 
 
@@ -110,11 +116,7 @@ def torus(major: float = 1.0, minor: float = 0.35, segments: int = 96, sides: in
     n = np.cos(vv)[..., None] * ring + np.sin(vv)[..., None] * np.array([0.0, 1.0, 0.0])
     positions = (major * ring + minor * n).reshape(-1, 3)
     faces = _grid_faces(segments, sides, wrap_cols=True) % (segments * sides)
-    normals = n.reshape(-1, 3)
-    p = positions[faces[0]]
-    if np.cross(p[1] - p[0], p[2] - p[0]) @ normals[faces[0, 0]] < 0:
-        faces = faces[:, [0, 2, 1]]
-    return _mesh("torus", positions, normals, faces)
+    return _mesh("torus", positions, n.reshape(-1, 3), faces)
 
 
 def knot(p: int = 2, q: int = 3, segments: int = 256, sides: int = 24) -> Mesh:
@@ -220,14 +222,10 @@ def capsule(radius: float = 0.5, height: float = 1.0, segments: int = 48, rings:
         [np.linspace(0, np.pi / 2, rings + 1), np.linspace(np.pi / 2, np.pi, rings + 1)]
     )
     offset = np.concatenate([np.full(rings + 1, height / 2), np.full(rings + 1, -height / 2)])
-    phi = np.linspace(0, 2 * np.pi, segments + 1)
-    t, p = np.meshgrid(theta, phi, indexing="ij")
-    n = np.stack([np.sin(t) * np.cos(p), np.cos(t), -np.sin(t) * np.sin(p)], -1).reshape(-1, 3)
+    n, _, _ = _unit_sphere(theta, np.linspace(0, 2 * np.pi, segments + 1))
     pos = n * radius + np.repeat(offset, segments + 1)[:, None] * [0, 1, 0]
-    faces = _grid_faces(len(theta) - 1, segments, wrap_cols=False)
-    p3 = pos[faces]
-    area = np.linalg.norm(np.cross(p3[:, 1] - p3[:, 0], p3[:, 2] - p3[:, 0]), axis=1)
-    return _mesh("capsule", pos, n, faces[area > 1e-12])
+    faces = _without_pole_slivers(pos, _grid_faces(len(theta) - 1, segments, wrap_cols=False))
+    return _mesh("capsule", pos, n, faces)
 
 
 BUILTINS: dict[str, Builtin] = {

@@ -146,10 +146,10 @@ def animate(frames: Sequence[np.ndarray], fmt: str = "webp", fps: float = 12.0,
 
 def _to_gif_frame(img: Image.Image) -> Image.Image:
     alpha = np.asarray(img.getchannel("A"))
-    if alpha.min() == 255:
-        return img.convert("RGB").quantize(255, method=Image.Quantize.MEDIANCUT)
+    # 255 colours, not 256: index 255 is kept free for transparency.
     q = img.convert("RGB").quantize(255, method=Image.Quantize.MEDIANCUT)
-    # Index 255 is kept free for transparency.
+    if alpha.min() == 255:
+        return q
     px = np.asarray(q).copy()
     px[alpha < 128] = 255
     out = Image.fromarray(px, "P")

@@ -193,4 +193,4 @@ def feature_edges(positions: np.ndarray, indices: np.ndarray,
 
 def edges_of(mesh) -> FeatureEdges:
     """Feature edges of a ``renderer.mesh.Mesh``."""
-    return feature_edges(mesh.positions, mesh.indices, getattr(mesh, "face_materials", None))
+    return feature_edges(mesh.positions, mesh.indices, mesh.face_materials)

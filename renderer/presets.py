@@ -11,6 +11,7 @@ MAX_BANDS = 16
 
 
 def _scaled(color: str, level: float, field: str) -> tuple[float, float, float, float]:
+    """The colour's encoded RGB times ``level`` (alpha kept), as Lander scaled the material."""
     r, g, b, a = parse_hex(color, field)
     return (r * level, g * level, b * level, a)
 
@@ -66,8 +67,8 @@ def lander_table(
     if not 0 < threshold < 1:
         raise RampError("must be strictly between 0 and 1", "threshold")
 
-    shadow = _scaled(shadow_color, 1.0, "shadow_color")
-    lit = _scaled(lit_color, 1.0, "lit_color")
+    shadow = parse_hex(shadow_color, "shadow_color")
+    lit = parse_hex(lit_color, "lit_color")
     stops = []
     for k in range(bands):
         f = k / (bands - 1)

@@ -278,9 +278,6 @@ class RenderParams:
                 "lit_only": self.rim.lit_only},
         }
 
-    def with_size(self, width: int, height: int) -> "RenderParams":
-        return replace(self, size=_size([width, height]))
-
 
 @dataclass(frozen=True)
 class Frame:
@@ -292,11 +289,6 @@ class Frame:
     orthographic: bool
     radius: float
     distance: float
-
-    @property
-    def mvp(self) -> np.ndarray:
-        return (self.projection.astype(np.float64) @ self.view.astype(np.float64)).astype(
-            np.float32)
 
 
 def frame(params: RenderParams, center, radius: float) -> Frame:

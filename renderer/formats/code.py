@@ -53,6 +53,13 @@ def _header(ramp: Ramp, encoding: str, mapping: str, open_: str, close: str, lin
     ])
 
 
+def _rows(table, open_: str, close: str, suffix: str = "") -> str:
+    """The array body all three code writers share: one texel per line, ``open_`` then its
+    shortest-float32 channels (each followed by ``suffix``, e.g. C's ``f``) then ``close``."""
+    return ",\n".join(
+        f"    {open_}" + ", ".join(shortest_float(c) + suffix for c in t) + close for t in table)
+
+
 def _percent(p: float) -> str:
     return f"{round(p * 100, 4):g}%"
 
@@ -104,8 +111,7 @@ def write_glsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     symbol = _symbol(symbol)
     table, encoding, mapping = _table(ramp, options)
     big = symbol.upper()
-    rows = ",\n".join(
-        "    vec4(" + ", ".join(shortest_float(c) for c in t) + ")" for t in table)
+    rows = _rows(table, "vec4(", ")")
     return (_header(ramp, encoding, mapping, "//", "", "//")
             + f"const int {big}_WIDTH = {len(table)};\n"
             + f"const vec4 {big}[{big}_WIDTH] = vec4[{big}_WIDTH](\n{rows}\n);\n\n"
@@ -118,8 +124,7 @@ def write_hlsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     symbol = _symbol(symbol)
     table, encoding, mapping = _table(ramp, options)
     big = symbol.upper()
-    rows = ",\n".join(
-        "    float4(" + ", ".join(shortest_float(c) for c in t) + ")" for t in table)
+    rows = _rows(table, "float4(", ")")
     return (_header(ramp, encoding, mapping, "//", "", "//")
             + f"static const uint {big}_WIDTH = {len(table)};\n"
             + f"static const float4 {big}[{len(table)}] = {{\n{rows}\n}};\n\n"
@@ -139,8 +144,7 @@ def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     grey_rows = ",\n".join(
         "    " + ", ".join(shortest_level(g) + "f" for g in levels[i : i + 8])
         for i in range(0, w, 8))
-    rgba_rows = ",\n".join(
-        "    {" + ", ".join(shortest_float(c) + "f" for c in t) + "}" for t in table)
+    rgba_rows = _rows(table, "{", "}", suffix="f")
     return (_header(ramp, encoding, mapping, "/*", "*/", " *")
             + f"#ifndef {big}_H\n#define {big}_H\n\n"
             + f"#define {big}_WIDTH {w}\n\n"

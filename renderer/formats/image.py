@@ -29,6 +29,7 @@ from renderer.formats.base import (
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp, sample
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_STRIP_OPTIONS = {"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION}
 _SRGB_PERCEPTUAL = b"\x00"
 
 THREE_LOADING_CODE = """\
@@ -161,7 +162,7 @@ FORMATS = {
         read=read_png,
         lossy="8 bits per channel; import recovers stops from runs (constant) or texel "
               "centres (linear)",
-        options={"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION},
+        options=_STRIP_OPTIONS,
     ),
     "png16": Format(
         name="png16",
@@ -170,7 +171,7 @@ FORMATS = {
         description="W×1 (or W×height) 16-bit-per-channel sRGB RGBA strip, for smooth ramps",
         write=write_png16,
         lossy="16 bits per channel",
-        options={"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION},
+        options=_STRIP_OPTIONS,
     ),
     "three": Format(
         name="three",

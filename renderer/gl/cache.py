@@ -105,13 +105,12 @@ class MeshCache:
 
 
 def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
+    """``mesh``: a ``renderer.mesh.Mesh``, whose constructor checked every array used here."""
     positions = np.ascontiguousarray(mesh.positions, dtype=np.float32)
     normals = np.ascontiguousarray(mesh.normals, dtype=np.float32)
     indices = np.ascontiguousarray(mesh.indices, dtype=np.uint32).reshape(-1, 3)
-    n_mat = max(len(mesh.materials), 1)
-    fm = getattr(mesh, "face_materials", None)
-    fm = (np.zeros(len(indices), dtype=np.int64) if fm is None
-          else np.clip(np.asarray(fm, dtype=np.int64), 0, n_mat - 1))
+    n_mat = len(mesh.materials)  # Mesh guarantees at least one
+    fm = np.clip(np.asarray(mesh.face_materials, dtype=np.int64), 0, n_mat - 1)
 
     edges = edges_of(mesh)
 
@@ -153,8 +152,8 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
         "lines": buf(lines),
         "adjacency": buf(adjacency),
     }
-    has_uv = getattr(mesh, "uv", None) is not None
-    has_colors = getattr(mesh, "colors", None) is not None
+    has_uv = mesh.uv is not None
+    has_colors = mesh.colors is not None
     if has_uv:
         buffers["uv"] = buf(np.ascontiguousarray(mesh.uv, dtype=np.float32))
     if has_colors:
@@ -162,13 +161,11 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
 
     materials = []
     tex_bytes = 0
-    for mat in (mesh.materials or [None]):
-        color = (np.ones(4, np.float32) if mat is None
-                 else np.asarray(mat.base_color, dtype=np.float32).reshape(4))
+    for mat in mesh.materials:
+        color = np.asarray(mat.base_color, dtype=np.float32).reshape(4)
         tex = None
-        image = None if mat is None else getattr(mat, "texture", None)
-        if image is not None and has_uv:
-            tex = _texture(ctx, np.asarray(image))
+        if mat.texture is not None and has_uv:
+            tex = _texture(ctx, np.asarray(mat.texture))
             tex_bytes += int(tex.width * tex.height * 4 * 4 / 3)
         materials.append(GpuMaterial(color, tex))
 

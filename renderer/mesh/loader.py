@@ -15,7 +15,7 @@ import posixpath
 import warnings
 import zipfile
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -272,24 +272,11 @@ def _assemble(scene, ext, fmt, name, limits, crease_angle, notes) -> Mesh:
         kinds = ", ".join(f"{v} {k}" for k, v in sorted(others.items()))
         notes.append(f"ignored geometry that is not triangles: {kinds}")
 
-    materials: list[Material] = []
-    material_ids: dict[int, int] = {}
-    counters = {"degenerate": 0, "computed": 0, "bad_normals": 0, "winding": 0, "bad_uv": 0}
+    run = _Run(ext, fmt, limits, crease_angle, notes)
+    counters = run.counters
     parts = []
     for geom, transform, geom_name in instances:
-        part = _part(
-            geom,
-            transform,
-            geom_name,
-            ext,
-            fmt,
-            limits,
-            crease_angle,
-            counters,
-            notes,
-            materials,
-            material_ids,
-        )
+        part = _part(geom, transform, geom_name, run)
         if part is not None:
             parts.append(part)
     if not parts:
@@ -318,7 +305,7 @@ def _assemble(scene, ext, fmt, name, limits, crease_angle, notes) -> Mesh:
         )
     if counters["bad_uv"]:
         notes.append(f"{counters['bad_uv']:,} texture coordinates were not finite: set to 0")
-    return _combine(parts, materials, name, ext, limits, notes)
+    return _combine(parts, run.materials, name, ext, limits, notes)
 
 
 def _cached(geom, key):
@@ -327,19 +314,45 @@ def _cached(geom, key):
     return None if cache is None else cache.get(key)
 
 
-def _part(
-    geom,
-    transform,
-    geom_name,
-    ext,
-    fmt,
-    limits,
-    crease_angle,
-    counters,
-    notes,
-    materials,
-    material_ids,
-):
+@dataclass
+class _Run:
+    """What every geometry of one load shares: the file's kind and the caller's settings, and
+    what the parts add up to (problem counts, notes, the materials met so far)."""
+
+    ext: str
+    fmt: str
+    limits: MeshLimits
+    crease_angle: float
+    notes: list[str]
+    counters: dict[str, int] = field(
+        default_factory=lambda: dict.fromkeys(
+            ("degenerate", "computed", "bad_normals", "winding", "bad_uv"), 0
+        )
+    )
+    materials: list[Material] = field(default_factory=list)
+    #: id() of the trimesh material (0 for none) -> index in ``materials``: instances of one
+    #: geometry share their material object, so they share one Material
+    material_ids: dict[int, int] = field(default_factory=dict)
+
+    def material_index(self, material) -> int:
+        key = id(material) if material is not None else 0
+        if key not in self.material_ids:
+            self.material_ids[key] = len(self.materials)
+            self.materials.append(
+                _material(material, len(self.materials), self.ext, self.limits, self.notes)
+            )
+        return self.material_ids[key]
+
+
+def _used(count: int, faces: np.ndarray) -> np.ndarray:
+    """(count,) bool: which vertices some triangle uses."""
+    used = np.zeros(count, dtype=bool)
+    used[faces] = True
+    return used
+
+
+def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
+    ext, fmt, counters, notes = run.ext, run.fmt, run.counters, run.notes
     positions = np.asarray(geom.vertices, dtype=np.float64).reshape(-1, 3)
     faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) == 0:
@@ -354,7 +367,7 @@ def _part(
     normals = None if normals is None else np.asarray(normals, dtype=np.float64)
     if normals is not None and normals.shape != positions.shape:
         normals = None
-    uv, colors, material = _visual(geom, ext, fmt, limits, notes)
+    uv, colors, material = _visual(geom, ext, notes)
     if uv is not None and len(uv) != n:
         notes.append(f"{geom_name!r}: texture coordinates don't match the vertices; ignored")
         uv = None
@@ -378,9 +391,7 @@ def _part(
         as32 = positions.astype(np.float32)
     finite = np.isfinite(as32).all(axis=1)
     if not finite.all():
-        used = np.zeros(n, dtype=bool)
-        used[faces] = True
-        bad = int((used & ~finite).sum())
+        bad = int((_used(n, faces) & ~finite).sum())
         if bad:
             raise MeshError(
                 f"{fmt}: {bad:,} vertex positions are not finite (NaN or infinity)", "file"
@@ -402,9 +413,7 @@ def _part(
 
     if normals is not None:
         length = np.linalg.norm(normals, axis=1)
-        used = np.zeros(n, dtype=bool)
-        used[faces] = True
-        bad = used & ~(np.isfinite(length) & (length > 1e-8))
+        bad = _used(n, faces) & ~(np.isfinite(length) & (length > 1e-8))
         if bad.any():
             counters["bad_normals"] += int(bad.sum())
             normals = None
@@ -414,7 +423,7 @@ def _part(
     if normals is None:
         counters["computed"] += 1
         attrs = [a for a in (uv, colors) if a is not None]
-        angle = _FLAT_ANGLE if ext in ("gltf", "glb") else crease_angle
+        angle = _FLAT_ANGLE if ext in ("gltf", "glb") else run.crease_angle
         positions, normals, attrs, faces, inconsistent = crease_split(
             positions, faces, attrs, angle
         )
@@ -424,8 +433,7 @@ def _part(
         colors = next(it) if colors is not None else None
     else:
         # drop vertices no triangle uses, so bounds and framing describe what is drawn
-        used = np.zeros(len(positions), dtype=bool)
-        used[faces] = True
+        used = _used(len(positions), faces)
         if not used.all():
             remap = np.cumsum(used) - 1
             faces = remap[faces]
@@ -433,14 +441,10 @@ def _part(
             uv = None if uv is None else uv[used]
             colors = None if colors is None else colors[used]
 
-    key = id(material) if material is not None else 0
-    if key not in material_ids:
-        material_ids[key] = len(materials)
-        materials.append(_material(material, len(materials), ext, limits, notes))
-    return _Part(positions, normals, uv, colors, faces, material_ids[key])
+    return _Part(positions, normals, uv, colors, faces, run.material_index(material))
 
 
-def _visual(geom, ext, fmt, limits, notes):
+def _visual(geom, ext, notes):
     """(uv (n, 2) float64 | None, colours (n, 4) linear | None, trimesh material | None)."""
     visual = geom.visual
     kind = getattr(visual, "kind", None)
