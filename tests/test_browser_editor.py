@@ -23,6 +23,7 @@ pytestmark = pytest.mark.browser
 VIEWPORT = {"width": 1280, "height": 800}
 SCREENSHOTS = os.environ.get("SHADE_TABLE_SCREENSHOTS")
 TIMEOUT_MS = 20_000
+BLANK = "__blank__"  # a same-origin page that isn't the editor (served by the route below)
 
 OBJ_TETRA = """# a small tetrahedron
 v 0 0 0
@@ -41,6 +42,9 @@ def session(chromium, live_server):
     context = chromium.new_context(viewport=VIEWPORT, accept_downloads=True)
     context.set_default_timeout(TIMEOUT_MS)
     page = context.new_page()
+    blank = "<!doctype html><meta charset=utf-8><link rel=icon href='data:,'><title>blank</title>"
+    page.route(f"{live_server.url}{BLANK}",
+               lambda route: route.fulfill(content_type="text/html", body=blank))
     log = {"errors": [], "requests": []}
     page.on("console", lambda m: m.type == "error" and log["errors"].append(m.text))
     page.on("pageerror", lambda e: log["errors"].append(f"pageerror: {e}"))
@@ -51,9 +55,12 @@ def session(chromium, live_server):
 
 @pytest.fixture
 def editor(session):
-    """The editor, freshly loaded with no stored session, its first preview rendered."""
+    """The editor, freshly loaded with no stored session, settled: its strip and first preview
+    shown and nothing in flight or waiting, so no request from the load lands in the log."""
     page, log, url = session
-    page.goto(url)
+    # Clear storage from a same-origin page that isn't the editor: an editor left running here
+    # could write its session back between the clear and the reload.
+    page.goto(url + BLANK)
     page.evaluate("localStorage.clear()")
     log["errors"].clear()
     page.goto(url)
@@ -67,10 +74,12 @@ def editor(session):
 # ------------------------------------------------------------------ helpers
 
 def wait_settled(page):
-    """Until the strip and the preview show the ramp now in the store."""
+    """Until the strip and the preview show the ramp now in the store, and the editor has no
+    sample or render in flight or waiting (a throttled trailing request, a resize)."""
     page.wait_for_function(
         """() => {
-            const s = window.shadeTable?.store.get();
+            if (!window.shadeTable?.settled()) return false;
+            const s = window.shadeTable.store.get();
             const v = document.querySelector('#view');
             if (!s || !v.dataset.stops || v.hasAttribute('busy')) return false;
             const stops = JSON.stringify([...s.ramp.stops].sort((a, b) => a.position - b.position)
@@ -288,11 +297,14 @@ def test_latest_edit_wins_even_when_old_responses_arrive_last(editor):
 
 def test_bad_hex_shows_an_error_and_posts_nothing(editor, session):
     _, log, _ = session
+    # The editor fixture left it settled with an empty log, so any request from here on is one
+    # the bad input made; ``settled()`` also catches one that is only scheduled so far.
     set_hex(editor, "#12zz45")
     error = editor.locator("#picker >> .error")
     assert "#rrggbb" in error.inner_text()
     assert editor.get_attribute("#picker >> input.hex", "aria-invalid") == "true"
     editor.wait_for_timeout(300)
+    assert editor.evaluate("window.shadeTable.settled()")
     assert api_requests(log, "ramps/sample") == [] and api_requests(log, "render") == []
     assert [c for _, c in stops(editor)] == ["#66667f", "#ffffff"]
     # a bad width is caught the same way
@@ -300,10 +312,13 @@ def test_bad_hex_shows_an_error_and_posts_nothing(editor, session):
     editor.press("#width", "Enter")
     assert "2 to 4096" in editor.inner_text("#width-error")
     editor.wait_for_timeout(300)
+    assert editor.evaluate("window.shadeTable.settled()")
     assert api_requests(log, "ramps/sample") == [] and api_requests(log, "render") == []
-    # fixing it clears the error
+    # fixing it clears the error, and a good colour does post (the log is watching)
     set_hex(editor, "#123456")
     assert error.inner_text() == ""
+    wait_settled(editor)
+    assert api_requests(log, "ramps/sample") and api_requests(log, "render")
 
 
 def test_export_downloads_the_file(editor):

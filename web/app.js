@@ -256,6 +256,7 @@ el.width.addEventListener("keydown", (e) => e.key === "Enter" && commitWidth());
 // ---------------------------------------------------------------- sampling (the strip)
 
 function onSampled(r) {
+  answeredSampleKey = sampledKey;
   if (!r.ok) {
     sampledKey = null;
     if (!showFieldError(r.error)) el.stopsError.textContent = r.error.message;
@@ -270,6 +271,7 @@ function onSampled(r) {
   el.tableInfo.textContent = `${body.width} texels · ${doc.interpolation}${space} · ${ms} ms`;
 }
 let sampledKey = null; // the document last asked for: the same one is not asked for twice
+let answeredSampleKey = null; // the document the strip (or its error) last answered for
 const sampler = liveRequest(async (signal) => {
   const doc = toDocument(store.get().ramp);
   sampledKey = JSON.stringify(doc);
@@ -285,8 +287,10 @@ function scheduleSample() {
 
 let renderSize = [512, 512];
 let renderedKey = null;
+let answeredRenderKey = null; // the request the preview (or its error) last answered for
 const renderKey = (body) => JSON.stringify(body);
 function onRendered(r) {
+  answeredRenderKey = renderedKey;
   el.view.busy = false;
   if (!r.ok) {
     renderedKey = null;
@@ -728,5 +732,18 @@ Promise.all([loadMeshes(), loadPresets(), loadLibrary()]).then(() => {
   document.documentElement.dataset.ready = "true";
 });
 
-// For tests and the console: the store and the pure modules, nothing else.
-window.shadeTable = { store };
+/** Nothing left to do: no sample or render in flight or waiting, and the strip and the preview
+ * have answered for the current ramp and view at the preview's current size (measured here,
+ * so a resize the ResizeObserver hasn't reported yet counts as unfinished). */
+function settled() {
+  if (!sampler.idle || !renderer.idle) return false;
+  const { ramp, view } = store.get();
+  if (answeredSampleKey !== JSON.stringify(toDocument(ramp))) return false;
+  if (!view.mesh) return true;
+  const box = el.view.getBoundingClientRect();
+  const size = previewSize(box.width, box.height, devicePixelRatio);
+  return answeredRenderKey === renderKey(renderRequest(ramp, view, size));
+}
+
+// For tests and the console: the store and whether the editor has settled, nothing else.
+window.shadeTable = { store, settled };

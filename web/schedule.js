@@ -29,6 +29,8 @@ export function throttle(fn, ms, { now = () => Date.now(), setTimer = setTimeout
       run();
     }
   };
+  /** Whether a trailing call is waiting for its timer. */
+  Object.defineProperty(throttled, "pending", { get: () => timer !== null });
   throttled.cancel = () => {
     if (timer !== null) clearTimer(timer);
     timer = null;
@@ -88,7 +90,8 @@ export function debounce(fn, ms) {
  * every request being aborted by the next; past ``maxWait`` the old one is aborted. Results
  * reach ``onResult({ok, value | error, seq})`` newest-only: a request overtaken by a newer
  * one never reports, even if its answer arrives last. ``task`` reads the current state when
- * it runs, so a deferred request always asks for the latest edit. */
+ * it runs, so a deferred request always asks for the latest edit. ``idle`` is true when no
+ * request is in flight and none is waiting (throttled or held back behind an in-flight one). */
 export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
   now = () => performance.now() } = {}) {
   const latest = latestOnly();
@@ -108,6 +111,10 @@ export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
       return;
     }
     again = false;
+    if (waitTimer !== null) {
+      clearTimeout(waitTimer); // this request is the one it was waiting to send
+      waitTimer = null;
+    }
     started = now();
     const r = await latest.run(task);
     if (r.stale) return;
@@ -120,6 +127,9 @@ export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
     schedule: () => fire(),
     get seq() {
       return latest.seq;
+    },
+    get idle() {
+      return started === null && !again && waitTimer === null && !fire.pending;
     },
   };
 }
