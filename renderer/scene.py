@@ -21,7 +21,9 @@ from renderer.errors import LimitError, ShadeTableError, whole_number
 
 MAX_SIZE = 4096
 PROJECTIONS = ("perspective", "orthographic")
-UP_AXES = ("y", "z")
+UP_AXES = ("auto", "y", "z")
+# STL comes from CAD, where z is up; glTF, OBJ and the rest are y-up by convention.
+Z_UP_FORMATS = frozenset({"stl"})
 LIGHT_SPACES = ("view", "world")
 SHADINGS = ("pixel", "vertex")
 MAPPINGS = ("clamped", "half_lambert")
@@ -54,11 +56,17 @@ class Camera:
     zoom: float = 1.0
     fov: float = 35.0  # vertical field of view, perspective only
     projection: str = "perspective"
-    up: str = "y"
+    up: str = "auto"  # "auto": z for formats in Z_UP_FORMATS, else y (see for_mesh)
+
+    def for_mesh(self, mesh_format: str) -> "Camera":
+        """This camera with ``up="auto"`` resolved for a mesh loaded from ``mesh_format``."""
+        if self.up != "auto":
+            return self
+        return replace(self, up="z" if mesh_format.lower() in Z_UP_FORMATS else "y")
 
     def rotation(self) -> np.ndarray:
-        """(3, 3) world -> view rotation (no translation)."""
-        basis = _UP_BASIS[self.up]
+        """(3, 3) world -> view rotation (no translation); an unresolved "auto" is y."""
+        basis = _UP_BASIS.get(self.up, _UP_BASIS["y"])
         yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)
         # Orbit: the camera sits at yaw about +y, raised by pitch, looking at the centre.
         ry = _rot_y(-yaw)

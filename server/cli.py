@@ -192,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--zoom", type=float, default=1.0)
     p.add_argument("--fov", type=float, default=35.0)
     p.add_argument("--ortho", action="store_true", help="orthographic projection")
-    p.add_argument("--up", choices=["y", "z"], default="y", help="y (glTF) or z (CAD/STL)")
+    p.add_argument("--up", choices=["auto", "y", "z"], default="auto",
+                   help="y (glTF, OBJ) or z (CAD); auto: z for STL, else y")
     p.add_argument("--light", help="view-space light direction X,Y,Z")
     p.add_argument("--shading", choices=["pixel", "vertex"], default="pixel")
     p.add_argument("--mapping", choices=["clamped", "half_lambert"], default="clamped")

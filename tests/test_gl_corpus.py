@@ -33,8 +33,7 @@ def test_every_ok_file_renders(corpus, render):
     assert len(files) >= 10
     for path in files:
         mesh = load(path)
-        up = "z" if path.suffix.lower() == ".stl" else "y"
-        res = render(mesh, TWO_TONE, size=[192, 192], camera={"up": up})
+        res = render(mesh, TWO_TONE, size=[192, 192])  # camera up "auto": z for STL
         share = _object_mask(res.image).mean()
         lo, hi = COVERAGE.get(path.name, (0.05, 0.9))
         assert lo <= share <= hi, f"{path.name}: object covers {share:.1%} of the frame"

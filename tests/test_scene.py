@@ -1,6 +1,7 @@
 """RenderParams validation and the camera maths (no GL)."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,7 +13,9 @@ from renderer.scene import Camera, RenderParams, frame, project
 def test_defaults_match_the_design():
     p = RenderParams.from_dict({})
     assert p.size == (512, 512)
-    assert p.camera == Camera(30, 20, 1.0, 35, "perspective", "y")
+    # The design's example says y-up; "auto" keeps that for glTF/OBJ and turns STL (CAD) z-up.
+    assert p.camera == Camera(30, 20, 1.0, 35, "perspective", "auto")
+    assert p.camera.for_mesh("glb").up == "y"
     assert p.light.direction == (0.5, 0.6, 0.62) and p.light.space == "view"
     assert p.outline.silhouette.width == 2 and p.outline.crease.width == 1
     assert p.outline.crease_angle == 40 and p.outline.material.width == 1
@@ -35,7 +38,8 @@ def test_design_example_parses_and_round_trips():
         "base_color": None,
     }
     p = RenderParams.from_dict(body, ignore={"mesh", "format"})
-    assert p == RenderParams()
+    # Every default but the up axis, which defaults to "auto" (z for STL, y otherwise).
+    assert p == replace(RenderParams(), camera=replace(Camera(), up="y"))
     assert RenderParams.from_dict(p.to_dict()) == p
 
 
@@ -168,3 +172,11 @@ def test_project_puts_the_centre_mid_frame():
     p = RenderParams.from_dict({"size": [640, 480]})
     fr = frame(p, np.array([1.0, 2.0, 3.0]), 2.0)
     assert np.allclose(project(fr, [[1.0, 2.0, 3.0]], p.size), [[320, 240]], atol=1e-6)
+
+
+@pytest.mark.parametrize(("up", "fmt", "want"), [
+    ("auto", "stl", "z"), ("auto", "STL", "z"), ("auto", "glb", "y"), ("auto", "obj", "y"),
+    ("auto", "builtin", "y"), ("y", "stl", "y"), ("z", "obj", "z"),
+])
+def test_auto_up_is_z_for_cad_meshes_only(up, fmt, want):
+    assert Camera(up=up).for_mesh(fmt).up == want

@@ -24,7 +24,7 @@ need to update the table"); its cost is O(pixels × samples), independent of the
 import re
 import time
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 
 import moderngl
@@ -178,6 +178,7 @@ class CelRenderer:
                ) -> RenderResult:
         ctx = self.ctx
         t0 = time.perf_counter()
+        params = replace(params, camera=params.camera.for_mesh(mesh.format))
         gm, uploaded = self.cache.get(mesh, key)
         t1 = time.perf_counter()
         self.set_table(table)
