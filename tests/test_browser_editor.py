@@ -45,10 +45,11 @@ def session(chromium, live_server):
     blank = "<!doctype html><meta charset=utf-8><link rel=icon href='data:,'><title>blank</title>"
     page.route(f"{live_server.url}{BLANK}",
                lambda route: route.fulfill(content_type="text/html", body=blank))
-    log = {"errors": [], "requests": []}
+    log = {"errors": [], "requests": [], "posts": []}
     page.on("console", lambda m: m.type == "error" and log["errors"].append(m.text))
     page.on("pageerror", lambda e: log["errors"].append(f"pageerror: {e}"))
     page.on("request", lambda r: log["requests"].append((r.method, r.url)))
+    page.on("request", lambda r: r.method == "POST" and log["posts"].append((r.url, r.post_data)))
     yield page, log, live_server.url
     context.close()
 
@@ -67,6 +68,7 @@ def editor(session):
     page.wait_for_selector("html[data-ready]")
     wait_settled(page)
     log["requests"].clear()
+    log["posts"].clear()
     yield page
     assert log["errors"] == [], log["errors"]
 
@@ -151,6 +153,43 @@ def use_sphere_white(page):
 def api_requests(log, path):
     """Requests to exactly /api/{path} (query strings aside)."""
     return [(m, u) for m, u in log["requests"] if urlsplit(u).path == f"/api/{path}"]
+
+
+def render_bodies(log):
+    """The JSON bodies of the POST /api/render requests in the log, oldest first."""
+    return [json.loads(b) for u, b in log["posts"] if urlsplit(u).path == "/api/render" and b]
+
+
+def save_as(page, name):
+    """Save the ramp under edit as a new library entry named ``name``: its row and id."""
+    page.fill("#ramp-name", name)
+    page.press("#ramp-name", "Enter")
+    page.click("#save")
+    entry = page.locator("#library li", has_text=name)
+    entry.wait_for()
+    return entry, entry.get_attribute("data-id")
+
+
+def stored_tokens(page):
+    return json.loads(page.evaluate("localStorage.getItem('shade-table.tokens')") or "{}")
+
+
+def png_pixels(data: bytes):
+    """An RGBA PNG strip's first row as [[r, g, b, a], ...]."""
+    import io
+
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.format == "PNG"
+        rgba = np.asarray(im.convert("RGBA"), dtype=int)
+    return rgba[0].tolist()
+
+
+def saved_texels(page, ramp_id):
+    """The saved ramp's table, 8-bit, from the library copy on the server."""
+    doc = page.request.get(page.url + f"api/ramps/{ramp_id}").json()["ramp"]
+    return [[round(float(v) * 255) for v in t] for t in Ramp.from_dict(doc).sample()]
 
 
 # ------------------------------------------------------------------ tests
@@ -417,6 +456,172 @@ def test_save_then_reload_keeps_the_library_entry_and_updates_in_place(editor, s
     assert resp.value.request.headers["x-edit-token"] == tokens[ramp_id]
     saved = editor.request.get(editor.url + f"api/ramps/{ramp_id}").json()
     assert saved["ramp"]["stops"][1]["position"] == 0.40625
+
+
+def test_delete_needs_a_second_press(editor, session):
+    _, log, _ = session
+    entry, ramp_id = save_as(editor, f"Keep me {time.time_ns()}")
+    delete = entry.locator(".del")
+    assert delete.get_attribute("aria-label").startswith("Delete Keep me")
+    # one press only arms it; Escape, leaving it, or waiting puts it back
+    delete.click()
+    assert delete.inner_text() == "Delete?"
+    assert delete.get_attribute("aria-label").startswith("Confirm: delete")
+    editor.keyboard.press("Escape")
+    assert delete.inner_text() == ""
+    delete.click()
+    editor.keyboard.press("Shift+Tab")  # focus leaves the armed button
+    assert delete.inner_text() == ""
+    delete.focus()
+    editor.keyboard.press("Enter")
+    assert delete.inner_text() == "Delete?"
+    editor.wait_for_selector(f"#library li[data-id='{ramp_id}'] .del:not(.confirm)", timeout=10_000)
+    assert [m for m, _ in log["requests"] if m == "DELETE"] == []
+    assert editor.request.get(editor.url + f"api/ramps/{ramp_id}").status == 200
+    assert entry.count() == 1 and stored_tokens(editor).get(ramp_id)
+
+
+def test_delete_by_keyboard_removes_the_entry_and_forgets_its_token(editor):
+    name = f"Delete me {time.time_ns()}"
+    entry, ramp_id = save_as(editor, name)
+    token = stored_tokens(editor)[ramp_id]
+    assert editor.evaluate("window.shadeTable.store.get().libraryId") == ramp_id
+    delete = entry.locator(".del")
+    delete.focus()
+    editor.keyboard.press("Enter")
+    with editor.expect_response(lambda r: r.request.method == "DELETE") as resp:
+        editor.keyboard.press("Enter")
+    assert resp.value.status == 204
+    assert resp.value.request.headers["x-edit-token"] == token
+    entry.wait_for(state="detached")
+    assert editor.request.get(editor.url + f"api/ramps/{ramp_id}").status == 404
+    assert ramp_id not in stored_tokens(editor)
+    assert editor.evaluate("window.shadeTable.store.get().libraryId") is None
+    assert editor.inner_text("#library-error") == ""
+    # the focus stays in the library (or on Save when it is empty), not lost to <body>
+    assert editor.evaluate("document.activeElement.matches('#library .open, #save')")
+    editor.reload()
+    editor.wait_for_selector("html[data-ready]")
+    wait_settled(editor)
+    assert editor.locator(f"#library li[data-id='{ramp_id}']").count() == 0
+    assert editor.locator("#library li", has_text=name).count() == 0
+
+
+def test_delete_shows_403_and_404_next_to_the_library(editor, session):
+    _, log, _ = session
+    _, ramp_id = save_as(editor, f"Refused {time.time_ns()}")
+    token = stored_tokens(editor)[ramp_id]
+    # a wrong token: 403, the entry stays
+    editor.evaluate("""([id]) => {
+        const t = JSON.parse(localStorage.getItem('shade-table.tokens'));
+        t[id] = 'not-the-token';
+        localStorage.setItem('shade-table.tokens', JSON.stringify(t));
+    }""", [ramp_id])
+    editor.reload()
+    editor.wait_for_selector("html[data-ready]")
+    wait_settled(editor)
+    delete = editor.locator(f"#library li[data-id='{ramp_id}'] .del")
+    delete.click()
+    with editor.expect_response(lambda r: r.request.method == "DELETE") as resp:
+        delete.click()
+    assert resp.value.status == 403
+    editor.wait_for_function("() => document.querySelector('#library-error').textContent")
+    assert "refused" in editor.inner_text("#library-error")
+    assert editor.request.get(editor.url + f"api/ramps/{ramp_id}").status == 200
+    assert editor.locator(f"#library li[data-id='{ramp_id}']").count() == 1
+    # gone behind its back (deleted elsewhere): 404 says so, and the entry and token go
+    r = editor.request.delete(editor.url + f"api/ramps/{ramp_id}", headers={"X-Edit-Token": token})
+    assert r.status == 204
+    delete.click()
+    with editor.expect_response(lambda r: r.request.method == "DELETE") as resp:
+        delete.click()
+    assert resp.value.status == 404
+    editor.locator(f"#library li[data-id='{ramp_id}']").wait_for(state="detached")
+    assert "already gone" in editor.inner_text("#library-error")
+    assert ramp_id not in stored_tokens(editor)
+    # Chromium logs the two refused requests themselves; those two are expected here
+    expected = [e for e in log["errors"] if "status of 403" in e or "status of 404" in e]
+    assert len(expected) == 2
+    log["errors"][:] = [e for e in log["errors"] if e not in expected]
+
+
+def test_copy_texture_url_gives_the_saved_ramps_texels(editor, session):
+    _, _, url = session
+    editor.locator("#editor >> .stop").nth(1).click()
+    set_hex(editor, "#2080e0")
+    wait_settled(editor)
+    entry, ramp_id = save_as(editor, f"Copied {time.time_ns()}")
+    context = editor.context
+    context.grant_permissions(["clipboard-read", "clipboard-write"], origin=url.rstrip("/"))
+    try:
+        link = entry.locator(".link")
+        link.click()
+        editor.wait_for_function(
+            "() => document.querySelector('#toast').textContent.includes('Copied')")
+        copied = editor.evaluate("navigator.clipboard.readText()")
+        assert copied == f"{url}api/ramps/{ramp_id}/texture.png"
+        assert link.get_attribute("aria-expanded") == "true"
+        r = editor.request.get(copied)
+        assert r.status == 200 and r.headers["content-type"].startswith("image/png")
+        got = png_pixels(r.body())
+        want = saved_texels(editor, ramp_id)
+        assert got == want
+        assert [0x20, 0x80, 0xE0, 255] in got and got == strip_pixels(editor)
+        # the export menu's formats are offered too: .tres for Godot
+        entry.locator(".share .fmt").select_option("tres")
+        entry.locator(".share .copy").click()
+        copied = editor.evaluate("navigator.clipboard.readText()")
+        assert copied == f"{url}api/ramps/{ramp_id}/texture.tres"
+        r = editor.request.get(copied)
+        assert r.status == 200 and r.text().startswith("[gd_resource")
+        editor.keyboard.press("Escape")
+        assert entry.locator(".share").is_hidden()
+        assert link.get_attribute("aria-expanded") == "false"
+    finally:
+        context.clear_permissions()
+
+
+def test_copy_texture_url_without_a_clipboard_selects_the_field(editor):
+    entry, ramp_id = save_as(editor, f"No clipboard {time.time_ns()}")
+    editor.evaluate("Object.defineProperty(navigator, 'clipboard', {value: undefined, "
+                    "configurable: true})")
+    entry.locator(".link").focus()
+    editor.keyboard.press("Enter")
+    editor.wait_for_function(
+        "() => document.querySelector('#toast').textContent.includes('Ctrl+C')")
+    field = editor.evaluate("""() => { const a = document.activeElement;
+        return {cls: a.className, value: a.value, readOnly: a.readOnly,
+                all: a.selectionStart === 0 && a.selectionEnd === a.value.length}; }""")
+    assert field["cls"] == "url" and field["readOnly"] and field["all"]
+    assert field["value"] == f"{editor.url}api/ramps/{ramp_id}/texture.png"
+    r = editor.request.get(field["value"])
+    assert r.status == 200
+    assert png_pixels(r.body()) == saved_texels(editor, ramp_id)
+
+
+def test_camera_up_z_is_sent_and_kept(editor, session):
+    _, log, _ = session
+    before = editor.get_attribute("#view >> img", "src")
+    assert editor.input_value("#cam-up") == "auto"
+    editor.select_option("#cam-up", "z")
+    wait_settled(editor)
+    bodies = render_bodies(log)
+    assert bodies and bodies[-1]["camera"]["up"] == "z"
+    assert bodies[-1]["mesh"] == "torus"
+    assert editor.get_attribute("#view >> img", "src") != before  # the torus stood up
+    # a view setting: not an undo step, and kept across a reload
+    assert editor.is_disabled("#undo")
+    editor.wait_for_function(
+        "() => JSON.parse(localStorage.getItem('shade-table.session'))?.view?.camera?.up === 'z'")
+    log["posts"].clear()
+    editor.reload()
+    editor.wait_for_selector("html[data-ready]")
+    wait_settled(editor)
+    assert editor.input_value("#cam-up") == "z"
+    assert render_bodies(log)[-1]["camera"]["up"] == "z"
+    editor.select_option("#cam-up", "y")
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["camera"]["up"] == "y"
 
 
 def test_layout_holds_at_1000px(editor):

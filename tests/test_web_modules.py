@@ -291,6 +291,28 @@ def test_render_request_names_every_outline_and_the_light(js):
     assert s1 == [600, 696] and s2 == [768, 384] and s3 == [64, 64]
 
 
+def test_render_request_sends_the_camera_up_axis(js):
+    out = js("""const R = M.rampMath, Q = M.renderRequest;
+                const ramp = R.fromDocument({stops: [{position: 0, color: "#000000"}]});
+                const view = JSON.parse(JSON.stringify(Q.DEFAULT_VIEW));
+                const auto = Q.renderRequest(ramp, view, [64, 64]).camera;
+                view.camera.up = "z";
+                const z = Q.renderRequest(ramp, view, [64, 64]).camera;
+                view.camera.up = "sideways";
+                const bad = Q.renderRequest(ramp, view, [64, 64]).camera;
+                return [auto, z, bad, Q.UP_AXES];""")
+    auto, z, bad, axes = out
+    assert auto == {"yaw": 30, "pitch": 20, "zoom": 1, "up": "auto"}
+    assert z["up"] == "z" and bad["up"] == "auto"
+    assert axes == ["auto", "y", "z"]
+
+
+def test_texture_url_is_absolute_under_the_pages_directory(js):
+    out = js("""return [M.api.textureUrl("abc"), M.api.textureUrl("a b", "tres")];""")
+    assert out[0].startswith("http://127.0.0.1:") and out[0].endswith("/api/ramps/abc/texture.png")
+    assert out[1].endswith("/api/ramps/a%20b/texture.tres")
+
+
 def test_filename_from_content_disposition(js):
     out = js("""const f = M.api.filenameFrom;
                 return [f('attachment; filename="lander-two-tone.shd"'),

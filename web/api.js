@@ -93,6 +93,10 @@ export const api = {
     request(`api/ramps/${encodeURIComponent(id)}`, {
       ...o, method: "PUT", json: doc, headers: { "X-Edit-Token": token },
     }).then(json),
+  deleteRamp: (id, token, o = {}) =>
+    request(`api/ramps/${encodeURIComponent(id)}`, {
+      ...o, method: "DELETE", headers: { "X-Edit-Token": token },
+    }).then(json),
 
   /** Upload a mesh with progress (fetch can't report upload progress; XHR can).
    * ``onProgress(fraction)``; resolves to the mesh record, rejects with ApiError. */
@@ -117,6 +121,12 @@ export const api = {
     });
   },
 };
+
+/** The absolute URL of a saved ramp as a file in ``ext`` (a format name or extension:
+ * png, png16, tres, shd, ...): GET /api/ramps/{id}/texture.{ext}, for pipelines. */
+export function textureUrl(id, ext = "png") {
+  return apiUrl(`api/ramps/${encodeURIComponent(id)}/texture.${encodeURIComponent(ext)}`);
+}
 
 /** The filename of a Content-Disposition header (RFC 6266: filename* wins), or null. */
 export function filenameFrom(header) {

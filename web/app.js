@@ -1,7 +1,7 @@
 // The editor's wiring: one store, the components, and the API. The maths lives in
 // color.js / ramp-math.js / render-request.js and the widgets in components/.
 
-import { ApiError, api, listOf } from "./api.js";
+import { ApiError, api, listOf, textureUrl } from "./api.js";
 import "./components/color-picker.js";
 import "./components/mesh-picker.js";
 import "./components/ramp-editor.js";
@@ -20,7 +20,7 @@ import {
   removeStop,
   toDocument,
 } from "./ramp-math.js";
-import { DEFAULT_VIEW, OUTLINE_KINDS, previewSize, renderRequest, wrapDegrees } from "./render-request.js";
+import { DEFAULT_VIEW, OUTLINE_KINDS, UP_AXES, previewSize, renderRequest, wrapDegrees } from "./render-request.js";
 import { debounce, liveRequest } from "./schedule.js";
 import { createStore } from "./store.js";
 
@@ -31,6 +31,7 @@ const RENDER_INTERVAL_MS = 100;
 const RAMP_EXTS = ["shd", "ggr", "tres", "png", "json"];
 const MESH_EXTS = ["obj", "gltf", "glb", "stl", "ply", "off", "zip"];
 const EXPORT_EXT = { png16: "png", three: "png" };
+const CONFIRM_MS = 4000; // how long a "Delete?" waits for its second press
 
 const DEFAULT_RAMP = {
   name: "Lander two-tone",
@@ -79,6 +80,7 @@ function initialState() {
     for (const k of OUTLINE_KINDS) {
       view.outline[k] = { ...DEFAULT_VIEW.outline[k], ...(saved.view.outline?.[k] || {}) };
     }
+    if (!UP_AXES.includes(view.camera.up)) view.camera.up = DEFAULT_VIEW.camera.up;
   }
   return { ramp, selected: ramp.stops[ramp.stops.length - 1].id, view,
            libraryId: saved?.libraryId ?? null };
@@ -112,6 +114,7 @@ const el = {
   picker: $("#picker"),
   library: $("#library"),
   saveStatus: $("#save-status"),
+  libraryError: $("#library-error"),
   view: $("#view"),
   mesh: $("#mesh"),
   meshError: $("#mesh-error"),
@@ -120,6 +123,7 @@ const el = {
   camYaw: $("#cam-yaw"),
   camPitch: $("#cam-pitch"),
   camZoom: $("#cam-zoom"),
+  camUp: $("#cam-up"),
   olColor: $("#ol-color"),
   outlineError: $("#outline-error"),
   baseOn: $("#base-on"),
@@ -338,6 +342,7 @@ function renderViewUI({ view }) {
   setRange(el.camYaw, view.camera.yaw);
   setRange(el.camPitch, view.camera.pitch);
   setRange(el.camZoom, view.camera.zoom, (v) => `${Number(v).toFixed(2)}×`);
+  el.camUp.value = view.camera.up || "auto";
   for (const k of OUTLINE_KINDS) {
     $(`#ol-${k}`).checked = view.outline[k].on;
     const w = $(`#ol-${k}-w`);
@@ -367,6 +372,7 @@ el.lightEl.addEventListener("input", () => patchView((v) => (v.light.elevation =
 el.camYaw.addEventListener("input", () => patchView((v) => (v.camera.yaw = Number(el.camYaw.value))));
 el.camPitch.addEventListener("input", () => patchView((v) => (v.camera.pitch = Number(el.camPitch.value))));
 el.camZoom.addEventListener("input", () => patchView((v) => (v.camera.zoom = Number(el.camZoom.value))));
+el.camUp.addEventListener("change", () => patchView((v) => (v.camera.up = el.camUp.value)));
 for (const k of OUTLINE_KINDS) {
   $(`#ol-${k}`).addEventListener("change", (e) => patchView((v) => (v.outline[k].on = e.target.checked)));
   $(`#ol-${k}-w`).addEventListener("change", (e) => {
@@ -610,19 +616,156 @@ async function loadLibrary() {
     return;
   }
   const current = store.get().libraryId;
-  for (const item of items) {
-    const li = document.createElement("li");
-    li.dataset.id = item.id;
-    if (item.id === current) li.setAttribute("aria-current", "true");
-    const mine = tokens[item.id] ? "editable" : "read-only";
-    li.innerHTML = `<button type="button" title="Open ${escapeHtml(item.name)} (${mine})">
-      <span class="chip"></span><span class="title"></span><span class="meta"></span></button>`;
-    li.querySelector(".chip").style.background = item.doc ? gradientCss(item.doc) : "#333";
-    li.querySelector(".title").textContent = item.name;
-    li.querySelector(".meta").textContent = tokens[item.id] ? "✎" : "";
-    li.querySelector("button").addEventListener("click", () => openSaved(item));
-    el.library.append(li);
+  for (const item of items) el.library.append(libraryRow(item, item.id === current));
+}
+
+const ICON_LINK = `<svg viewBox="0 0 16 16" aria-hidden="true"><path d="M6.5 9.5l3-3"/>
+  <path d="M7.5 4.5l1-1a2.8 2.8 0 0 1 4 4l-1 1"/><path d="M8.5 11.5l-1 1a2.8 2.8 0 0 1-4-4l1-1"/></svg>`;
+const ICON_TRASH = `<svg viewBox="0 0 16 16" aria-hidden="true"><path d="M3 4.5h10"/>
+  <path d="M6.5 4.5V3h3v1.5"/><path d="M4.5 4.5l.6 8.5h5.8l.6-8.5"/></svg>`;
+
+/** One saved ramp: open it, copy its texture URL, and (with this browser's token) delete it. */
+function libraryRow(item, current) {
+  const li = document.createElement("li");
+  li.dataset.id = item.id;
+  if (current) li.setAttribute("aria-current", "true");
+  const mine = tokens[item.id] ? "editable" : "read-only";
+  const name = escapeHtml(item.name);
+  const shareId = `share-${item.id}`;
+  li.innerHTML = `<div class="row">
+      <button type="button" class="open" title="Open ${name} (${mine})">
+        <span class="chip"></span><span class="title"></span><span class="meta"></span></button>
+      <button type="button" class="act link" title="Copy texture URL" aria-label="Copy texture URL of ${name}"
+        aria-expanded="false" aria-controls="${escapeHtml(shareId)}">${ICON_LINK}</button>
+    </div>
+    <div class="share" id="${escapeHtml(shareId)}" role="group" aria-label="Texture URL of ${name}" hidden>
+      <select class="fmt" aria-label="Texture format"></select>
+      <input class="url" readonly aria-label="Texture URL" spellcheck="false">
+      <button type="button" class="copy">Copy</button>
+      <button type="button" class="close" aria-label="Close" title="Close (Esc)">✕</button>
+    </div>`;
+  li.querySelector(".chip").style.background = item.doc ? gradientCss(item.doc) : "#333";
+  li.querySelector(".title").textContent = item.name;
+  li.querySelector(".meta").textContent = tokens[item.id] ? "✎" : "";
+  li.querySelector(".open").addEventListener("click", () => openSaved(item));
+
+  // Copy texture URL: the row button copies the .png URL and shows the field, where any of
+  // the export menu's formats can be picked (e.g. .tres for Godot) and copied.
+  const link = li.querySelector(".link");
+  const share = li.querySelector(".share");
+  const fmt = share.querySelector(".fmt");
+  const url = share.querySelector(".url");
+  for (const o of el.exportFormat.options) {
+    const opt = new Option(`.${o.value}`, o.value);
+    opt.title = o.textContent;
+    fmt.append(opt);
   }
+  fmt.value = "png";
+  const sync = () => (url.value = textureUrl(item.id, fmt.value));
+  sync();
+  const closeShare = () => {
+    share.hidden = true;
+    link.setAttribute("aria-expanded", "false");
+    link.focus();
+  };
+  link.addEventListener("click", () => {
+    share.hidden = false;
+    link.setAttribute("aria-expanded", "true");
+    copyUrl(url);
+  });
+  fmt.addEventListener("change", sync);
+  share.querySelector(".copy").addEventListener("click", () => copyUrl(url));
+  share.querySelector(".close").addEventListener("click", closeShare);
+  share.addEventListener("keydown", (e) => e.key === "Escape" && (e.preventDefault(), closeShare()));
+
+  if (tokens[item.id]) li.querySelector(".row").append(deleteButton(item));
+  return li;
+}
+
+/** Copy a texture URL field's value; without a clipboard, select the field for Ctrl+C. */
+async function copyUrl(field) {
+  const ext = field.value.slice(field.value.lastIndexOf(".") + 1);
+  try {
+    if (!navigator.clipboard?.writeText) throw new Error("no clipboard");
+    await navigator.clipboard.writeText(field.value);
+    toast(`Copied the texture URL (.${ext})`);
+  } catch {
+    field.focus();
+    field.select();
+    toast("Clipboard unavailable: the URL is selected, press Ctrl+C to copy it");
+  }
+}
+
+/** Delete in two presses: the first turns the button into "Delete?" for a few seconds (Esc,
+ * leaving it or waiting puts it back), the second deletes. */
+function deleteButton(item) {
+  const btn = document.createElement("button");
+  btn.type = "button";
+  btn.className = "act del";
+  const idle = () => {
+    clearTimeout(timer);
+    timer = null;
+    btn.classList.remove("confirm");
+    btn.innerHTML = ICON_TRASH;
+    btn.title = "Delete from the library";
+    btn.setAttribute("aria-label", `Delete ${item.name}`);
+  };
+  let timer = null;
+  idle();
+  btn.addEventListener("click", () => {
+    if (!timer) {
+      btn.classList.add("confirm");
+      btn.textContent = "Delete?";
+      btn.title = "Press again to delete";
+      btn.setAttribute("aria-label", `Confirm: delete ${item.name}`);
+      el.libraryError.textContent = "";
+      timer = setTimeout(idle, CONFIRM_MS);
+      return;
+    }
+    idle();
+    deleteSaved(item, btn);
+  });
+  btn.addEventListener("blur", () => timer && idle());
+  btn.addEventListener("keydown", (e) => e.key === "Escape" && timer && (e.preventDefault(), idle()));
+  return btn;
+}
+
+function forgetToken(id) {
+  delete tokens[id];
+  writeJSON(TOKENS_KEY, tokens);
+  if (store.get().libraryId === id) {
+    store.set({ libraryId: null });
+    el.saveStatus.textContent = "";
+    persist();
+  }
+}
+
+async function deleteSaved(item, btn) {
+  const rows = [...el.library.children];
+  const index = rows.findIndex((li) => li.dataset.id === item.id);
+  btn.disabled = true;
+  el.libraryError.textContent = "";
+  try {
+    await api.deleteRamp(item.id, tokens[item.id]);
+    forgetToken(item.id);
+    toast(`Deleted ${item.name}`);
+  } catch (err) {
+    btn.disabled = false;
+    if (err instanceof ApiError && err.status === 404) {
+      forgetToken(item.id);
+      el.libraryError.textContent = `${item.name} was already gone from the library`;
+    } else if (err instanceof ApiError && err.status === 403) {
+      el.libraryError.textContent = `Can't delete ${item.name}: the server refused this browser's edit token`;
+      return;
+    } else {
+      el.libraryError.textContent = `Delete failed: ${err.message}`;
+      return;
+    }
+  }
+  await loadLibrary();
+  // Keep the keyboard where it was: on the entry that took the deleted one's place.
+  const next = el.library.children[Math.min(index, el.library.children.length - 1)];
+  (next?.querySelector(".open") || el.save).focus();
 }
 
 function escapeHtml(s) {

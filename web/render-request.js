@@ -5,7 +5,7 @@ import { toDocument } from "./ramp-math.js";
 export const DEFAULT_VIEW = Object.freeze({
   mesh: "torus",
   light: { azimuth: 39, elevation: 37 }, // ≈ the default direction [0.5, 0.6, 0.62], view space
-  camera: { yaw: 30, pitch: 20, zoom: 1 },
+  camera: { yaw: 30, pitch: 20, zoom: 1, up: "auto" }, // up: "auto" (z for STL, y otherwise) | "y" | "z"
   outline: {
     silhouette: { on: true, width: 2 },
     crease: { on: false, width: 1, angle: 40 },
@@ -20,6 +20,7 @@ export const DEFAULT_VIEW = Object.freeze({
 });
 
 export const OUTLINE_KINDS = ["silhouette", "crease", "material", "boundary"];
+export const UP_AXES = ["auto", "y", "z"];
 
 const rad = (d) => (d * Math.PI) / 180;
 const round = (x, k = 1e4) => Math.round(x * k) / k;
@@ -73,7 +74,8 @@ export function renderRequest(ramp, view, size) {
     shading: view.shading,
     mapping: view.mapping,
     light: { azimuth: view.light.azimuth, elevation: view.light.elevation, space: "view" },
-    camera: { yaw: view.camera.yaw, pitch: view.camera.pitch, zoom: view.camera.zoom },
+    camera: { yaw: view.camera.yaw, pitch: view.camera.pitch, zoom: view.camera.zoom,
+              up: UP_AXES.includes(view.camera.up) ? view.camera.up : "auto" },
     outline,
   };
   if (view.baseColor) body.base_color = view.baseColor;
