@@ -1,0 +1,95 @@
+// Ramp files in and out (import, export, drop anywhere), separate because it is the only code that handles user files.
+
+import { api } from "../api.js";
+import { toDocument } from "../ramp-math.js";
+import { $ } from "./dom.js";
+import { showFieldError, toast } from "./notify.js";
+import { applyDocument } from "./ramp-panel.js";
+
+const RAMP_EXTS = ["shd", "ggr", "tres", "png", "json"];
+const MESH_EXTS = ["obj", "gltf", "glb", "stl", "ply", "off", "zip"];
+const EXPORT_EXT = { png16: "png", three: "png" };
+
+function slug(name) {
+  return (name || "ramp").toLowerCase().replace(/[^a-z0-9]+/g, "-").replace(/^-|-$/g, "") || "ramp";
+}
+
+const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes("Files");
+
+export function install(store, { uploadMesh }) {
+  const el = {
+    importBtn: $("#import"),
+    importFile: $("#import-file"),
+    exportFormat: $("#export-format"),
+    exportBtn: $("#export"),
+    drop: $("#drop"),
+  };
+
+  async function importFile(file) {
+    try {
+      const body = await api.importRamp(file);
+      const doc = body.stops ? body : body.ramp || body;
+      if (!doc.name) doc.name = file.name.replace(/\.[^.]+$/, "");
+      applyDocument(store, doc);
+      toast(`Imported ${file.name}: ${doc.stops.length} stops, ${doc.width ?? "?"} texels`);
+    } catch (err) {
+      toast(`Import failed: ${err.message}`, { error: true, ms: 6000 });
+    }
+  }
+
+  el.importBtn.addEventListener("click", () => el.importFile.click());
+  el.importFile.addEventListener("change", () => {
+    const file = el.importFile.files[0];
+    el.importFile.value = "";
+    if (file) importFile(file);
+  });
+
+  el.exportBtn.addEventListener("click", async () => {
+    const format = el.exportFormat.value;
+    const doc = toDocument(store.get().ramp);
+    el.exportBtn.disabled = true;
+    try {
+      const { blob, filename } = await api.exportRamp(doc, format);
+      const a = document.createElement("a");
+      a.href = URL.createObjectURL(blob);
+      a.download = filename || `${slug(doc.name)}.${EXPORT_EXT[format] || format}`;
+      document.body.append(a);
+      a.click();
+      a.remove();
+      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+    } catch (err) {
+      if (!showFieldError(err)) toast(`Export failed: ${err.message}`, { error: true, ms: 6000 });
+    } finally {
+      el.exportBtn.disabled = false;
+    }
+  });
+
+  // Drop a file anywhere: ramps import, meshes upload.
+  let dragDepth = 0;
+  window.addEventListener("dragenter", (e) => {
+    if (!hasFiles(e)) return;
+    e.preventDefault();
+    dragDepth++;
+    el.drop.hidden = false;
+  });
+  window.addEventListener("dragover", (e) => hasFiles(e) && e.preventDefault());
+  window.addEventListener("dragleave", () => {
+    dragDepth = Math.max(0, dragDepth - 1);
+    if (!dragDepth) el.drop.hidden = true;
+  });
+  window.addEventListener("drop", (e) => {
+    if (!hasFiles(e)) return;
+    e.preventDefault();
+    dragDepth = 0;
+    el.drop.hidden = true;
+    handleDroppedFile(e.dataTransfer.files[0]);
+  });
+
+  function handleDroppedFile(file) {
+    if (!file) return;
+    const ext = file.name.split(".").pop().toLowerCase();
+    if (RAMP_EXTS.includes(ext)) importFile(file);
+    else if (MESH_EXTS.includes(ext)) uploadMesh(file);
+    else toast(`Don't know what to do with .${ext} files`, { error: true });
+  }
+}
