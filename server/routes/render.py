@@ -114,10 +114,13 @@ class RenderContext:
             results.append((result, timings))
         return mesh, results, total_ms
 
+    def headers(self, render_ms: float) -> dict[str, str]:
+        """Where the time went, for every render response; renders are never cached."""
+        return {"X-Render-Ms": f"{render_ms:.1f}", "X-Request-Ms": f"{_ms(self.t0):.1f}",
+                "Cache-Control": "no-store"}
+
     def response(self, data: bytes, media_type: str, render_ms: float) -> Response:
-        return Response(data, media_type=media_type,
-                        headers={"X-Render-Ms": f"{render_ms:.1f}",
-                                 "X-Request-Ms": f"{_ms(self.t0):.1f}"})
+        return Response(data, media_type=media_type, headers=self.headers(render_ms))
 
 
 Context = Annotated[RenderContext, Depends()]
@@ -149,7 +152,7 @@ async def render(
     data = await run_in_threadpool(compose.encode, result.image, fmt)
     timings["encode_ms"] = _ms(t1)
     timings["request_ms"] = _ms(ctx.t0)
-    headers = {"X-Render-Ms": f"{timings.get('total_ms', 0):.1f}", "Cache-Control": "no-store"}
+    render_ms = timings.get("total_ms", 0.0)
     if _wants_json(accept):
         return JSONResponse({
             "image": base64.b64encode(data).decode("ascii"),
@@ -159,8 +162,8 @@ async def render(
             "ramp": sampled(ramp),
             "mesh": {"id": body.mesh, **mesh.stats()},
             "timings": timings,
-        }, headers=headers)
-    return Response(data, media_type=compose.IMAGE_FORMATS[fmt], headers=headers)
+        }, headers=ctx.headers(render_ms))
+    return ctx.response(data, compose.IMAGE_FORMATS[fmt], render_ms)
 
 
 def _camera_label(view: dict) -> str:
