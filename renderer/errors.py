@@ -40,9 +40,45 @@ class MeshError(ShadeTableError):
 
 
 class LimitError(ShadeTableError):
-    """Input over a configured limit (size, triangles, stops, image size)."""
+    """Input over a configured limit (size, triangles, stops, image size, cost)."""
 
     code = "too_large"
+
+
+class NotFoundError(ShadeTableError):
+    """An id or name that names nothing (a mesh, a saved ramp, a preset)."""
+
+    code = "not_found"
+
+
+class GoneError(NotFoundError):
+    """Something that existed but whose stored data is lost."""
+
+    code = "gone"
+
+
+class ConflictError(ShadeTableError):
+    """The request contradicts the current state (a stale version, a built-in to delete)."""
+
+    code = "conflict"
+
+
+class ForbiddenError(ShadeTableError):
+    """The caller may not do this (a wrong or missing edit token)."""
+
+    code = "forbidden"
+
+
+class UnauthorizedError(ShadeTableError):
+    """The caller did not say who it is (a missing or wrong API key)."""
+
+    code = "unauthorized"
+
+
+class BusyError(ShadeTableError):
+    """Not the caller's fault: the service can't take the work now; try again shortly."""
+
+    code = "busy"
 
 
 def whole_number(value: object, field: str, lo: int, hi: int,
