@@ -11,7 +11,7 @@ from server import __version__, errors
 from server.limits import BodyLimitMiddleware
 from server.meshes import MeshService
 from server.rendering import RenderService
-from server.routes import health, library, meshes, ramps, render, web
+from server.routes import docs, health, library, meshes, ramps, render, web
 from server.settings import Settings, get_settings
 from server.storage import BlobStore, MeshStore, RampStore, make_engine
 
@@ -54,6 +54,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=__version__,
         description=DESCRIPTION,
         lifespan=lifespan,
+        # /docs and /redoc come from routes/docs.py, their assets served here, not from a CDN.
+        docs_url=None,
+        redoc_url=None,
         openapi_tags=[
             {"name": "ramps", "description": "sample, export and import ramps; presets"},
             {"name": "library", "description": "saved ramps"},
@@ -78,6 +81,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(library.router)
     app.include_router(meshes.router)
     app.include_router(render.router)
+    app.include_router(docs.router)
     app.include_router(web.router)
     app.mount("/static", web.static_files(), name="static")
     # The editor's modules import each other by relative path from "/": serve them there too,
