@@ -21,7 +21,19 @@ def skip_or_fail(reason: str) -> None:
 
 @pytest.fixture(scope="session")
 def corpus() -> Path:
-    """``../shared/corpus``: real meshes (ok/, bad/) and Lander's files (lander/)."""
+    """``../shared/corpus``: real meshes (ok/, bad/) and Lander's files (lander/). Skipped
+    locally when absent; a failure in CI."""
     if not CORPUS.is_dir():
-        pytest.skip(f"test corpus not found at {CORPUS}")
+        skip_or_fail(f"test corpus not found at {CORPUS} (set SHADE_TABLE_CORPUS)")
     return CORPUS
+
+
+def corpus_files(folder: Path, suffixes: set[str] | None = None) -> list[Path]:
+    """The files in a corpus folder (with one of ``suffixes``, lower case, when given), sorted.
+    An empty or missing folder fails: a loop over nothing would pass without testing."""
+    found = sorted(p for p in folder.iterdir() if p.is_file()) if folder.is_dir() else []
+    if suffixes is not None:
+        found = [p for p in found if p.suffix.lower() in suffixes]
+    which = f" ending {sorted(suffixes)}" if suffixes else ""
+    assert found, f"no corpus files in {folder}{which}"
+    return found

@@ -8,6 +8,7 @@ import zipfile
 
 import pytest
 
+from tests.conftest import corpus_files
 from tests.fixtures_server import TEST_UPLOAD_LIMIT
 
 OBJ = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
@@ -76,7 +77,7 @@ def test_unknown_mesh_404(live_server):
 
 def test_corpus_ok_files_upload(any_server, corpus):
     with any_server.client() as c:
-        for path in sorted((corpus / "ok").iterdir()):
+        for path in corpus_files(corpus / "ok"):
             r = c.post("api/meshes", files={"file": (path.name, path.read_bytes())})
             assert r.status_code in (200, 201), f"{path.name}: {r.text}"
             assert r.json()["triangles"] > 0

@@ -20,23 +20,36 @@ def schema(live_server):
 
 
 def test_snapshot(schema):
-    text = json.dumps(schema, indent=2, sort_keys=True) + "\n"
-    if os.environ.get("SHADE_TABLE_UPDATE_SNAPSHOT") == "1" or not SNAPSHOT.exists():
-        SNAPSHOT.write_text(text)
+    if os.environ.get("SHADE_TABLE_UPDATE_SNAPSHOT") == "1":
+        SNAPSHOT.write_text(json.dumps(schema, indent=2, sort_keys=True) + "\n")
+    # A missing snapshot is a failure, not a fresh one: a lost file must not pass unreviewed.
+    assert SNAPSHOT.is_file(), (
+        f"no OpenAPI snapshot at {SNAPSHOT}: write it with SHADE_TABLE_UPDATE_SNAPSHOT=1"
+    )
     assert json.loads(SNAPSHOT.read_text()) == schema, (
-        "the API changed: review it and regenerate with SHADE_TABLE_UPDATE_SNAPSHOT=1")
+        "the API changed: review it and regenerate with SHADE_TABLE_UPDATE_SNAPSHOT=1"
+    )
 
 
 def test_required_paths(schema):
     paths = schema["paths"]
-    for path, method in [("/api/health", "get"), ("/api/ramps/sample", "post"),
-                         ("/api/ramps/export", "post"), ("/api/ramps/import", "post"),
-                         ("/api/presets", "get"), ("/api/ramps", "post"), ("/api/ramps", "get"),
-                         ("/api/ramps/{ramp_id}", "put"), ("/api/ramps/{ramp_id}", "delete"),
-                         ("/api/ramps/{ramp_id}/texture.{ext}", "get"),
-                         ("/api/meshes", "post"), ("/api/meshes/{mesh_id}", "delete"),
-                         ("/api/render", "post"), ("/api/render/sheet", "post"),
-                         ("/api/render/turntable", "post")]:
+    for path, method in [
+        ("/api/health", "get"),
+        ("/api/ramps/sample", "post"),
+        ("/api/ramps/export", "post"),
+        ("/api/ramps/import", "post"),
+        ("/api/presets", "get"),
+        ("/api/ramps", "post"),
+        ("/api/ramps", "get"),
+        ("/api/ramps/{ramp_id}", "put"),
+        ("/api/ramps/{ramp_id}", "delete"),
+        ("/api/ramps/{ramp_id}/texture.{ext}", "get"),
+        ("/api/meshes", "post"),
+        ("/api/meshes/{mesh_id}", "delete"),
+        ("/api/render", "post"),
+        ("/api/render/sheet", "post"),
+        ("/api/render/turntable", "post"),
+    ]:
         assert method in paths[path], (method, path)
 
 

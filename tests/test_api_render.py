@@ -2,12 +2,13 @@
 
 import base64
 import io
+import time
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from tests.conftest import skip_or_fail
+from tests.conftest import corpus_files, skip_or_fail
 
 BLACK_WHITE = {"stops": [{"position": 0, "color": "#000000"},
                          {"position": 0.5, "color": "#ffffff"}], "width": 32}
@@ -92,7 +93,9 @@ def test_ramp_id_and_preset(client):
 
 
 def test_uploaded_mesh_renders_and_is_reused(client):
-    obj = b"v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n"
+    # A quad at a depth no other upload has, so its first render is its first GPU upload.
+    z = time.time_ns() % 1_000_003 / 1e7
+    obj = f"v -1 -1 {z}\nv 1 -1 {z}\nv 1 1 {z}\nv -1 1 {z}\nf 1 2 3\nf 1 3 4\n".encode()
     mesh = client.post("api/meshes", files={"file": ("quad.obj", obj)}).json()
     req = {"mesh": mesh["id"], "size": [32, 32], "camera": {"yaw": 0, "pitch": 0}}
     first = client.post("api/render", json={**req, "ramp": TWO_TONE},
@@ -100,12 +103,14 @@ def test_uploaded_mesh_renders_and_is_reused(client):
     second = client.post("api/render", json={**req, "ramp": BLACK_WHITE},
                          headers={"Accept": "application/json"}).json()
     assert first["mesh"]["triangles"] == 2
-    # The second render changes only the table: the mesh is not uploaded to the GPU again.
-    assert second["timings"].get("upload_ms", 0) <= max(first["timings"].get("upload_ms", 0), 1)
+    # The first render uploads the mesh to the GPU; the second changes only the table and
+    # reuses the GPU copy, so it reports no upload at all.
+    assert first["timings"]["upload_ms"] > 0
+    assert second["timings"]["upload_ms"] == 0
 
 
 def test_corpus_ok_files_render(client, corpus):
-    for path in sorted((corpus / "ok").iterdir()):
+    for path in corpus_files(corpus / "ok"):
         mesh = client.post("api/meshes", files={"file": (path.name, path.read_bytes())}).json()
         r = client.post("api/render", json={"mesh": mesh["id"], "ramp": TWO_TONE,
                                             "size": [64, 64], "background": "#ff00ff"})

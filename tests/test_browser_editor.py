@@ -43,8 +43,10 @@ def session(chromium, live_server):
     context.set_default_timeout(TIMEOUT_MS)
     page = context.new_page()
     blank = "<!doctype html><meta charset=utf-8><link rel=icon href='data:,'><title>blank</title>"
-    page.route(f"{live_server.url}{BLANK}",
-               lambda route: route.fulfill(content_type="text/html", body=blank))
+    page.route(
+        f"{live_server.url}{BLANK}",
+        lambda route: route.fulfill(content_type="text/html", body=blank),
+    )
     log = {"errors": [], "requests": [], "posts": []}
     page.on("console", lambda m: m.type == "error" and log["errors"].append(m.text))
     page.on("pageerror", lambda e: log["errors"].append(f"pageerror: {e}"))
@@ -74,6 +76,7 @@ def editor(session):
 
 
 # ------------------------------------------------------------------ helpers
+
 
 def wait_settled(page):
     """Until the strip and the preview show the ramp now in the store, and the editor has no
@@ -133,7 +136,7 @@ def centre_pixel(page):
 
 
 def hex_rgb(h):
-    return [int(h[i:i + 2], 16) for i in (1, 3, 5)]
+    return [int(h[i : i + 2], 16) for i in (1, 3, 5)]
 
 
 def set_hex(page, value, enter=True):
@@ -194,6 +197,7 @@ def saved_texels(page, ramp_id):
 
 # ------------------------------------------------------------------ tests
 
+
 def test_editor_loads_without_errors(editor):
     assert editor.title().endswith("shade-table")
     assert len(stops(editor)) == 2
@@ -221,8 +225,10 @@ def test_preset_sets_the_strip_to_its_texels(editor):
     wait_settled(editor)
     got = strip_pixels(editor)
     assert len(got) == len(want)
-    assert max(abs(a - b) for g, w in zip(got, want, strict=True)
-               for a, b in zip(g, w, strict=True)) <= 1
+    assert (
+        max(abs(a - b) for g, w in zip(got, want, strict=True) for a, b in zip(g, w, strict=True))
+        <= 1
+    )
     assert editor.input_value("#ramp-name") == preset["ramp"]["name"]
 
 
@@ -237,7 +243,7 @@ def test_drag_moves_a_stop_and_the_strip_follows(editor):
     for i in range(1, 9):
         editor.mouse.move(x + dx * i / 8, y + 3)
     editor.mouse.up()
-    (pos, _), = [s for s in stops(editor) if s[1] == "#ffffff"]
+    ((pos, _),) = [s for s in stops(editor) if s[1] == "#ffffff"]
     assert pos == pytest.approx(0.625, abs=0.01)
     wait_settled(editor)
     dark = sum((i + 0.5) / 32 < pos for i in range(32))
@@ -304,31 +310,44 @@ def test_preview_image_follows_an_edit(editor):
 
 def test_latest_edit_wins_even_when_old_responses_arrive_last(editor):
     use_sphere_white(editor)
-    # Hold back every render response but the last one asked for, so stale answers land
-    # after the newest: the preview must still end on the newest ramp.
+    # Hold back the first render's answer until every newer one has landed and the editor has
+    # settled, then let it in: the stale answer arrives last, and the preview must still show
+    # the newest ramp.
     editor.evaluate(
         """() => {
             const real = window.fetch;
-            let n = 0;
             window.__renders = 0;
+            window.__held = false;
+            window.__landed = false;
             window.fetch = async (url, init) => {
               if (!String(url).includes('/api/render')) return real(url, init);
-              const mine = ++n;
-              window.__renders++;
+              const mine = ++window.__renders;
               const response = await real(url, {...init, signal: undefined});
-              await new Promise((r) => setTimeout(r, Math.max(0, 900 - mine * 150)));
+              if (mine !== 1) return response;
+              window.__held = true;
+              await new Promise((release) => (window.__release = release));
+              const parse = response.json.bind(response);
+              // Flagged a task later, once the editor's handling of it (microtasks) is done.
+              response.json = async () => {
+                const body = await parse();
+                setTimeout(() => (window.__landed = true));
+                return body;
+              };
               return response;
             };
         }"""
     )
     editor.locator("#editor >> .stop").nth(1).click()
-    for colour in ["#ff0000", "#00ff00", "#0000ff", "#ffff00", "#10c040"]:
+    set_hex(editor, "#ff0000", enter=False)
+    editor.wait_for_function("window.__held")
+    for colour in ["#00ff00", "#0000ff", "#ffff00", "#10c040"]:
         set_hex(editor, colour, enter=False)
-        editor.wait_for_timeout(60)
-    wait_settled(editor)
-    editor.wait_for_timeout(1000)  # every held response has landed by now
     wait_settled(editor)
     assert editor.evaluate("window.__renders") >= 2
+    assert editor.evaluate("window.__held && !window.__landed")  # the old answer is still out
+    editor.evaluate("window.__release()")
+    editor.wait_for_function("window.__landed")
+    wait_settled(editor)
     r, g, b, _ = centre_pixel(editor)
     assert [r, g, b] == pytest.approx([0x10, 0xC0, 0x40], abs=6)
     assert "#10c040" in editor.get_attribute("#view", "data-stops")
@@ -342,16 +361,16 @@ def test_bad_hex_shows_an_error_and_posts_nothing(editor, session):
     error = editor.locator("#picker >> .error")
     assert "#rrggbb" in error.inner_text()
     assert editor.get_attribute("#picker >> input.hex", "aria-invalid") == "true"
-    editor.wait_for_timeout(300)
-    assert editor.evaluate("window.shadeTable.settled()")
+    # Settled again (a request the bad input had scheduled would be sent and answered first)
+    # with nothing sent.
+    wait_settled(editor)
     assert api_requests(log, "ramps/sample") == [] and api_requests(log, "render") == []
     assert [c for _, c in stops(editor)] == ["#66667f", "#ffffff"]
     # a bad width is caught the same way
     editor.fill("#width", "5000")
     editor.press("#width", "Enter")
     assert "2 to 4096" in editor.inner_text("#width-error")
-    editor.wait_for_timeout(300)
-    assert editor.evaluate("window.shadeTable.settled()")
+    wait_settled(editor)
     assert api_requests(log, "ramps/sample") == [] and api_requests(log, "render") == []
     # fixing it clears the error, and a good colour does post (the log is watching)
     set_hex(editor, "#123456")
@@ -378,8 +397,10 @@ def test_import_shd_sets_the_stops(editor, tmp_path):
     path = tmp_path / "default.shd"
     path.write_text("\n".join(["0.4"] * 8 + ["0.9"] * 21 + ["1.0"] * 3) + "\n")
     editor.set_input_files("#import-file", str(path))
-    editor.wait_for_function("() => document.querySelectorAll('#editor').length && "
-                             "document.querySelector('#editor').ramp.stops.length === 3")
+    editor.wait_for_function(
+        "() => document.querySelectorAll('#editor').length && "
+        "document.querySelector('#editor').ramp.stops.length === 3"
+    )
     wait_settled(editor)
     greys = [round(0.4 * 255), round(0.9 * 255), 255]
     want = [greys[0]] * 8 + [greys[1]] * 21 + [greys[2]] * 3
@@ -417,7 +438,8 @@ def test_upload_obj_lists_and_renders_it(editor, tmp_path, session):
     # bytes to this server already, so the option can exist before this upload finishes.
     editor.wait_for_function(
         "() => { const s = document.querySelector('#mesh').shadowRoot.querySelector('select');"
-        " return s.selectedOptions[0]?.textContent.includes('tetra'); }")
+        " return s.selectedOptions[0]?.textContent.includes('tetra'); }"
+    )
     mesh_id = select.input_value()
     assert "tetra" in select.locator("option:checked").inner_text()
     assert any(m == "POST" for m, _ in api_requests(log, "meshes"))
@@ -512,11 +534,14 @@ def test_delete_shows_403_and_404_next_to_the_library(editor, session):
     _, ramp_id = save_as(editor, f"Refused {time.time_ns()}")
     token = stored_tokens(editor)[ramp_id]
     # a wrong token: 403, the entry stays
-    editor.evaluate("""([id]) => {
+    editor.evaluate(
+        """([id]) => {
         const t = JSON.parse(localStorage.getItem('shade-table.tokens'));
         t[id] = 'not-the-token';
         localStorage.setItem('shade-table.tokens', JSON.stringify(t));
-    }""", [ramp_id])
+    }""",
+        [ramp_id],
+    )
     editor.reload()
     editor.wait_for_selector("html[data-ready]")
     wait_settled(editor)
@@ -557,7 +582,8 @@ def test_copy_texture_url_gives_the_saved_ramps_texels(editor, session):
         link = entry.locator(".link")
         link.click()
         editor.wait_for_function(
-            "() => document.querySelector('#toast').textContent.includes('Copied')")
+            "() => document.querySelector('#toast').textContent.includes('Copied')"
+        )
         copied = editor.evaluate("navigator.clipboard.readText()")
         assert copied == f"{url}api/ramps/{ramp_id}/texture.png"
         assert link.get_attribute("aria-expanded") == "true"
@@ -583,12 +609,14 @@ def test_copy_texture_url_gives_the_saved_ramps_texels(editor, session):
 
 def test_copy_texture_url_without_a_clipboard_selects_the_field(editor):
     entry, ramp_id = save_as(editor, f"No clipboard {time.time_ns()}")
-    editor.evaluate("Object.defineProperty(navigator, 'clipboard', {value: undefined, "
-                    "configurable: true})")
+    editor.evaluate(
+        "Object.defineProperty(navigator, 'clipboard', {value: undefined, configurable: true})"
+    )
     entry.locator(".link").focus()
     editor.keyboard.press("Enter")
     editor.wait_for_function(
-        "() => document.querySelector('#toast').textContent.includes('Ctrl+C')")
+        "() => document.querySelector('#toast').textContent.includes('Ctrl+C')"
+    )
     field = editor.evaluate("""() => { const a = document.activeElement;
         return {cls: a.className, value: a.value, readOnly: a.readOnly,
                 all: a.selectionStart === 0 && a.selectionEnd === a.value.length}; }""")
@@ -612,7 +640,8 @@ def test_camera_up_z_is_sent_and_kept(editor, session):
     # a view setting: not an undo step, and kept across a reload
     assert editor.is_disabled("#undo")
     editor.wait_for_function(
-        "() => JSON.parse(localStorage.getItem('shade-table.session'))?.view?.camera?.up === 'z'")
+        "() => JSON.parse(localStorage.getItem('shade-table.session'))?.view?.camera?.up === 'z'"
+    )
     log["posts"].clear()
     editor.reload()
     editor.wait_for_selector("html[data-ready]")
@@ -630,7 +659,8 @@ def test_layout_holds_at_1000px(editor):
         overflow = editor.evaluate(
             """() => [document.documentElement.scrollWidth,
                       ...[...document.querySelectorAll('.panel')]
-                         .map(p => p.scrollWidth - p.clientWidth)]""")
+                         .map(p => p.scrollWidth - p.clientWidth)]"""
+        )
         assert overflow[0] <= 1000
         assert all(x <= 1 for x in overflow[1:]), overflow
     finally:
@@ -642,11 +672,18 @@ def test_screenshots(editor, tmp_path):
     Either way the shot must show the rendered knot in the preview, not an empty box."""
     out = Path(SCREENSHOTS) if SCREENSHOTS else tmp_path
     out.mkdir(parents=True, exist_ok=True)
-    doc = {"name": "Dusk bands", "interpolation": "constant", "color_space": "srgb", "width": 32,
-           "stops": [{"position": 0, "color": "#2d2a4a"},
-                     {"position": 0.3, "color": "#7c5a8c"},
-                     {"position": 0.62, "color": "#f0b58a"},
-                     {"position": 0.93, "color": "#fff6e8"}]}
+    doc = {
+        "name": "Dusk bands",
+        "interpolation": "constant",
+        "color_space": "srgb",
+        "width": 32,
+        "stops": [
+            {"position": 0, "color": "#2d2a4a"},
+            {"position": 0.3, "color": "#7c5a8c"},
+            {"position": 0.62, "color": "#f0b58a"},
+            {"position": 0.93, "color": "#fff6e8"},
+        ],
+    }
     path = tmp_path / "dusk-bands.json"
     path.write_text(json.dumps(doc))
     editor.set_input_files("#import-file", str(path))
@@ -660,14 +697,15 @@ def test_screenshots(editor, tmp_path):
     editor.locator("#library li", has_text="Dusk bands").wait_for()
     editor.wait_for_selector("#toast:not(.on)", state="attached", timeout=10_000)
     editor.mouse.move(200, 214)  # hover the strip: the texel readout
-    editor.wait_for_timeout(400)
+    editor.wait_for_function(
+        "() => document.querySelector('#strip').shadowRoot.querySelector('.readout')"
+        ".textContent.startsWith('texel ')"
+    )
     editor.screenshot(path=str(out / "editor.png"))
     _assert_preview_shows_the_ramp(out / "editor.png", editor, doc)
     editor.set_viewport_size({"width": 1000, "height": 720})
     try:
-        wait_settled(editor)
-        editor.wait_for_timeout(300)
-        wait_settled(editor)
+        wait_settled(editor)  # settled() measures the preview, so the resize counts
         editor.screenshot(path=str(out / "editor-1000.png"))
     finally:
         editor.set_viewport_size(VIEWPORT)
@@ -679,10 +717,15 @@ def _assert_preview_shows_the_ramp(png: Path, editor, doc):
 
     box = editor.locator("#view").bounding_box()
     with Image.open(png) as shot:
-        view = shot.convert("RGB").crop((int(box["x"]), int(box["y"]),
-                                         int(box["x"] + box["width"]),
-                                         int(box["y"] + box["height"])))
-    colours = [tuple(int(s["color"][i:i + 2], 16) for i in (1, 3, 5)) for s in doc["stops"]]
+        view = shot.convert("RGB").crop(
+            (
+                int(box["x"]),
+                int(box["y"]),
+                int(box["x"] + box["width"]),
+                int(box["y"] + box["height"]),
+            )
+        )
+    colours = [tuple(int(s["color"][i : i + 2], 16) for i in (1, 3, 5)) for s in doc["stops"]]
     pixels = np.asarray(view, dtype=int).reshape(-1, 1, 3)
     near = (np.abs(pixels - np.array(colours)).max(-1) <= 6).any(-1).mean()
     assert near > 0.10, f"only {near:.1%} of the preview's pixels are ramp colours"

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from renderer.ramp import Ramp
+from tests.conftest import corpus_files
 
 pytestmark = pytest.mark.gl
 
@@ -22,8 +23,7 @@ def _object_mask(image):
 
 
 def _files(corpus):
-    return sorted(p for p in (corpus / "ok").iterdir() if p.suffix.lower() in
-                  {".obj", ".glb", ".gltf", ".stl", ".ply", ".off"})
+    return corpus_files(corpus / "ok", {".obj", ".glb", ".gltf", ".stl", ".ply", ".off"})
 
 
 def test_every_ok_file_renders(corpus, render):
