@@ -3,7 +3,7 @@
 import numpy as np
 import trimesh
 
-from renderer.edges import feature_edges, weld
+from renderer.edges import feature_edges
 
 
 def _split(mesh):
@@ -69,36 +69,3 @@ def test_smooth_normals_are_welded_and_symmetric_at_corners():
     e = feature_edges(positions, faces)
     corner = np.abs(e.smooth_normals)
     assert np.allclose(corner, 1 / np.sqrt(3), atol=1e-6)
-
-
-def test_weld_tolerance():
-    p = np.array([[0, 0, 0], [1e-9, 0, 0], [1, 1, 1]], float)
-    wid = weld(p)
-    assert wid[0] == wid[1] != wid[2]
-
-
-def _weld_reference(positions, tolerance=1e-6):
-    """The row-unique formulation ``weld`` must reproduce exactly."""
-    p = np.asarray(positions, dtype=np.float64)
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    step = max(float(np.linalg.norm(hi - lo)) * tolerance, 1e-30)
-    q = np.round((p - lo) / step).astype(np.int64)
-    return np.unique(q, axis=0, return_inverse=True)[1].reshape(-1)
-
-
-def test_fast_paths_match_the_general_numpy_forms():
-    from renderer.edges import _cross3, _norm3, _sort_half_edges
-
-    rng = np.random.default_rng(7)
-    p = rng.normal(size=(5000, 3)) * rng.uniform(1e-3, 1e3, (5000, 1))
-    p = np.concatenate([p, p[::3] + 1e-12, p[:50]])  # welded duplicates
-    for tol in (1e-6, 1e-3, 1e-9):  # 1e-9: too fine to pack, the row-unique fallback
-        assert np.array_equal(weld(p, tol), _weld_reference(p, tol))
-    q = rng.normal(size=(5000, 3))
-    assert np.array_equal(_norm3(p), np.linalg.norm(p, axis=1))
-    assert np.array_equal(_cross3(p[:5000], q), np.cross(p[:5000], q))
-    key = rng.integers(0, 50, 4000)
-    for limit in (50, 1 << 61):  # packed value sort, and the stable-argsort fallback
-        order, sorted_key = _sort_half_edges(key, limit)
-        assert np.array_equal(order, np.argsort(key, kind="stable"))
-        assert np.array_equal(sorted_key, np.sort(key))

@@ -5,6 +5,6 @@ yes).
 """
 
 from renderer.mesh._types import Material, Mesh, MeshLimits
-from renderer.mesh.loader import DEFAULT_CREASE_ANGLE, FORMAT_NAMES, load
+from renderer.mesh.loader import DEFAULT_SMOOTHING_ANGLE, FORMAT_NAMES, load
 
-__all__ = ["DEFAULT_CREASE_ANGLE", "FORMAT_NAMES", "Material", "Mesh", "MeshLimits", "load"]
+__all__ = ["DEFAULT_SMOOTHING_ANGLE", "FORMAT_NAMES", "Material", "Mesh", "MeshLimits", "load"]

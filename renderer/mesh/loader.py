@@ -23,9 +23,10 @@ import numpy as np
 from renderer.color import srgb_to_linear
 from renderer.errors import LimitError, MeshError, ShadeTableError, UnsupportedFormatError
 from renderer.mesh._guards import check_counts, check_gltf, gltf_json
-from renderer.mesh._normals import crease_split, face_normals
+from renderer.mesh._normals import split_normals
 from renderer.mesh._resolve import ContainedResolver, directory_resolver
 from renderer.mesh._types import Material, Mesh, MeshLimits
+from renderer.topology import face_corners, face_normals
 
 #: extension → the name used in messages
 FORMAT_NAMES = {
@@ -39,8 +40,9 @@ FORMAT_NAMES = {
 }
 #: inside a zip, the model file is the first of these kinds found (shallowest path first)
 _MODEL_PRIORITY = ["glb", "gltf", "obj", "ply", "off", "stl"]
-#: dihedral angle (degrees) above which computed normals split: the default crease-line angle
-DEFAULT_CREASE_ANGLE = 40.0
+#: smoothing angle (degrees): where normals are computed, edges with a dihedral angle above it
+#: get split normals (hard edges); the default crease-line threshold has the same value
+DEFAULT_SMOOTHING_ANGLE = 40.0
 #: glTF says a primitive without NORMAL gets flat normals; 1° keeps coplanar faces welded
 _FLAT_ANGLE = 1.0
 _DEFAULT_LIMITS = MeshLimits()
@@ -52,7 +54,7 @@ def load(
     limits: MeshLimits = _DEFAULT_LIMITS,
     resolver=None,
     *,
-    crease_angle: float = DEFAULT_CREASE_ANGLE,
+    smoothing_angle: float = DEFAULT_SMOOTHING_ANGLE,
 ) -> Mesh:
     """Load a mesh file.
 
@@ -64,7 +66,7 @@ def load(
         bare bytes. Or a mapping
         ``{relative name: bytes}`` (e.g. the other files of a multi-file upload), or any
         ``trimesh.resolvers.Resolver``.
-    crease_angle : degrees; where the file has no normals, edges sharper than this get split
+    smoothing_angle : degrees; where the file has no normals, edges sharper than this get split
         normals (hard edges), the rest are smoothed.
 
     Raises ``UnsupportedFormatError`` (unknown extension), ``LimitError`` (over ``limits``),
@@ -94,7 +96,8 @@ def load(
     warnings_out = list(notes)
     missing = getattr(resolver, "missing", [])
     warnings_out += [f"referenced file {m!r} was not found" for m in missing]
-    return _assemble(scene, ext, fmt, posixpath.basename(name), limits, crease_angle, warnings_out)
+    base = posixpath.basename(name)
+    return _assemble(scene, ext, fmt, base, limits, smoothing_angle, warnings_out)
 
 
 # -- input ----------------------------------------------------------------------------------
@@ -235,7 +238,7 @@ class _Part:
     material: int
 
 
-def _assemble(scene, ext, fmt, name, limits, crease_angle, notes) -> Mesh:
+def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes) -> Mesh:
     import trimesh
 
     instances = []
@@ -272,7 +275,7 @@ def _assemble(scene, ext, fmt, name, limits, crease_angle, notes) -> Mesh:
         kinds = ", ".join(f"{v} {k}" for k, v in sorted(others.items()))
         notes.append(f"ignored geometry that is not triangles: {kinds}")
 
-    run = _Run(ext, fmt, limits, crease_angle, notes)
+    run = _Run(ext, fmt, limits, smoothing_angle, notes)
     counters = run.counters
     parts = []
     for geom, transform, geom_name in instances:
@@ -295,8 +298,8 @@ def _assemble(scene, ext, fmt, name, limits, crease_angle, notes) -> Mesh:
             notes.append("no normals in the file: computed flat normals (as glTF specifies)")
         else:
             notes.append(
-                f"no normals in the file: computed smooth normals, split at edges "
-                f"sharper than {crease_angle:g}°"
+                f"no normals in the file: computed smooth normals, split at edges sharper "
+                f"than the smoothing angle ({smoothing_angle:g}°)"
             )
     if counters["winding"]:
         notes.append(
@@ -322,7 +325,7 @@ class _Run:
     ext: str
     fmt: str
     limits: MeshLimits
-    crease_angle: float
+    smoothing_angle: float
     notes: list[str]
     counters: dict[str, int] = field(
         default_factory=lambda: dict.fromkeys(
@@ -401,7 +404,7 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         uv = np.where(np.isfinite(uv), uv, 0.0)
 
     # zero-area triangles draw nothing and poison normals and edge adjacency: drop them
-    _, doubled_area = face_normals(positions, faces)
+    _, doubled_area = face_normals(face_corners(positions, faces))
     used_pos = positions[faces.reshape(-1)]
     scale = float(np.abs(used_pos.max(axis=0) - used_pos.min(axis=0)).max())
     keep = doubled_area > (scale * scale) * 1e-14
@@ -423,8 +426,8 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
     if normals is None:
         counters["computed"] += 1
         attrs = [a for a in (uv, colors) if a is not None]
-        angle = _FLAT_ANGLE if ext in ("gltf", "glb") else run.crease_angle
-        positions, normals, attrs, faces, inconsistent = crease_split(
+        angle = _FLAT_ANGLE if ext in ("gltf", "glb") else run.smoothing_angle
+        positions, normals, attrs, faces, inconsistent = split_normals(
             positions, faces, attrs, angle
         )
         counters["winding"] += inconsistent
