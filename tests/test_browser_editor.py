@@ -253,6 +253,44 @@ def test_drag_moves_a_stop_and_the_strip_follows(editor):
     assert [p for p, _ in stops(editor)] == [0, 0.375]
 
 
+def drag(page, selector, dx, dy=0, steps=10, button="left"):
+    """Press at the centre of ``selector``, move by (dx, dy) in ``steps`` steps, release."""
+    box = page.locator(selector).bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down(button=button)
+    for i in range(1, steps + 1):
+        page.mouse.move(x + dx * i / steps, y + dy * i / steps)
+    page.mouse.up(button=button)
+
+
+def test_dragging_the_picker_recolours_the_stop_in_one_undo_step(editor):
+    # The white stop is selected; dragging the colour area past its top-right corner (the
+    # pointer is captured, so the position clamps) gives full saturation and brightness at
+    # the hue slider's red.
+    box = editor.locator("#picker >> .sv").bounding_box()
+    drag(editor, "#picker >> .sv", box["width"], -box["height"])
+    assert editor.input_value("#picker >> input.hex") == "#ff0000"
+    wait_settled(editor)
+    assert strip_texels(editor)[-1] == "#ff0000ff"
+    editor.keyboard.press("Control+z")
+    assert [c for _, c in stops(editor)] == ["#66667f", "#ffffff"]
+
+
+def test_dragging_the_preview_orbits_and_the_right_button_moves_the_light(editor, session):
+    _, log, _ = session
+    drag(editor, "#view", 100)  # 0.45° a pixel: the camera turns 45° to the left
+    wait_settled(editor)
+    camera = render_bodies(log)[-1]["camera"]
+    assert (camera["yaw"], camera["pitch"]) == (30 - 45, 20)
+    # The light's angles are kept in whole degrees, each move rounded: 20 px moves are 9°.
+    drag(editor, "#view", 40, steps=2, button="right")
+    wait_settled(editor)
+    body = render_bodies(log)[-1]
+    assert body["light"]["azimuth"] == 39 + 18 and body["camera"]["yaw"] == -15
+    assert editor.is_disabled("#undo")  # view changes are not undo steps
+
+
 def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
     handle = editor.locator("#editor >> .stop").nth(1)
     handle.focus()

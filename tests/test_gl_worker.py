@@ -1,6 +1,13 @@
-"""GPU mesh cache, ramp-only updates, the render worker and the batch renderer."""
+"""GPU mesh cache, ramp-only updates, the render worker (GL in a child process), GL that
+recovers from a render the driver can't allocate, and the batch renderer."""
 
+import multiprocessing
+import os
+import pickle
+import signal
 import threading
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,8 +100,8 @@ def test_worker_ramp_drag_takes_the_gbuffer_fast_path(worker):
     assert moved.result(timeout=60).info["gbuffer_hit"] is False
 
 
-def test_worker_thread_owns_the_context(worker):
-    # Rendering from several threads at once goes through the one GL thread.
+def test_worker_serialises_renders_from_many_threads(worker):
+    # Rendering from several threads at once goes through the one render process.
     mesh = builtins.sphere(24, 12)
     results, errors = [], []
 
@@ -120,7 +127,7 @@ def test_worker_thread_owns_the_context(worker):
 
 
 def test_full_queue_raises_queue_full(worker):
-    from renderer.errors import LimitError
+    from renderer.errors import BusyError
     from renderer.gl.worker import QueueFullError
 
     big = RenderParams.from_dict({"size": [1024, 1024], "antialias": {"supersample": 2}})
@@ -132,7 +139,8 @@ def test_full_queue_raises_queue_full(worker):
         except QueueFullError as e:
             rejected = e
             break
-    assert rejected is not None and isinstance(rejected, LimitError)
+    # Busy (503 + Retry-After), not a limit the caller broke.
+    assert rejected is not None and isinstance(rejected, BusyError)
     assert rejected.code == "queue_full"
     for f in futures:
         f.result(timeout=120)
@@ -153,6 +161,171 @@ def test_bad_mesh_fails_the_future_not_the_worker(worker):
     with pytest.raises(Exception):  # noqa: B017 - any error, delivered through the future
         worker.render(object(), "x", A.sample(), SMALL).result(timeout=60)
     assert worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image.shape[0] == 96
+
+
+# -- the render process: meshes sent once, deadlines enforced, crashes survived ------------
+
+
+class _Unpicklable:
+    """Stands in for a mesh the worker must not send again."""
+
+    def __reduce__(self):
+        raise AssertionError("the worker sent a mesh the render process already holds")
+
+
+@pytest.fixture
+def fresh_worker():
+    """A worker of its own, for tests that kill its render process."""
+    from renderer.gl.worker import RenderWorker
+
+    try:
+        w = RenderWorker(max_queue=4)
+    except RuntimeError as e:
+        from tests.conftest import skip_or_fail
+
+        skip_or_fail(f"no GL for the render worker: {e}")
+    yield w
+    w.close()
+
+
+def test_a_cached_mesh_does_not_cross_the_pipe_again(worker):
+    mesh = builtins.torus()
+    first = worker.render(mesh, "sent-once", A.sample(), SMALL).result(timeout=60)
+    again = worker.render(_Unpicklable(), "sent-once", B.sample(), SMALL).result(timeout=60)
+    assert first.info["cache_hit"] is False and again.info["cache_hit"] is True
+    assert again.image.shape == (96, 96, 4)
+    assert {"ipc", "queue", "total"} <= set(again.timings)
+
+
+def test_a_mesh_the_process_lacks_is_sent_after_its_miss(worker):
+    worker._child.keys.add("ghost")  # the parent wrongly believes the child holds "ghost"
+    res = worker.render(builtins.cube(), "ghost", A.sample(), SMALL).result(timeout=60)
+    assert res.info["cache_hit"] is False and res.image.shape == (96, 96, 4)
+
+
+def test_timeout_kills_the_render_and_queued_jobs_run_on_a_new_process(fresh_worker, renderer):
+    from renderer.gl.worker import RenderTimeoutError
+    from tests.slow_mesh import squares_mesh
+
+    expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
+    slow = squares_mesh(4000)  # several seconds of fill at 512² x 4 samples on llvmpipe
+    first_pid = fresh_worker.pid
+    t0 = time.perf_counter()
+    doomed = fresh_worker.render(slow, None, A.sample(),
+                                 RenderParams.from_dict({"size": [512, 512]}), timeout=1.0)
+    behind = fresh_worker.render(builtins.cube(), None, A.sample(), SMALL, timeout=60)
+    with pytest.raises(RenderTimeoutError, match="longer than its 1 s limit"):
+        doomed.result(timeout=30)
+    assert time.perf_counter() - t0 < 2.5  # stopped at its deadline, not when it finished
+    # The job queued behind it was never sent to the killed process: it renders on the new one.
+    assert np.array_equal(behind.result(timeout=60).image, expected)
+    assert fresh_worker.pid not in (None, first_pid)
+    stats = fresh_worker.stats
+    assert stats["timed_out"] == 1 and stats["restarts"] == 1 and stats["start_ms"] > 0
+
+
+def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
+    from renderer.gl.worker import RendererCrashedError
+    from tests.slow_mesh import squares_mesh
+
+    expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
+    # Killed while idle (the OOM killer, say): the next job runs on a new process.
+    os.kill(fresh_worker.pid, signal.SIGKILL)
+    time.sleep(0.2)
+    assert np.array_equal(
+        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
+    # Killed while drawing: that job fails as "try again" (503), the next one renders.
+    slow = fresh_worker.render(squares_mesh(4000), None, A.sample(),
+                               RenderParams.from_dict({"size": [512, 512]}))
+    time.sleep(0.5)
+    os.kill(fresh_worker.pid, signal.SIGKILL)
+    with pytest.raises(RendererCrashedError, match="killed by signal 9"):
+        slow.result(timeout=30)
+    assert np.array_equal(
+        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
+    assert fresh_worker.stats["restarts"] == 2
+    assert [p.name for p in multiprocessing.active_children()].count("shade-table-gl") <= 2
+
+
+# -- GL that recovers --------------------------------------------------------------------
+
+HUGE = {"size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}  # 8192² x 4: 5.5 GiB
+
+
+def _vm_kib(field: str, pid: int | str = "self") -> int:
+    """VmRSS or VmHWM (the peak since start or the last ``_reset_peak``) in KiB."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    raise LookupError(field)
+
+
+def _reset_peak(pid: int | str = "self") -> None:
+    Path(f"/proc/{pid}/clear_refs").write_text("5")  # Linux: VmHWM := VmRSS
+
+
+def _needs_llvmpipe(info: str) -> None:
+    # A GPU with enough memory may simply draw it; llvmpipe refuses any texture over 1 GiB.
+    if "llvmpipe" not in info:
+        pytest.skip(f"the 5.5 GiB G-buffer may fit on {info}")
+
+
+def test_a_target_the_driver_refuses_leaves_nothing_behind(renderer, gl_ctx):
+    from renderer.errors import LimitError
+    from renderer.gl.errors import GpuAllocationError
+
+    _needs_llvmpipe(gl_ctx.info["GL_RENDERER"])
+    cube = builtins.cube()
+    expected = renderer.render(cube, None, A.sample(), SMALL).image
+    rss = _vm_kib("VmRSS")
+    with pytest.raises(GpuAllocationError) as err:
+        renderer.render(cube, None, A.sample(), RenderParams.from_dict(HUGE))
+    assert isinstance(err.value, LimitError) and err.value.field == "size"
+    assert "could not allocate a 8192×8192×4 render target (5632 MiB)" in err.value.message
+    assert gl_ctx.error == "GL_NO_ERROR"
+    # The largest part is asked for first; once refused, nothing else is allocated.
+    assert _vm_kib("VmRSS") - rss < 200 * 1024
+    assert np.array_equal(renderer.render(cube, None, A.sample(), SMALL).image, expected)
+
+
+def test_a_target_over_the_driver_limit_is_refused_before_allocating(renderer):
+    from renderer.gl.errors import GpuAllocationError
+
+    limit = renderer.gbuffers.max_side
+    renderer.gbuffers.max_side = 128  # as a driver with a 128-pixel GL_MAX_TEXTURE_SIZE would
+    try:
+        with pytest.raises(GpuAllocationError, match=r"192×192×4 render target .* over this "
+                                                     r"GPU's largest render target of 128"):
+            renderer.render(builtins.cube(), None, A.sample(),
+                            RenderParams.from_dict({"size": [96, 96],
+                                                    "antialias": {"msaa": 4, "supersample": 2}}))
+    finally:
+        renderer.gbuffers.max_side = limit
+    assert renderer.render(builtins.cube(), None, A.sample(), SMALL).image.shape == (96, 96, 4)
+
+
+def test_worker_refuses_an_unallocatable_render_and_renders_the_next(worker, renderer):
+    from renderer.errors import LimitError
+
+    _needs_llvmpipe(worker.info["renderer"])
+    expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
+    pid = worker.pid
+    _reset_peak(pid)
+    rss = _vm_kib("VmRSS", pid)
+    with pytest.raises(LimitError, match="could not allocate a 8192×8192×4 render target"):
+        worker.render(builtins.cube(), None, A.sample(), RenderParams.from_dict(HUGE)).result(60)
+    # The render process never held even part of the 5.5 GiB, and needed no restart.
+    assert _vm_kib("VmHWM", pid) - rss < 200 * 1024
+    assert worker.pid == pid
+    res = worker.render(builtins.cube(), None, A.sample(), SMALL).result(60)
+    assert np.array_equal(res.image, expected)
+
+
+def test_domain_errors_cross_the_pipe_with_their_field():
+    from renderer.gl.errors import GpuAllocationError
+
+    e = pickle.loads(pickle.dumps(GpuAllocationError("too big", "size")))
+    assert type(e) is GpuAllocationError and e.field == "size" and e.message == "too big"
 
 
 def test_batch_renders_files_and_skips_bad_ones(tmp_path, renderer):

@@ -2,6 +2,8 @@
 bounded by bytes, least recently used first out.
 
 A ramp change never touches this cache: the pipeline rewrites only its 1D table texture.
+An upload the driver can't hold (GL_OUT_OF_MEMORY, a texture over its size limit) is a
+``GpuAllocationError`` that leaves no buffer or texture behind.
 """
 
 from collections import OrderedDict
@@ -11,6 +13,7 @@ import moderngl
 import numpy as np
 
 from renderer.edges import FeatureEdges, edges_of
+from renderer.gl.errors import GpuAllocationError
 
 GL_SRGB8_ALPHA8 = 0x8C43
 DEFAULT_MAX_BYTES = 512 * 1024 * 1024
@@ -41,6 +44,7 @@ class GpuMesh:
     has_uv: bool
     has_colors: bool
     nbytes: int
+    format: str = ""  # the file extension it came from: the camera's "auto" up axis needs it
     vaos: dict[str, moderngl.VertexArray] = field(default_factory=dict)
 
     def crease_range(self, angle: float) -> tuple[int, int]:
@@ -79,13 +83,19 @@ class MeshCache:
     def nbytes(self) -> int:
         return sum(e.nbytes for e in self._entries.values())
 
+    def keys(self) -> list[str]:
+        return list(self._entries)
+
     def get(self, mesh, key: str | None = None) -> tuple[GpuMesh, bool]:
-        """The GPU copy of ``mesh`` (uploading it on a miss) and whether it was uploaded now."""
+        """The GPU copy of ``mesh`` (uploading it on a miss) and whether it was uploaded now.
+        ``mesh`` may be None when ``key`` is cached."""
         key = key or mesh.content_hash()
         entry = self._entries.get(key)
         if entry is not None:
             self._entries.move_to_end(key)
             return entry, False
+        if mesh is None:
+            raise KeyError(f"mesh {key!r} is not in the GPU cache")
         entry = upload(self.ctx, mesh, key)
         self.uploads += 1
         self._entries[key] = entry
@@ -139,35 +149,47 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
         bnd4 = np.zeros((0, 4), np.uint32)
     adjacency = np.concatenate([edges.adjacency, bnd4]).astype(np.uint32)
 
+    made: list = []  # every GL object so far, released if a later one fails
+
     def buf(a: np.ndarray) -> moderngl.Buffer:
         # Zero-sized buffers are not allowed; keep a dummy element.
         data = a.tobytes() if a.size else np.zeros(4, np.uint32).tobytes()
-        return ctx.buffer(data)
+        made.append(ctx.buffer(data))
+        return made[-1]
 
-    buffers = {
-        "position": buf(positions),
-        "normal": buf(normals),
-        "smooth": buf(edges.smooth_normals),
-        "triangles": buf(tri),
-        "lines": buf(lines),
-        "adjacency": buf(adjacency),
-    }
     has_uv = mesh.uv is not None
     has_colors = mesh.colors is not None
-    if has_uv:
-        buffers["uv"] = buf(np.ascontiguousarray(mesh.uv, dtype=np.float32))
-    if has_colors:
-        buffers["color"] = buf(np.ascontiguousarray(mesh.colors, dtype=np.float32))
-
     materials = []
     tex_bytes = 0
-    for mat in mesh.materials:
-        color = np.asarray(mat.base_color, dtype=np.float32).reshape(4)
-        tex = None
-        if mat.texture is not None and has_uv:
-            tex = _texture(ctx, np.asarray(mat.texture))
-            tex_bytes += int(tex.width * tex.height * 4 * 4 / 3)
-        materials.append(GpuMaterial(color, tex))
+    try:
+        buffers = {
+            "position": buf(positions),
+            "normal": buf(normals),
+            "smooth": buf(edges.smooth_normals),
+            "triangles": buf(tri),
+            "lines": buf(lines),
+            "adjacency": buf(adjacency),
+        }
+        if has_uv:
+            buffers["uv"] = buf(np.ascontiguousarray(mesh.uv, dtype=np.float32))
+        if has_colors:
+            buffers["color"] = buf(np.ascontiguousarray(mesh.colors, dtype=np.float32))
+        for mat in mesh.materials:
+            color = np.asarray(mat.base_color, dtype=np.float32).reshape(4)
+            tex = None
+            if mat.texture is not None and has_uv:
+                tex = _texture(ctx, np.asarray(mat.texture))
+                made.append(tex)
+                tex_bytes += int(tex.width * tex.height * 4 * 4 / 3)
+            materials.append(GpuMaterial(color, tex))
+        if ctx.error == "GL_OUT_OF_MEMORY":
+            nbytes = sum(b.size for b in buffers.values()) + tex_bytes
+            raise GpuAllocationError(f"the GPU could not hold the mesh ({nbytes >> 20} MiB of "
+                                     "buffers and textures)", "mesh")
+    except BaseException:
+        for o in reversed(made):
+            o.release()
+        raise
 
     center, radius = mesh.bounding_sphere()
     return GpuMesh(
@@ -185,6 +207,7 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
         has_uv=has_uv,
         has_colors=has_colors,
         nbytes=sum(b.size for b in buffers.values()) + tex_bytes,
+        format=mesh.format,
     )
 
 
@@ -197,6 +220,10 @@ def _texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
     # OBJ convention (v = 0 at the bottom of the image), so the rows are flipped.
     data = np.ascontiguousarray(image[::-1].astype(np.uint8))
     h, w = data.shape[:2]
+    limit = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 0))
+    if limit and max(w, h) > limit:
+        raise GpuAllocationError(f"a {w}×{h} texture is over this GPU's limit of {limit} "
+                                 "pixels a side", "mesh")
     tex = ctx.texture((w, h), 4, data.tobytes(), internal_format=GL_SRGB8_ALPHA8)
     tex.build_mipmaps()
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)

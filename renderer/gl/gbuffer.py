@@ -11,6 +11,11 @@ puts floor(u W) where a single-pass shader puts it (16-bit would move band edges
 ``GBufferCache`` is an LRU bounded by entries and bytes (the newest always stays, however
 large). An entry that falls out is recycled for the next miss of the same size and sample
 count, so orbiting the camera (a miss every frame) does not reallocate.
+
+Render targets are allocated through ``allocate``: sizes are checked against the driver's
+limits first, the error flag after every object, and whatever was created is released when a
+later part fails, so a target the driver can't hold is a ``GpuAllocationError`` (413) that
+leaves nothing behind, and the next job renders.
 """
 
 from collections import OrderedDict
@@ -18,26 +23,88 @@ from collections.abc import Callable
 
 import moderngl
 
+from renderer.gl.errors import GpuAllocationError
+
 DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
 BYTES_PER_SAMPLE = 16 + 2 + 4  # surface RGBA32F + fwidth R16F + depth
+MiB = 1024 * 1024
+
+
+def max_target_side(ctx: moderngl.Context) -> int:
+    """The largest render-target side the driver takes (textures and renderbuffers)."""
+    info = ctx.info
+    sides = [int(info.get(k, 0)) for k in ("GL_MAX_TEXTURE_SIZE", "GL_MAX_RENDERBUFFER_SIZE")]
+    return min((s for s in sides if s > 0), default=0)
+
+
+def max_samples(ctx: moderngl.Context) -> int:
+    """The most MSAA samples both the float colour textures and the depth renderbuffer take."""
+    info = ctx.info
+    counts = [int(info.get(k, 0)) for k in ("GL_MAX_SAMPLES", "GL_MAX_COLOR_TEXTURE_SAMPLES")]
+    return max(min((c for c in counts if c > 0), default=1), 1)
+
+
+def describe(size: tuple[int, int], samples: int, nbytes: int) -> str:
+    return f"{size[0]}×{size[1]}×{max(samples, 1)} render target ({nbytes / MiB:.0f} MiB)"
+
+
+def allocate(ctx: moderngl.Context, what: str, steps: list[Callable[[list], object]],
+             max_side: int = 0, size: tuple[int, int] | None = None) -> list:
+    """Create ``steps`` in order (each is given the objects made before it) -> the objects.
+
+    ``what`` names the thing in messages ("a 8192×8192×4 render target (5632 MiB)"). Drivers
+    report a refused allocation through the error flag, not an exception (llvmpipe leaves the
+    texture empty and the framebuffer incomplete), so the flag is read after each step and the
+    first refusal stops the rest from being allocated at all. On any failure every object
+    created so far is released."""
+    if size is not None and max_side and max(size) > max_side:
+        raise GpuAllocationError(
+            f"{what} is over this GPU's largest render target of {max_side} pixels a side: "
+            "ask for a smaller size or supersample", "size")
+    made: list = []
+    try:
+        for step in steps:
+            made.append(step(made))
+            err = ctx.error
+            if err != "GL_NO_ERROR":
+                raise GpuAllocationError(f"the GPU could not allocate {what} ({err}): ask for "
+                                         "a smaller size, supersample or msaa", "size")
+    except moderngl.Error as e:  # an incomplete framebuffer: a part could not be stored
+        release_all(made)
+        raise GpuAllocationError(f"the GPU could not allocate {what}: ask for a smaller size, "
+                                 "supersample or msaa", "size") from e
+    except BaseException:
+        release_all(made)
+        raise
+    return made
+
+
+def release_all(objects) -> None:
+    for o in reversed(list(objects)):
+        o.release()
 
 
 class GBuffer:
     """The per-sample inputs of one frame. ``samples`` is 1 without MSAA (plain textures)."""
 
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int):
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int,
+                 max_side: int = 0):
         self.size = size
         self.samples = samples
         ms = samples if samples > 1 else 0
-        self.surface = ctx.texture(size, 4, dtype="f4", samples=ms)
-        self.fwidth = ctx.texture(size, 1, dtype="f2", samples=ms)
+        self.nbytes = size[0] * size[1] * max(samples, 1) * BYTES_PER_SAMPLE
+        # The surface first: it is the largest, so a refusal comes before the rest is made.
+        self.surface, self.fwidth, self.depth, self.fbo = allocate(
+            ctx, "a " + describe(size, samples, self.nbytes), [
+                lambda _: ctx.texture(size, 4, dtype="f4", samples=ms),
+                lambda _: ctx.texture(size, 1, dtype="f2", samples=ms),
+                lambda _: ctx.depth_renderbuffer(size, samples=ms),
+                lambda made: ctx.framebuffer(made[:2], made[2]),
+            ], max_side, size)
         if not ms:
             for t in (self.surface, self.fwidth):
                 t.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self.depth = ctx.depth_renderbuffer(size, samples=ms)
-        self.fbo = ctx.framebuffer([self.surface, self.fwidth], self.depth)
-        self.nbytes = size[0] * size[1] * max(samples, 1) * BYTES_PER_SAMPLE
 
     @property
     def shape(self) -> tuple:
@@ -60,6 +127,7 @@ class GBufferCache:
         self.max_entries = max(int(max_entries), 1)
         self._before_release = before_release
         self._entries: OrderedDict[tuple, GBuffer] = OrderedDict()
+        self.max_side = max_target_side(ctx)  # a test may lower it to reach the refusal
         self.hits = 0
         self.misses = 0
         self.allocations = 0
@@ -93,7 +161,14 @@ class GBufferCache:
             else:
                 self._release(old)
         if spare is None:
-            spare = GBuffer(self.ctx, size, samples)
+            try:
+                spare = GBuffer(self.ctx, size, samples, self.max_side)
+            except GpuAllocationError:
+                if not self._entries:
+                    raise
+                # What the kept G-buffers hold may be the memory that is missing.
+                self.clear()
+                spare = GBuffer(self.ctx, size, samples, self.max_side)
             self.allocations += 1
         self._entries[key] = spare
         return spare, False

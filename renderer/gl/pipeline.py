@@ -24,7 +24,7 @@ need to update the table"); its cost is O(pixels × samples), independent of the
 import re
 import time
 from collections import OrderedDict
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from importlib import resources
 
 import moderngl
@@ -32,7 +32,16 @@ import numpy as np
 
 from renderer.color import srgb_to_linear
 from renderer.gl.cache import DEFAULT_MAX_BYTES, GpuMesh, MeshCache
-from renderer.gl.gbuffer import DEFAULT_GBUFFER_BYTES, GBuffer, GBufferCache
+from renderer.gl.errors import GpuAllocationError
+from renderer.gl.gbuffer import (
+    DEFAULT_GBUFFER_BYTES,
+    GBuffer,
+    GBufferCache,
+    allocate,
+    describe,
+    max_samples,
+)
+from renderer.gl.result import RenderResult
 from renderer.scene import Frame, RenderParams, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
@@ -42,15 +51,7 @@ LINE_PULL = 0.004
 HULL_PUSH = 0.002  # clip-space depth push of the inverted hull, times w
 
 
-@dataclass
-class RenderResult:
-    """image: (h, w, 4) uint8 sRGB RGBA, top row first. timings: milliseconds: ``geometry``
-    (the G-buffer passes; 0 when ``info["gbuffer_hit"]``), ``composite`` (table lookup,
-    resolve, encode), ``draw`` (their sum), ``upload``, ``readback``, ``total``."""
-
-    image: np.ndarray
-    timings: dict[str, float]
-    info: dict = field(default_factory=dict)
+__all__ = ["CelRenderer", "GLError", "RenderResult"]
 
 
 class GLError(RuntimeError):
@@ -77,7 +78,7 @@ class CelRenderer:
         self.cache = MeshCache(ctx, cache_bytes)
         self.gbuffers = GBufferCache(ctx, gbuffer_bytes, before_release=self._unbind)
         self.geometry_passes = 0  # renders that drew geometry (the rest were G-buffer hits)
-        self.max_samples = max(int(ctx.info.get("GL_MAX_SAMPLES", 1)), 1)
+        self.max_samples = max_samples(ctx)
         src = _shader_source
         self.programs = {
             "cel": ctx.program(vertex_shader=src("cel.vert"), fragment_shader=src("cel.frag")),
@@ -176,10 +177,12 @@ class CelRenderer:
 
     def render(self, mesh, key: str | None, table: np.ndarray, params: RenderParams
                ) -> RenderResult:
+        """``mesh`` may be None when ``key`` is in the GPU cache (the render process is sent
+        a mesh only when it lacks it)."""
         ctx = self.ctx
         t0 = time.perf_counter()
-        params = replace(params, camera=params.camera.for_mesh(mesh.format))
         gm, uploaded = self.cache.get(mesh, key)
+        params = replace(params, camera=params.camera.for_mesh(gm.format))
         t1 = time.perf_counter()
         self.set_table(table)
 
@@ -192,28 +195,32 @@ class CelRenderer:
         gkey = (gm.key, repr(params))
         gb, hit = self.gbuffers.get(gkey, size, samples)
         hit = hit and not uploaded
-        if not hit:
-            try:
+        # A G-buffer whose job failed anywhere is dropped: its contents are not to be trusted.
+        try:
+            if not hit:
                 self._draw_geometry(gm, params, gb, ss)
-            except BaseException:
-                self.gbuffers.invalidate(gkey)
-                raise
-            self.geometry_passes += 1
+                self.geometry_passes += 1
+                ctx.finish()
+            t2 = time.perf_counter()
+
+            out = self._output(out_size)
+            self._draw_composite(gb, out, params, ss)
             ctx.finish()
-        t2 = time.perf_counter()
+            t3 = time.perf_counter()
 
-        out = self._output(out_size)
-        self._draw_composite(gb, out, params, ss)
-        ctx.finish()
-        t3 = time.perf_counter()
-
-        raw = out.fbo.read(components=4, alignment=1)
-        image = np.frombuffer(raw, dtype=np.uint8).reshape(out_size[1], out_size[0], 4)[::-1]
-        image = np.ascontiguousarray(image)
-        err = ctx.error
-        if err != "GL_NO_ERROR":
+            raw = out.fbo.read(components=4, alignment=1)
+            image = np.frombuffer(raw, dtype=np.uint8).reshape(out_size[1], out_size[0], 4)
+            image = np.ascontiguousarray(image[::-1])
+            err = ctx.error
+            if err == "GL_OUT_OF_MEMORY":
+                raise GpuAllocationError(
+                    f"the GPU ran out of memory drawing a {describe(size, samples, gb.nbytes)}: "
+                    "ask for a smaller size, supersample or msaa", "size")
+            if err != "GL_NO_ERROR":
+                raise GLError(f"OpenGL error after render: {err}")
+        except BaseException:
             self.gbuffers.invalidate(gkey)
-            raise GLError(f"OpenGL error after render: {err}")
+            raise
         t4 = time.perf_counter()
         ms = 1000.0
         timings = {
@@ -406,8 +413,10 @@ class _Output:
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int]):
         self.size = size
-        self.color = ctx.texture(size, 4, dtype="f1")
-        self.fbo = ctx.framebuffer([self.color])
+        self.color, self.fbo = allocate(ctx, f"a {size[0]}×{size[1]} output image", [
+            lambda _: ctx.texture(size, 4, dtype="f1"),
+            lambda made: ctx.framebuffer(made),
+        ])
 
     def release(self) -> None:
         self.fbo.release()

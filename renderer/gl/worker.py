@@ -1,38 +1,48 @@
-"""RenderWorker: one thread owns the GL context and the CelRenderer; callers get Futures.
+"""RenderWorker: GL in a child process (``renderer.gl.child``); callers get Futures.
 
 HTTP handlers never touch GL (DESIGN.md §4): they call ``worker.render(...)`` and await the
 Future (``asyncio.wrap_future``). The queue is bounded; a full queue raises ``QueueFullError``
 at once so the server can answer 503 with Retry-After instead of piling up work.
 
-This module does not import moderngl; the thread imports the pipeline when it starts, so the
-server can import the error types without GL.
+One dispatcher thread takes jobs off the queue and hands them, one at a time, to the render
+process over a pipe, waiting on it without the GIL: the server's event loop and threads keep
+running however long a render takes. The process owns the EGL context, the CelRenderer and the
+GPU mesh cache. The parent keeps the set of mesh keys the child holds (the child reports it
+after every job), so a mesh crosses the pipe only the first time; should the child not have it
+after all, it says so and the mesh is sent.
+
+A job past its deadline kills the process (GL calls can't be interrupted otherwise): the
+Future fails with ``RenderTimeoutError`` and a new process starts before the next job. Jobs
+queued behind the killed one were never sent to it, so they simply run on the new process
+(each still bounded by its own deadline). A process that dies under a job (a driver crash, the
+OOM killer), or whose context fails its check after an error, is replaced the same way.
+
+This module does not import moderngl; only the child process does.
 """
 
+import multiprocessing
+import os
 import queue
 import threading
 import time
 from concurrent.futures import Future
 from dataclasses import dataclass
 
-from renderer.errors import LimitError
+from renderer.errors import ShadeTableError
+from renderer.gl import child as child_main
+from renderer.gl.errors import (
+    GpuAllocationError,
+    QueueFullError,
+    RendererCrashedError,
+    RenderTimeoutError,
+    WorkerClosedError,
+)
+from renderer.gl.result import RenderResult
 
 DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
 
-
-class QueueFullError(LimitError):
-    """The render queue is full: try again shortly (HTTP 503 + Retry-After)."""
-
-    code = "queue_full"
-
-
-class RenderTimeoutError(LimitError):
-    """The render did not start (or finish) within its time limit."""
-
-    code = "render_timeout"
-
-
-class WorkerClosedError(RuntimeError):
-    pass
+__all__ = ["DEFAULT_CACHE_BYTES", "GpuAllocationError", "QueueFullError", "RenderTimeoutError",
+           "RenderWorker", "RendererCrashedError", "WorkerClosedError"]
 
 
 @dataclass
@@ -43,10 +53,60 @@ class _Job:
     table: object
     params: object
     submitted: float
-    deadline: float | None
+    timeout: float | None
+
+    @property
+    def deadline(self) -> float | None:
+        return None if self.timeout is None else self.submitted + self.timeout
 
 
 _STOP = object()
+
+
+class _Child:
+    """One render process and its end of the pipe."""
+
+    def __init__(self, cache_bytes: int, start_timeout: float):
+        t0 = time.perf_counter()
+        mp = multiprocessing.get_context("spawn")
+        self.conn, theirs = mp.Pipe()
+        self.process = mp.Process(target=child_main.main, name="shade-table-gl", daemon=True,
+                                  args=(theirs, cache_bytes, os.getpid()))
+        self.process.start()
+        theirs.close()
+        self.keys: set[str] = set()
+        try:
+            if not self.conn.poll(start_timeout):
+                raise RuntimeError(f"the render process did not start in {start_timeout:g} s")
+            kind, payload = self.conn.recv()
+        except (EOFError, OSError):
+            self.kill()
+            raise RuntimeError("the render process exited while starting (exit code "
+                               f"{self.process.exitcode})") from None
+        except BaseException:
+            self.kill()
+            raise
+        if kind != "ready":
+            self.kill()
+            raise RuntimeError(payload)
+        self.info: dict = payload
+        self.start_ms = (time.perf_counter() - t0) * 1000.0
+
+    def kill(self) -> None:
+        self.process.kill()
+        self.process.join(10)
+        self.conn.close()
+
+    def stop(self, timeout: float) -> None:
+        try:
+            self.conn.send(("stop",))
+            self.process.join(timeout)
+        except OSError:
+            pass
+        if self.process.is_alive():
+            self.kill()
+        else:
+            self.conn.close()
 
 
 class RenderWorker:
@@ -54,27 +114,36 @@ class RenderWorker:
 
     ``render(mesh, key, table, params, timeout=None) -> Future[RenderResult]``. ``timeout``
     (seconds, default the worker's) bounds queueing plus rendering: a job still queued at its
-    deadline fails with ``RenderTimeoutError`` without being drawn; one that finishes past it
-    fails too (GL calls can't be interrupted, but the caller is not handed a stale answer).
-    Raises ``RuntimeError`` from the constructor when no GL context can be created.
+    deadline fails with ``RenderTimeoutError`` without being drawn; one still drawing at it is
+    stopped (its process killed and replaced) and fails the same way. Raises ``RuntimeError``
+    from the constructor when no GL context can be created.
+
+    ``stats``: jobs ``rendered``, ``failed``, ``timed_out``, ``rejected``; ``restarts`` of the
+    render process and ``start_ms``, what its last start cost.
     """
 
     def __init__(self, max_queue: int = 16, gpu_cache_bytes: int = DEFAULT_CACHE_BYTES,
                  timeout: float | None = None, start_timeout: float = 60.0):
         self.max_queue = int(max_queue)
         self.timeout = timeout
+        self.start_timeout = float(start_timeout)
+        self._cache_bytes = int(gpu_cache_bytes)
         self._queue: queue.Queue = queue.Queue(maxsize=self.max_queue)
         self._ready = threading.Event()
         self._startup_error: BaseException | None = None
         self._closed = False
         self._lock = threading.Lock()
+        self._child: _Child | None = None
         self.info: dict = {}
-        self.stats = {"rendered": 0, "failed": 0, "timed_out": 0, "rejected": 0}
-        self._thread = threading.Thread(target=self._run, args=(gpu_cache_bytes,),
-                                        name="shade-table-render", daemon=True)
+        self.stats = {"rendered": 0, "failed": 0, "timed_out": 0, "rejected": 0,
+                      "restarts": 0, "start_ms": 0.0}
+        # The dispatcher thread starts every process: on Linux a child's "die with parent"
+        # signal follows the thread that started it, and this one lives as long as the worker.
+        self._thread = threading.Thread(target=self._run, name="shade-table-render",
+                                        daemon=True)
         self._thread.start()
-        if not self._ready.wait(start_timeout):
-            raise RuntimeError("the render thread did not start in time")
+        if not self._ready.wait(self.start_timeout + 5.0):
+            raise RuntimeError("the render process did not start in time")
         if self._startup_error is not None:
             raise RuntimeError(str(self._startup_error)) from self._startup_error
 
@@ -82,12 +151,17 @@ class RenderWorker:
     def queued(self) -> int:
         return self._queue.qsize()
 
+    @property
+    def pid(self) -> int | None:
+        """The render process's id (None between a kill and its replacement)."""
+        child = self._child
+        return None if child is None else child.process.pid
+
     def render(self, mesh, key, table, params, timeout: float | None = None) -> Future:
         timeout = self.timeout if timeout is None else timeout
-        now = time.perf_counter()
         fut: Future = Future()
-        job = _Job(fut, mesh, key, table, params, now,
-                   None if timeout is None else now + float(timeout))
+        job = _Job(fut, mesh, key, table, params, time.perf_counter(),
+                   None if timeout is None else float(timeout))
         with self._lock:
             if self._closed:
                 raise WorkerClosedError("the render worker is closed")
@@ -100,13 +174,17 @@ class RenderWorker:
         return fut
 
     def close(self, timeout: float = 30.0) -> None:
-        """Finish queued jobs, stop the thread and release the context."""
+        """Finish queued jobs, stop the render process."""
         with self._lock:
             if self._closed:
                 return
             self._closed = True
         self._queue.put(_STOP)
         self._thread.join(timeout)
+        child = self._child
+        if self._thread.is_alive() and child is not None:
+            child.kill()  # a render still running past the grace period
+            self._thread.join(10)
 
     def __enter__(self) -> "RenderWorker":
         return self
@@ -114,17 +192,12 @@ class RenderWorker:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    # -- the render thread ------------------------------------------------------------------
+    # -- the dispatcher thread --------------------------------------------------------------
 
-    def _run(self, cache_bytes: int) -> None:
+    def _run(self) -> None:
         try:
-            from renderer.gl.context import create_context, renderer_info
-            from renderer.gl.pipeline import CelRenderer
-
-            ctx = create_context()
-            renderer = CelRenderer(ctx, cache_bytes)
-            self.info = renderer_info(ctx)
-        except BaseException as e:
+            self._start_child()
+        except BaseException as e:  # reported by the constructor
             self._startup_error = e
             self._ready.set()
             return
@@ -134,34 +207,117 @@ class RenderWorker:
                 job = self._queue.get()
                 if job is _STOP:
                     break
-                self._one(renderer, job)
+                self._one(job)
+                if self._child is None:
+                    self._restart()
         finally:
-            renderer.release()
-            ctx.release()
+            if self._child is not None:
+                self._child.stop(10.0)
+                self._child = None
 
-    def _one(self, renderer, job: _Job) -> None:
+    def _start_child(self) -> None:
+        self._child = _Child(self._cache_bytes, self.start_timeout)
+        self.info = self._child.info
+        self.stats["start_ms"] = round(self._child.start_ms, 1)
+
+    def _restart(self) -> None:
+        """Replace a killed or dead process now, so the next job does not wait for it. A
+        failure here is left for that job to report."""
+        try:
+            self._start_child()
+            self.stats["restarts"] += 1
+        except Exception:
+            self._child = None
+
+    def _drop_child(self) -> None:
+        if self._child is not None:
+            self._child.kill()
+            self._child = None
+
+    def _one(self, job: _Job) -> None:
         if not job.future.set_running_or_notify_cancel():
             return
         start = time.perf_counter()
-        if job.deadline is not None and start > job.deadline:
+        deadline = job.deadline
+        if deadline is not None and start > deadline:
             self.stats["timed_out"] += 1
             job.future.set_exception(RenderTimeoutError(
                 "the render waited in the queue past its time limit", "timeout"))
             return
         try:
-            result = renderer.render(job.mesh, job.key, job.table, job.params)
-        except BaseException as e:
-            self.stats["failed"] += 1
+            image, timings, info = self._exchange(job)
+        except BaseException as e:  # delivered through the future
+            self.stats["timed_out" if isinstance(e, RenderTimeoutError) else "failed"] += 1
             job.future.set_exception(e)
             return
         end = time.perf_counter()
-        if job.deadline is not None and end > job.deadline:
-            self.stats["timed_out"] += 1
-            job.future.set_exception(RenderTimeoutError(
-                f"the render took {1000 * (end - job.submitted):.0f} ms, past its time limit",
-                "timeout"))
-            return
-        result.timings["queue"] = (start - job.submitted) * 1000.0
-        result.timings["total"] = (end - job.submitted) * 1000.0
+        timings = dict(timings)
+        timings["ipc"] = max((end - start) * 1000.0 - timings.get("total", 0.0), 0.0)
+        timings["queue"] = (start - job.submitted) * 1000.0
+        timings["total"] = (end - job.submitted) * 1000.0
         self.stats["rendered"] += 1
-        job.future.set_result(result)
+        job.future.set_result(RenderResult(image, timings, info))
+
+    def _exchange(self, job: _Job) -> tuple:
+        key = job.key or job.mesh.content_hash()
+        child = self._live_child()
+        send_mesh = key not in child.keys
+        retried = False
+        while True:
+            job_msg = ("render", key, job.mesh if send_mesh else None, job.table, job.params)
+            try:
+                child.conn.send(job_msg)
+            except OSError:
+                # It died while idle (nothing of this job reached it): run the job on a new one.
+                self._drop_child()
+                if retried:
+                    raise RendererCrashedError("the render process keeps stopping; try again "
+                                               "shortly", None) from None
+                retried = send_mesh = True
+                child = self._live_child()
+                continue
+            reply = self._wait(child, job)
+            if reply[0] == "miss" and not send_mesh:
+                send_mesh = True
+                continue
+            break
+        if reply[0] == "ok":
+            _, image, timings, info, keys = reply
+            child.keys = set(keys)
+            return image, timings, info
+        _, exc, keys, healthy = reply
+        child.keys = set(keys)
+        if not healthy:
+            self._drop_child()
+            if not isinstance(exc, ShadeTableError):
+                raise RendererCrashedError("the renderer failed and was restarted; try again",
+                                           None) from exc
+        raise exc
+
+    def _live_child(self) -> _Child:
+        if self._child is not None and not self._child.process.is_alive():
+            self._drop_child()
+        if self._child is None:
+            self._restart()
+            if self._child is None:
+                raise RendererCrashedError("the render process could not be started; try "
+                                           "again shortly")
+        return self._child
+
+    def _wait(self, child: _Child, job: _Job) -> tuple:
+        deadline = job.deadline
+        remaining = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
+        try:
+            ready = child.conn.poll(remaining)
+            if ready:
+                return child.conn.recv()
+        except (EOFError, OSError):
+            self._drop_child()
+            code = child.process.exitcode
+            how = f"killed by signal {-code}" if code and code < 0 else f"exit code {code}"
+            raise RendererCrashedError(
+                f"the render process stopped while drawing ({how}); a new one is starting, "
+                "try again", None) from None
+        self._drop_child()
+        raise RenderTimeoutError(f"the render took longer than its {job.timeout:g} s limit "
+                                 "and was stopped", "timeout")

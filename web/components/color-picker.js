@@ -6,9 +6,10 @@
 // (aria-invalid + a message) until it is fixed or Escape restores the current colour.
 
 import { formatHex, hsvToRgb, parseHex, rgbToHsv } from "../color.js";
+import { pointerDrag } from "../pointer-drag.js";
+import { Component, html } from "./base.js";
 
-const template = document.createElement("template");
-template.innerHTML = `
+const template = html(`
 <style>
   :host { display: grid; grid-template-columns: 1fr; gap: 8px; user-select: none;
           -webkit-user-select: none; --r: 6px; }
@@ -53,28 +54,40 @@ template.innerHTML = `
   <input class="hex" part="hex" spellcheck="false" autocomplete="off" maxlength="9"
          aria-label="Hex colour" aria-describedby="err">
 </div>
-<p class="error" id="err" role="alert" aria-live="polite"></p>`;
+<p class="error" id="err" role="alert" aria-live="polite"></p>`);
 
-export class ColorPicker extends HTMLElement {
+export class ColorPicker extends Component {
   #hsva = { h: 0, s: 0, v: 0, a: 1 };
   #hex = "#000000";
-  #drag = null;
+  #dragging = false;
 
   constructor() {
-    super();
-    const root = this.attachShadow({ mode: "open" });
-    root.append(template.content.cloneNode(true));
-    this.sv = root.querySelector(".sv");
-    this.hue = root.querySelector(".hue");
-    this.alpha = root.querySelector(".alpha");
-    this.input = root.querySelector("input");
-    this.errorEl = root.querySelector(".error");
+    super(template);
+    this.sv = this.$(".sv");
+    this.hue = this.$(".hue");
+    this.alpha = this.$(".alpha");
+    this.input = this.$("input");
+    this.errorEl = this.$(".error");
 
     for (const [el, kind] of [[this.sv, "sv"], [this.hue, "h"], [this.alpha, "a"]]) {
-      el.addEventListener("pointerdown", (e) => this.#down(e, el, kind));
-      el.addEventListener("pointermove", (e) => this.#move(e, el, kind));
-      el.addEventListener("pointerup", (e) => this.#up(e, el));
-      el.addEventListener("lostpointercapture", (e) => this.#up(e, el));
+      pointerDrag(el, {
+        start: (e) => {
+          el.focus();
+          this.#dragging = true;
+          this.#changed("start");
+          this.#apply(kind, el, e);
+          this.#changed("move");
+          return kind;
+        },
+        move: (e) => {
+          this.#apply(kind, el, e);
+          this.#changed("move");
+        },
+        end: () => {
+          this.#dragging = false;
+          this.#changed("end");
+        },
+      });
       el.addEventListener("keydown", (e) => this.#key(e, kind));
     }
     this.input.addEventListener("input", () => this.#typed(false));
@@ -99,7 +112,7 @@ export class ColorPicker extends HTMLElement {
     const c = parseHex(hex);
     if (!c) return;
     const canonical = formatHex(c);
-    if (canonical === this.#hex && this.#drag) return;
+    if (canonical === this.#hex && this.#dragging) return;
     if (canonical !== formatHex(this.#rgba())) {
       const hsv = rgbToHsv(c);
       // Grey and black have no hue: keep the slider where the artist left it.
@@ -159,13 +172,11 @@ export class ColorPicker extends HTMLElement {
     }
     this.#showError("");
     this.value = formatHex(c);
-    this.#emit("commit");
+    this.#changed("commit");
   }
 
-  #emit(phase) {
-    this.dispatchEvent(new CustomEvent("color-change", {
-      detail: { hex: this.#hex, phase }, bubbles: true, composed: true,
-    }));
+  #changed(phase) {
+    this.emit("color-change", { hex: this.#hex, phase });
   }
 
   #apply(kind, el, e) {
@@ -178,30 +189,6 @@ export class ColorPicker extends HTMLElement {
     this.#hex = formatHex(this.#rgba());
     this.#sync(true);
     this.#showError("");
-  }
-
-  #down(e, el, kind) {
-    if (e.button !== 0) return;
-    e.preventDefault();
-    el.focus();
-    el.setPointerCapture(e.pointerId);
-    this.#drag = { pointer: e.pointerId };
-    this.#emit("start");
-    this.#apply(kind, el, e);
-    this.#emit("move");
-  }
-
-  #move(e, el, kind) {
-    if (this.#drag?.pointer !== e.pointerId) return;
-    this.#apply(kind, el, e);
-    this.#emit("move");
-  }
-
-  #up(e, el) {
-    if (this.#drag?.pointer !== e.pointerId) return;
-    this.#drag = null;
-    if (el.hasPointerCapture(e.pointerId)) el.releasePointerCapture(e.pointerId);
-    this.#emit("end");
   }
 
   #key(e, kind) {
@@ -217,7 +204,7 @@ export class ColorPicker extends HTMLElement {
     else c.v = clamp01(c.v + (d * big) / 100);
     this.#hex = formatHex(this.#rgba());
     this.#sync(true);
-    this.#emit("commit");
+    this.#changed("commit");
   }
 }
 

@@ -4,8 +4,9 @@
 // {id} when the artist picks one and ``mesh-file`` {file} when one is chosen for upload; the
 // app reports back with ``progress`` (0..1, or null when done) and ``error``.
 
-const template = document.createElement("template");
-template.innerHTML = `
+import { Component, html } from "./base.js";
+
+const template = html(`
 <style>
   :host { display: block; }
   .row { display: flex; gap: 6px; align-items: center; }
@@ -31,33 +32,31 @@ template.innerHTML = `
   <button type="button" part="upload" title="Upload OBJ (+MTL in a zip), glTF/GLB, STL, PLY, OFF">Upload…</button>
   <input type="file" accept=".obj,.mtl,.gltf,.glb,.stl,.ply,.off,.zip">
 </div>
-<div class="status"><progress max="1" value="0" hidden></progress><span class="info" aria-live="polite"></span></div>`;
+<div class="status"><progress max="1" value="0" hidden></progress><span class="info" aria-live="polite"></span></div>`);
 
 function label(m) {
   return m.name || m.id;
 }
 
-export class MeshPicker extends HTMLElement {
+export class MeshPicker extends Component {
   #meshes = [];
 
   constructor() {
-    super();
-    const root = this.attachShadow({ mode: "open" });
-    root.append(template.content.cloneNode(true));
-    this.select = root.querySelector("select");
-    this.fileInput = root.querySelector("input");
-    this.progressEl = root.querySelector("progress");
-    this.info = root.querySelector(".info");
-    root.querySelector("button").addEventListener("click", () => this.fileInput.click());
+    super(template);
+    this.select = this.$("select");
+    this.fileInput = this.$("input");
+    this.progressEl = this.$("progress");
+    this.info = this.$(".info");
+    this.$("button").addEventListener("click", () => this.fileInput.click());
     this.select.addEventListener("change", (e) => {
       e.stopPropagation();
       this.#describe();
-      this.dispatchEvent(new CustomEvent("change", { detail: { id: this.select.value }, bubbles: true }));
+      this.emit("change", { id: this.select.value });
     });
     this.fileInput.addEventListener("change", () => {
       const file = this.fileInput.files[0];
       this.fileInput.value = "";
-      if (file) this.dispatchEvent(new CustomEvent("mesh-file", { detail: { file }, bubbles: true }));
+      if (file) this.emit("mesh-file", { file });
     });
   }
 

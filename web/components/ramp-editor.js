@@ -10,10 +10,11 @@
 // to the ends, PageUp/PageDown by 0.1.
 
 import { formatHex } from "../color.js";
+import { pointerDrag } from "../pointer-drag.js";
 import { evaluate, positionForKey, texelIndex } from "../ramp-math.js";
+import { Component, html } from "./base.js";
 
-const template = document.createElement("template");
-template.innerHTML = `
+const template = html(`
 <style>
   :host { display: block; user-select: none; -webkit-user-select: none; touch-action: none;
           --stop-size: 14px; }
@@ -42,9 +43,9 @@ template.innerHTML = `
 <div class="frame">
   <div class="track" part="track"><canvas></canvas><canvas class="ticks"></canvas></div>
   <div class="lane" part="lane"></div>
-</div>`;
+</div>`);
 
-export class RampEditor extends HTMLElement {
+export class RampEditor extends Component {
   #ramp = null;
   #selected = null;
   #handles = new Map(); // id -> element; reused across renders so focus survives a re-sort
@@ -52,13 +53,11 @@ export class RampEditor extends HTMLElement {
   #resize = null;
 
   constructor() {
-    super();
-    const root = this.attachShadow({ mode: "open" });
-    root.append(template.content.cloneNode(true));
-    this.track = root.querySelector(".track");
-    this.canvas = root.querySelector("canvas");
-    this.ticks = root.querySelector(".ticks");
-    this.lane = root.querySelector(".lane");
+    super(template);
+    this.track = this.$(".track");
+    this.canvas = this.$("canvas");
+    this.ticks = this.$(".ticks");
+    this.lane = this.$(".lane");
     this.track.addEventListener("click", (e) => this.#addAt(e));
     this.lane.addEventListener("click", (e) => e.target === this.lane && this.#addAt(e));
   }
@@ -102,15 +101,11 @@ export class RampEditor extends HTMLElement {
     return r.width > 0 ? (clientX - r.left) / r.width : 0;
   }
 
-  #emit(type, detail) {
-    this.dispatchEvent(new CustomEvent(type, { detail, bubbles: true, composed: true }));
-  }
-
   #addAt(e) {
     if (!this.#ramp || this.#drag?.moved) return;
     const position = Math.min(1, Math.max(0, this.#positionAt(e.clientX)));
     const [r, g, b, a] = evaluate(this.#ramp, position);
-    this.#emit("stop-add", { position, color: formatHex({ r, g, b, a }) });
+    this.emit("stop-add", { position, color: formatHex({ r, g, b, a }) });
   }
 
   #handleFor(stop) {
@@ -125,14 +120,14 @@ export class RampEditor extends HTMLElement {
     el.setAttribute("aria-valuemax", "1");
     el.setAttribute("aria-orientation", "horizontal");
     el.innerHTML = `<span class="chip"></span>`;
-    el.addEventListener("pointerdown", (e) => this.#dragStart(e, el));
-    el.addEventListener("pointermove", (e) => this.#dragMove(e, el));
-    el.addEventListener("pointerup", (e) => this.#dragEnd(e, el));
-    el.addEventListener("pointercancel", (e) => this.#dragEnd(e, el));
-    el.addEventListener("lostpointercapture", (e) => this.#dragEnd(e, el));
+    pointerDrag(el, {
+      start: (e) => this.#dragStart(e, el),
+      move: (e, d) => this.#dragMove(e, d),
+      end: (e, d) => this.#dragEnd(el, d),
+    });
     el.addEventListener("keydown", (e) => this.#key(e, el));
     el.addEventListener("focus", () => {
-      if (this.#selected !== el.dataset.id) this.#emit("stop-select", { id: el.dataset.id });
+      if (this.#selected !== el.dataset.id) this.emit("stop-select", { id: el.dataset.id });
     });
     el.addEventListener("click", (e) => e.stopPropagation());
     this.#handles.set(stop.id, el);
@@ -140,40 +135,33 @@ export class RampEditor extends HTMLElement {
   }
 
   #dragStart(e, el) {
-    if (e.button !== 0) return;
-    e.preventDefault();
     el.focus({ preventScroll: true });
     const id = el.dataset.id;
     const stop = this.#ramp.stops.find((s) => s.id === id);
     // Grab offset: pressing off-centre on a handle must not make it jump.
     this.#drag = { id, offset: this.#positionAt(e.clientX) - stop.position, moved: false,
-                   pointer: e.pointerId, x: e.clientX };
-    el.setPointerCapture(e.pointerId);
+                   x: e.clientX };
     el.classList.add("dragging");
-    this.#emit("stop-select", { id });
+    this.emit("stop-select", { id });
+    return this.#drag;
   }
 
-  #dragMove(e, el) {
-    const d = this.#drag;
-    if (!d || d.pointer !== e.pointerId || d.id !== el.dataset.id) return;
+  #dragMove(e, d) {
     if (!d.moved) {
       if (Math.abs(e.clientX - d.x) < 2) return;
       d.moved = true;
-      this.#emit("stop-move", { id: d.id, position: this.#ramp.stops.find((s) => s.id === d.id).position, phase: "start" });
+      this.emit("stop-move", { id: d.id, position: this.#ramp.stops.find((s) => s.id === d.id).position, phase: "start" });
     }
     const position = Math.min(1, Math.max(0, this.#positionAt(e.clientX) - d.offset));
-    this.#emit("stop-move", { id: d.id, position, phase: "move" });
+    this.emit("stop-move", { id: d.id, position, phase: "move" });
   }
 
-  #dragEnd(e, el) {
-    const d = this.#drag;
-    if (!d || d.pointer !== e.pointerId) return;
+  #dragEnd(el, d) {
     this.#drag = null;
     el.classList.remove("dragging");
-    if (el.hasPointerCapture?.(e.pointerId)) el.releasePointerCapture(e.pointerId);
     if (d.moved) {
       const stop = this.#ramp.stops.find((s) => s.id === d.id);
-      this.#emit("stop-move", { id: d.id, position: stop ? stop.position : 0, phase: "end" });
+      this.emit("stop-move", { id: d.id, position: stop ? stop.position : 0, phase: "end" });
     }
   }
 
@@ -183,14 +171,14 @@ export class RampEditor extends HTMLElement {
     if (!stop) return;
     if (e.key === "Delete" || e.key === "Backspace") {
       e.preventDefault();
-      this.#emit("stop-remove", { id });
+      this.emit("stop-remove", { id });
       return;
     }
     if (e.ctrlKey || e.metaKey || e.altKey) return; // leave undo/redo to the app
     const position = positionForKey(e.key, stop.position, this.#ramp.width, e.shiftKey);
     if (position === null) return;
     e.preventDefault();
-    this.#emit("stop-move", { id, position, phase: "key" });
+    this.emit("stop-move", { id, position, phase: "key" });
   }
 
   #render() {

@@ -5,8 +5,10 @@
 // ``zoom`` {factor}, in degrees; phase is "start" | "move" | "end" | "key".
 // ``show(src, {seq, timings})`` swaps the image; ``busy`` and ``error`` reflect the request.
 
-const template = document.createElement("template");
-template.innerHTML = `
+import { pointerDrag } from "../pointer-drag.js";
+import { Component, html } from "./base.js";
+
+const template = html(`
 <style>
   :host { display: block; position: relative; overflow: hidden; outline: none;
           background: var(--preview-bg, #111214); border-radius: 6px; cursor: grab;
@@ -38,28 +40,27 @@ template.innerHTML = `
 <div class="bar"></div>
 <div class="hint">drag: orbit · shift-drag: light · wheel: zoom</div>
 <div class="timings" part="timings"></div>
-<div class="msg" role="alert"></div>`;
+<div class="msg" role="alert"></div>`);
 
 const DEG_PER_PX = 0.45;
 
-export class RenderView extends HTMLElement {
-  #drag = null;
-
+export class RenderView extends Component {
   constructor() {
-    super();
-    const root = this.attachShadow({ mode: "open" });
-    root.append(template.content.cloneNode(true));
-    this.img = root.querySelector("img");
-    this.timingsEl = root.querySelector(".timings");
-    this.msg = root.querySelector(".msg");
-    this.addEventListener("pointerdown", (e) => this.#down(e));
-    this.addEventListener("pointermove", (e) => this.#move(e));
-    this.addEventListener("pointerup", (e) => this.#up(e));
-    this.addEventListener("lostpointercapture", (e) => this.#up(e));
+    super(template);
+    this.img = this.$("img");
+    this.timingsEl = this.$(".timings");
+    this.msg = this.$(".msg");
+    // The primary button orbits, Shift or the right button moves the light.
+    pointerDrag(this, {
+      buttons: [0, 2],
+      start: (e) => this.#down(e),
+      move: (e, d) => this.#move(e, d),
+      end: (e, d) => this.#up(d),
+    });
     this.addEventListener("contextmenu", (e) => e.preventDefault());
     this.addEventListener("wheel", (e) => {
       e.preventDefault();
-      this.#emit("zoom", { factor: Math.exp(-e.deltaY * 0.0015) });
+      this.emit("zoom", { factor: Math.exp(-e.deltaY * 0.0015) });
     }, { passive: false });
     this.addEventListener("keydown", (e) => this.#key(e));
   }
@@ -113,40 +114,27 @@ export class RenderView extends HTMLElement {
     this.toggleAttribute("error", !!message);
   }
 
-  #emit(type, detail) {
-    this.dispatchEvent(new CustomEvent(type, { detail, bubbles: true, composed: true }));
-  }
-
   #down(e) {
-    if (e.button !== 0 && e.button !== 2) return;
-    e.preventDefault();
     this.focus({ preventScroll: true });
     const light = e.shiftKey || e.button === 2;
-    this.#drag = { pointer: e.pointerId, x: e.clientX, y: e.clientY, light };
-    this.setPointerCapture(e.pointerId);
     this.classList.add(light ? "lighting" : "dragging");
-    this.#emit(light ? "light-drag" : "orbit", light
+    this.emit(light ? "light-drag" : "orbit", light
       ? { dazimuth: 0, delevation: 0, phase: "start" } : { dyaw: 0, dpitch: 0, phase: "start" });
+    return { x: e.clientX, y: e.clientY, light };
   }
 
-  #move(e) {
-    const d = this.#drag;
-    if (!d || d.pointer !== e.pointerId) return;
+  #move(e, d) {
     const dx = (e.clientX - d.x) * DEG_PER_PX;
     const dy = (e.clientY - d.y) * DEG_PER_PX;
     d.x = e.clientX;
     d.y = e.clientY;
-    if (d.light) this.#emit("light-drag", { dazimuth: dx, delevation: -dy, phase: "move" });
-    else this.#emit("orbit", { dyaw: -dx, dpitch: dy, phase: "move" });
+    if (d.light) this.emit("light-drag", { dazimuth: dx, delevation: -dy, phase: "move" });
+    else this.emit("orbit", { dyaw: -dx, dpitch: dy, phase: "move" });
   }
 
-  #up(e) {
-    const d = this.#drag;
-    if (!d || d.pointer !== e.pointerId) return;
-    this.#drag = null;
+  #up(d) {
     this.classList.remove("dragging", "lighting");
-    if (this.hasPointerCapture(e.pointerId)) this.releasePointerCapture(e.pointerId);
-    this.#emit(d.light ? "light-drag" : "orbit", d.light
+    this.emit(d.light ? "light-drag" : "orbit", d.light
       ? { dazimuth: 0, delevation: 0, phase: "end" } : { dyaw: 0, dpitch: 0, phase: "end" });
   }
 
@@ -155,8 +143,8 @@ export class RenderView extends HTMLElement {
     const v = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step] }[e.key];
     if (!v || e.ctrlKey || e.metaKey) return;
     e.preventDefault();
-    if (e.shiftKey) this.#emit("light-drag", { dazimuth: v[0], delevation: v[1], phase: "key" });
-    else this.#emit("orbit", { dyaw: -v[0], dpitch: -v[1], phase: "key" });
+    if (e.shiftKey) this.emit("light-drag", { dazimuth: v[0], delevation: v[1], phase: "key" });
+    else this.emit("orbit", { dyaw: -v[0], dpitch: -v[1], phase: "key" });
   }
 }
 

@@ -6,9 +6,9 @@
 // and shows the texel under the pointer (index, u range, hex, floats).
 
 import { formatHex } from "../color.js";
+import { Component, html } from "./base.js";
 
-const template = document.createElement("template");
-template.innerHTML = `
+const template = html(`
 <style>
   :host { display: block; position: relative; }
   .wrap { position: relative; height: var(--strip-height, 28px); border-radius: 3px; overflow: hidden;
@@ -23,20 +23,18 @@ template.innerHTML = `
              text-overflow: ellipsis; }
 </style>
 <div class="wrap"><canvas width="1" height="1"></canvas><div class="cursor"></div></div>
-<div class="readout" aria-live="off"></div>`;
+<div class="readout" aria-live="off"></div>`);
 
-export class TexelStrip extends HTMLElement {
+export class TexelStrip extends Component {
   #texels = [];
   #hover = -1;
 
   constructor() {
-    super();
-    const root = this.attachShadow({ mode: "open" });
-    root.append(template.content.cloneNode(true));
-    this.canvas = root.querySelector("canvas");
-    this.cursor = root.querySelector(".cursor");
-    this.readout = root.querySelector(".readout");
-    const wrap = root.querySelector(".wrap");
+    super(template);
+    this.canvas = this.$("canvas");
+    this.cursor = this.$(".cursor");
+    this.readout = this.$(".readout");
+    const wrap = this.$(".wrap");
     wrap.addEventListener("pointermove", (e) => {
       const r = wrap.getBoundingClientRect();
       const n = this.#texels.length;

@@ -1,0 +1,132 @@
+"""The render process: it owns the EGL context, the CelRenderer and the GPU mesh cache.
+
+``RenderWorker`` starts it with multiprocessing's "spawn" (the server has threads, so no fork)
+and talks to it over one Pipe, one job at a time. GL work in its own process holds no lock the
+server needs (moderngl keeps the GIL through ``ctx.finish()`` and reads), and a render that
+can't be interrupted can still be stopped: the parent kills this process.
+
+Messages are pickled tuples:
+
+- to the parent at start: ``("ready", renderer_info)`` or ``("failed", message)``
+- from the parent: ``("render", key, mesh_or_None, table, params)`` or ``("stop",)``. The mesh
+  is None when the parent believes it is cached here.
+- replies: ``("ok", image, timings, info, keys)``, ``("miss", keys)`` (the mesh was not sent
+  and is not cached: send it) or ``("error", exception, keys, healthy)``; ``keys`` are the
+  GPU cache's keys after the job, so the parent knows what it need not send again.
+
+After a failed job the error flag is cleared and a small probe render checks the context; if
+it fails the reply says ``healthy=False`` and this process exits, so the parent starts a new
+one instead of letting a poisoned context answer the next client.
+
+This module imports no GL at import time: the parent imports it to name the target.
+"""
+
+import contextlib
+import os
+import pickle
+import signal
+import sys
+import traceback
+
+import numpy as np
+
+from renderer.errors import ShadeTableError
+from renderer.gl.errors import RenderFailedError
+
+PROBE_KEY = "shade-table:probe"
+PROBE_SIZE = 16
+PROBE_COLOR = (255, 0, 0)  # a one-texel red table: every lit pixel of the probe is red
+
+
+def main(conn, cache_bytes: int, parent_pid: int) -> None:
+    _die_with_parent(parent_pid)
+    try:
+        from renderer.gl.context import create_context, renderer_info
+        from renderer.gl.pipeline import CelRenderer
+
+        ctx = create_context()
+        renderer = CelRenderer(ctx, cache_bytes)
+        info = renderer_info(ctx)
+    except BaseException as e:  # any reason is reported to the parent as text
+        conn.send(("failed", str(e) or type(e).__name__))
+        return
+    conn.send(("ready", info))
+    try:
+        serve(conn, renderer)
+    finally:
+        with contextlib.suppress(Exception):
+            renderer.release()
+            ctx.release()
+
+
+def serve(conn, renderer) -> None:
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):  # the parent is gone
+            return
+        except Exception as e:  # a job that does not unpickle here
+            conn.send(("error", RenderFailedError(f"the render job could not be read: {e}"),
+                       renderer.cache.keys(), True))
+            continue
+        if msg[0] == "stop":
+            return
+        _, key, mesh, table, params = msg
+        reply = run_job(renderer, key, mesh, table, params)
+        conn.send(reply)
+        if reply[0] == "error" and not reply[3]:
+            return  # the context is bad: exit, the parent starts a new process
+
+
+def run_job(renderer, key, mesh, table, params) -> tuple:
+    if mesh is None and key not in renderer.cache:
+        return ("miss", renderer.cache.keys())
+    try:
+        res = renderer.render(mesh, key, table, params)
+    except BaseException as e:  # every failure goes back to the caller
+        healthy = recover(renderer)
+        return ("error", portable(e), renderer.cache.keys(), healthy)
+    return ("ok", res.image, res.timings, res.info, renderer.cache.keys())
+
+
+def recover(renderer) -> bool:
+    """Clear the error flag (reading it does) and check that the context still draws."""
+    ctx = renderer.ctx
+    ctx.error  # noqa: B018 - glGetError clears the flag it returns
+    try:
+        from renderer import builtins
+        from renderer.gl import pipeline
+
+        table = np.array([[c / 255 for c in PROBE_COLOR] + [1.0]], dtype=np.float32)
+        # The parameter class the pipeline itself draws with, wherever it is defined.
+        params = pipeline.RenderParams.from_dict({"size": [PROBE_SIZE, PROBE_SIZE]})
+        probe = renderer.render(builtins.cube(), PROBE_KEY, table, params)
+    except Exception:  # a probe that cannot render is the answer
+        traceback.print_exc(file=sys.stderr)
+        return False
+    rgb = probe.image[..., :3].reshape(-1, 3).astype(int)
+    lit = (np.abs(rgb - PROBE_COLOR).max(axis=1) <= 8).any()
+    return bool(lit) and ctx.error == "GL_NO_ERROR"
+
+
+def portable(e: BaseException) -> BaseException:
+    """``e`` if it is a domain error that survives pickling, else its text in a
+    ``RenderFailedError`` (a bug: logged here with its traceback, which does not travel)."""
+    if isinstance(e, ShadeTableError):
+        with contextlib.suppress(Exception):
+            pickle.loads(pickle.dumps(e))
+            return e
+    traceback.print_exception(e, file=sys.stderr)
+    return RenderFailedError(f"{type(e).__name__}: {e}")
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Linux: be killed with the server (even by SIGKILL), not left rendering for nobody."""
+    if sys.platform != "linux":
+        return
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if os.getppid() != parent_pid:  # the parent died before the prctl took effect
+        os._exit(0)
