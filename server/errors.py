@@ -1,9 +1,11 @@
-"""Every exception handler of the service, in one place.
+"""Every exception handler of the service, and the one table from error to HTTP status.
 
-All errors leave as ``{"error": {"code", "message", "field"}}``. Bad input is a 4xx: renderer
-errors map by class (LimitError 413, UnsupportedFormatError 415, other ShadeTableErrors 422),
-request validation is 422 naming the field, malformed JSON 400. The last-resort handler exists
-so a bug still answers in the same shape; the tests make sure bad input never reaches it.
+All errors leave as ``{"error": {"code", "message", "field"}}``. The services, the stores and
+the renderer raise domain errors (``renderer.errors``) and know nothing of HTTP; ``STATUS`` below
+is the only place a status code is chosen for them. What is HTTP itself stays here too:
+malformed JSON is 400, a body over the limit 413, request validation 422 naming the field.
+The last-resort handler exists so a bug still answers in the same shape; the tests make sure
+bad input never reaches it.
 """
 
 import contextlib
@@ -15,43 +17,82 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from renderer.errors import LimitError, ShadeTableError, UnsupportedFormatError
-from renderer.gl.worker import QueueFullError, RenderTimeoutError
+from renderer.errors import (
+    BusyError,
+    ConflictError,
+    ForbiddenError,
+    GoneError,
+    LimitError,
+    NotFoundError,
+    ShadeTableError,
+    UnauthorizedError,
+    UnsupportedFormatError,
+)
+from server.settings import Settings
+from server.storage import Conflict
 
 log = logging.getLogger("shade_table.server")
 
+# A class not listed takes the status of its nearest listed base (``status_for``).
+STATUS: dict[type[ShadeTableError], int] = {
+    ShadeTableError: 422,
+    UnauthorizedError: 401,
+    ForbiddenError: 403,
+    NotFoundError: 404,
+    ConflictError: 409,
+    GoneError: 410,
+    LimitError: 413,
+    UnsupportedFormatError: 415,
+    BusyError: 503,
+}
 
-class ApiError(Exception):
-    """An error the service raises itself (unknown id, wrong token, conflict...)."""
 
-    def __init__(self, status: int, code: str, message: str, field: str | None = None,
-                 headers: dict[str, str] | None = None):
-        super().__init__(message)
-        self.status = status
-        self.code = code
-        self.message = message
+def status_for(exc: ShadeTableError) -> int:
+    """The status of the first class in ``exc``'s MRO that the table lists: the most derived
+    one wins (a GoneError is a NotFoundError, and 410)."""
+    return next(STATUS[cls] for cls in type(exc).__mro__ if cls in STATUS)
+
+
+def headers_for(exc: ShadeTableError, settings: Settings) -> dict[str, str] | None:
+    if isinstance(exc, BusyError):
+        return {"Retry-After": str(settings.retry_after_s)}
+    if isinstance(exc, Conflict):  # a stale If-Match: the version to reload is the ETag
+        return {"ETag": f'"{exc.current_version}"'}
+    return None
+
+
+class HttpError(StarletteHTTPException):
+    """A fault in the HTTP request itself (a malformed header, a body over the limit), not in
+    what it asks for; its status is HTTP's own. ``field`` names the header or part."""
+
+    def __init__(self, status: int, message: str, field: str | None = None):
+        super().__init__(status, message)
         self.field = field
-        self.headers = headers
 
 
-class BodyTooLarge(StarletteHTTPException):
+class BodyTooLarge(HttpError):
     """Raised from inside ``receive`` while a body is read. An HTTPException, so FastAPI's
     body parsing lets it through instead of turning it into "error parsing the body"."""
 
     def __init__(self, limit: int, field: str | None = None):
-        super().__init__(413, f"request body is over the limit of {limit} bytes")
-        self.limit = limit
-        self.field = field
+        super().__init__(413, f"request body is over the limit of {limit} bytes", field)
 
 
-class RenderUnavailable(ApiError):
-    def __init__(self, message: str, retry_after: int | None = None, code: str = "unavailable"):
-        headers = {"Retry-After": str(retry_after)} if retry_after else None
-        super().__init__(503, code, message, None, headers)
+class ApiError(Exception):
+    """Only until server/routes/render.py raises domain errors (its typed request model)."""
+
+    def __init__(self, status: int, code: str, message: str, field: str | None = None):
+        super().__init__(message)
+        self.status, self.code, self.message, self.field = status, code, message, field
 
 
-def not_found(kind: str, ident: str, field: str | None = None) -> ApiError:
-    return ApiError(404, "not_found", f"no {kind} with id {ident!r}", field)
+def not_found(kind: str, ident: str, field: str | None = None) -> NotFoundError:
+    """Only until server/routes/render.py raises domain errors."""
+    return NotFoundError(f"no {kind} with id {ident!r}", field)
+
+
+async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
+    return error_response(exc.status, exc.code, exc.message, exc.field)
 
 
 def error_body(code: str, message: str, field: str | None = None) -> dict:
@@ -97,27 +138,13 @@ _HTTP_CODES = {
 }
 
 
-def status_for(exc: ShadeTableError) -> int:
-    # The worker's overload errors are LimitErrors (they are limits) but not the caller's fault.
-    if isinstance(exc, QueueFullError | RenderTimeoutError):
-        return 503
-    if isinstance(exc, LimitError):
-        return 413
-    if isinstance(exc, UnsupportedFormatError):
-        return 415
-    return 422
+def domain_error_response(exc: ShadeTableError, settings: Settings) -> JSONResponse:
+    return error_response(status_for(exc), exc.code, exc.message, exc.field,
+                          headers_for(exc, settings))
 
 
 async def _shade_table_error(request: Request, exc: ShadeTableError) -> JSONResponse:
-    status = status_for(exc)
-    headers = None
-    if status == 503:
-        headers = {"Retry-After": str(request.app.state.settings.retry_after_s)}
-    return error_response(status, exc.code, exc.message, exc.field, headers)
-
-
-async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
-    return error_response(exc.status, exc.code, exc.message, exc.field, exc.headers)
+    return domain_error_response(exc, request.app.state.settings)
 
 
 async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -147,7 +174,7 @@ async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResp
     message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
     if exc.status_code == 404 and message == "Not Found":
         message = f"no such path: {request.url.path}"
-    field = getattr(exc, "field", None)
+    field = exc.field if isinstance(exc, HttpError) else None
     headers = dict(exc.headers or {})
     if exc.status_code == 413:
         headers["Connection"] = "close"

@@ -13,15 +13,20 @@ from pathlib import Path
 from typing import BinaryIO
 
 from renderer import builtins
-from renderer.errors import MeshError
+from renderer.errors import ConflictError, GoneError, MeshError, ShadeTableError
 from renderer.mesh import Mesh, MeshLimits, load
-from server.errors import ApiError, not_found
 from server.settings import Settings
-from server.storage import BlobStore, MeshRecord, MeshStore, NotFound
+from server.storage import BlobStore, MeshRecord, MeshStore
 from server.storage.meshes import mesh_id_for
 
 UPLOADS, ARRAYS = "uploads", "meshes"
 COPY_CHUNK = 1024 * 1024
+
+
+class BuiltinMeshError(ConflictError):
+    """Built-ins come with the program; only uploads can be deleted."""
+
+    code = "builtin"
 
 
 @dataclass(frozen=True)
@@ -111,28 +116,22 @@ class MeshService:
     def info(self, mesh_id: str) -> MeshInfo:
         if mesh_id in self.builtin_names():
             return self._builtin_meta(mesh_id)
-        try:
-            return self._info(self.store.get(mesh_id))
-        except NotFound:
-            raise not_found("mesh", mesh_id, "mesh") from None
+        return self._info(self.store.get(mesh_id))
 
     @staticmethod
     def _info(r: MeshRecord) -> MeshInfo:
         return MeshInfo(r.id, r.name, r.format, False, r.stats, r.size_bytes)
 
     def mesh(self, mesh_id: str):
-        """The Mesh for an id (built-in name or upload id); 404 ApiError if unknown."""
+        """The Mesh for an id (built-in name or upload id); NotFoundError if unknown."""
         if not isinstance(mesh_id, str) or not mesh_id:
-            raise ApiError(422, "invalid_request", "must be a mesh id or built-in name", "mesh")
+            raise ShadeTableError("must be a mesh id or built-in name", "mesh")
         if mesh_id in self.builtin_names():
             return self._builtin(mesh_id)
         mesh = self.cache.get(mesh_id)
         if mesh is not None:
             return mesh
-        try:
-            record = self.store.get(mesh_id)
-        except NotFound:
-            raise not_found("mesh", mesh_id, "mesh") from None
+        record = self.store.get(mesh_id)
         mesh = self._load_arrays(record)
         self.cache.put(mesh_id, mesh)
         return mesh
@@ -151,8 +150,8 @@ class MeshService:
             # The cache file is missing or damaged: parse the stored upload again.
             raw = self.blobs.path(UPLOADS, record.sha256)
             if not raw.is_file():
-                raise ApiError(410, "gone", f"the stored data of mesh {record.id!r} is missing",
-                               "mesh") from None
+                raise GoneError(f"the stored data of mesh {record.id!r} is missing",
+                                "mesh") from None
             mesh = self._parse(raw, record.filename)
             self.blobs.write_with(ARRAYS, record.id, ".npz", mesh.save_npz)
             return mesh
@@ -217,12 +216,8 @@ class MeshService:
 
     def delete(self, mesh_id: str) -> None:
         if mesh_id in self.builtin_names():
-            raise ApiError(409, "builtin", f"{mesh_id!r} is a built-in mesh and can't be deleted",
-                           "id")
-        try:
-            record = self.store.delete(mesh_id)
-        except NotFound:
-            raise not_found("mesh", mesh_id) from None
+            raise BuiltinMeshError(f"{mesh_id!r} is a built-in mesh and can't be deleted", "id")
+        record = self.store.delete(mesh_id)
         self.cache.discard(mesh_id)
         self.blobs.delete(ARRAYS, record.id, ".npz")
         self.blobs.delete(UPLOADS, record.sha256)

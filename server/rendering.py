@@ -1,19 +1,34 @@
 """The bridge from async handlers to the GL render worker.
 
-Handlers never touch GL: they hand (mesh, key, table, params) to the worker, whose one thread
-owns the context, and await the future with the per-render timeout. A full queue is the
-worker's ``QueueFullError`` (503 + Retry-After); a slow render is a 503 ``render_timeout``.
+Handlers never touch GL: they hand (mesh, key, table, params) to the worker, whose render
+process owns the context, and await the future (wrapped, so the event loop never waits on the
+pipe) with the per-render timeout. A full queue is the worker's ``QueueFullError`` (503 +
+Retry-After); a render past its time is stopped by the worker and is a 503 ``render_timeout``.
+``/api/health`` reports the worker's ``stats``, among them its process ``restarts`` and what
+the last start cost (``start_ms``).
 """
 
 import asyncio
 import logging
 import time
 
-from renderer.gl.worker import RenderWorker, WorkerClosedError
-from server.errors import RenderUnavailable
+from renderer.errors import BusyError
+from renderer.gl.worker import RenderTimeoutError, RenderWorker, WorkerClosedError
 from server.settings import Settings
 
 log = logging.getLogger("shade_table.server")
+
+
+class RendererUnavailable(BusyError):
+    """No GL context on this machine, or renders turned off; the rest of the API works."""
+
+    code = "renderer_unavailable"
+
+
+class ShuttingDown(BusyError):
+    """The worker closed under a request in flight: another process may answer a retry."""
+
+    code = "shutting_down"
 
 
 class RenderService:
@@ -49,23 +64,21 @@ class RenderService:
     async def render(self, mesh, key: str, table, params):
         """-> RenderResult; adds ``queue_ms`` / ``total_ms`` to its timings."""
         if self.worker is None:
-            raise RenderUnavailable(f"rendering is unavailable on this server: {self.error}",
-                                    code="renderer_unavailable")
+            raise RendererUnavailable(f"rendering is unavailable on this server: {self.error}")
         t0 = time.perf_counter()
         timeout = self.settings.render_timeout_s
         try:
             future = self.worker.render(mesh, key, table, params, timeout=timeout)
         except WorkerClosedError as exc:  # the server is shutting down
-            raise RenderUnavailable(str(exc), retry_after=self.settings.retry_after_s,
-                                    code="shutting_down") from None
+            raise ShuttingDown(str(exc)) from None
         try:
-            # A little slack over the worker's own deadline, which reports the late job itself.
+            # A little slack over the worker's own deadline: it stops the late job and fails the
+            # future itself; this only guards against a worker that stopped answering.
             result = await asyncio.wait_for(asyncio.wrap_future(future), timeout + 1.0)
         except TimeoutError:
             future.cancel()
-            raise RenderUnavailable(
-                f"the render took longer than {self.settings.render_timeout_s:g} s",
-                retry_after=self.settings.retry_after_s, code="render_timeout") from None
+            raise RenderTimeoutError(
+                f"the render took longer than {self.settings.render_timeout_s:g} s") from None
         # The worker reports milliseconds under bare names; the API names the unit.
         timings = {(k if k.endswith("_ms") else f"{k}_ms"): round(float(v), 3)
                    for k, v in result.timings.items()}

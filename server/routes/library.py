@@ -15,11 +15,11 @@ from fastapi.responses import Response
 
 from server.deps import EditToken, IfMatch, RampStoreDep, WriteAccess
 from server.documents import format_for_extension, parse_ramp
-from server.errors import ApiError, not_found
+from server.errors import HttpError
 from server.jsonbody import JSONRoute
 from server.routes.ramps import export_options, ramp_file
 from server.schemas import CreatedRamp, RampDocument, RampPage, SavedRampOut
-from server.storage import Conflict, Forbidden, NotFound, SavedRamp
+from server.storage import SavedRamp
 
 router = APIRouter(prefix="/api/ramps", tags=["library"], route_class=JSONRoute)
 
@@ -52,27 +52,8 @@ def _version(if_match: str | None) -> int | None:
         return None
     text = if_match.strip().removeprefix("W/").strip('"')
     if not _VERSION.fullmatch(text):  # not str.isdigit(): "²" is a digit int() refuses
-        raise ApiError(400, "bad_request", 'If-Match must be a version, e.g. "3"', "If-Match")
+        raise HttpError(400, 'If-Match must be a version, e.g. "3"', "If-Match")
     return int(text)
-
-
-def _load(store, ramp_id: str) -> SavedRamp:
-    try:
-        return store.get(ramp_id)
-    except NotFound:
-        raise not_found("saved ramp", ramp_id, "id") from None
-
-
-def _write_errors(exc: Exception, ramp_id: str) -> ApiError:
-    if isinstance(exc, NotFound):
-        return not_found("saved ramp", ramp_id, "id")
-    if isinstance(exc, Forbidden):
-        return ApiError(403, "forbidden", "X-Edit-Token is missing or wrong for this ramp",
-                        "X-Edit-Token")
-    assert isinstance(exc, Conflict)
-    return ApiError(409, "conflict", f"the ramp changed meanwhile: it is at version "
-                    f"{exc.current_version}; reload it and apply your edit again", "If-Match",
-                    headers={"ETag": f'"{exc.current_version}"'})
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, response_model=CreatedRamp,
@@ -103,7 +84,7 @@ def list_ramps(
 @router.get("/{ramp_id}", response_model=SavedRampOut, summary="One saved ramp")
 def get_ramp(ramp_id: RampId, store: RampStoreDep, request: Request,
              response: Response) -> dict:
-    saved = _load(store, ramp_id)
+    saved = store.get(ramp_id)
     response.headers.update(_etag(saved))
     return _out(request, saved)
 
@@ -113,10 +94,7 @@ def get_ramp(ramp_id: RampId, store: RampStoreDep, request: Request,
 def update_ramp(ramp_id: RampId, body: RampDocument, store: RampStoreDep, request: Request,
                 response: Response, token: EditToken = None, if_match: IfMatch = None) -> dict:
     doc = parse_ramp(body.raw()).to_dict()
-    try:
-        saved = store.update(ramp_id, token, doc, _version(if_match))
-    except (NotFound, Forbidden, Conflict) as exc:
-        raise _write_errors(exc, ramp_id) from None
+    saved = store.update(ramp_id, token, doc, _version(if_match))
     response.headers.update(_etag(saved))
     return _out(request, saved)
 
@@ -124,10 +102,7 @@ def update_ramp(ramp_id: RampId, body: RampDocument, store: RampStoreDep, reques
 @router.delete("/{ramp_id}", status_code=status.HTTP_204_NO_CONTENT,
                dependencies=[WriteAccess], summary="Delete a saved ramp (needs X-Edit-Token)")
 def delete_ramp(ramp_id: RampId, store: RampStoreDep, token: EditToken = None) -> Response:
-    try:
-        store.delete(ramp_id, token)
-    except (NotFound, Forbidden, Conflict) as exc:
-        raise _write_errors(exc, ramp_id) from None
+    store.delete(ramp_id, token)
     return Response(status_code=204)
 
 
@@ -139,7 +114,7 @@ def delete_ramp(ramp_id: RampId, store: RampStoreDep, token: EditToken = None) -
 )
 async def ramp_texture(ramp_id: RampId, ext: str, store: RampStoreDep,
                        request: Request) -> Response:
-    saved = await run_in_threadpool(_load, store, ramp_id)
+    saved = await run_in_threadpool(store.get, ramp_id)
     fmt = format_for_extension(ext, "ext")
     ramp = parse_ramp(saved.doc)
     return await run_in_threadpool(ramp_file, ramp, fmt, export_options(request, fmt))

@@ -6,10 +6,10 @@ from fastapi import APIRouter, File, Path, UploadFile, status
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
-from server.deps import MeshServiceDep, WriteAccess
+from server.deps import KeyBeforeBodyRoute, MeshServiceDep, WriteAccess
 from server.schemas import MeshList, MeshOut
 
-router = APIRouter(prefix="/api/meshes", tags=["meshes"])
+router = APIRouter(prefix="/api/meshes", tags=["meshes"], route_class=KeyBeforeBodyRoute)
 
 MeshId = Annotated[str, Path(description="a built-in name or an upload's id", max_length=64)]
 UPLOAD_DOC = (

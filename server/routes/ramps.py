@@ -7,9 +7,8 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 
 from renderer import formats, presets
-from renderer.errors import FormatError, UnsupportedFormatError
+from renderer.errors import FormatError, NotFoundError, UnsupportedFormatError
 from server.documents import content_disposition, file_stem, media_type_of, parse_ramp, sampled
-from server.errors import not_found
 from server.jsonbody import JSONRoute
 from server.schemas import RampDocument, SampledTable, SampleRequest
 
@@ -90,7 +89,7 @@ def list_presets() -> dict:
 def get_preset(preset_id: str) -> dict:
     ramp = presets.PRESETS.get(preset_id)
     if ramp is None:
-        raise not_found("preset", preset_id, "preset_id")
+        raise NotFoundError(f"no preset named {preset_id[:64]!r}", "preset_id")
     return ramp.to_dict()
 
 

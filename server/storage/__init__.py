@@ -2,8 +2,9 @@
 
 from server.storage.blobs import BlobStore
 from server.storage.db import make_engine
+from server.storage.errors import Conflict, Forbidden, NotFound
 from server.storage.meshes import MeshRecord, MeshStore
-from server.storage.ramps import Conflict, Forbidden, NotFound, RampStore, SavedRamp
+from server.storage.ramps import RampStore, SavedRamp
 
 __all__ = [
     "BlobStore",

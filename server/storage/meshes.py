@@ -12,7 +12,7 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import IntegrityError
 
 from server.storage.db import MeshRow, utcnow
-from server.storage.ramps import NotFound
+from server.storage.errors import NotFound
 
 ID_LENGTH = 32  # hex digits of the sha256 of the upload: 128 bits
 
@@ -51,7 +51,7 @@ class MeshStore:
         with self.engine.connect() as conn:
             row = conn.execute(select(*_COLS).where(MeshRow.id == mesh_id)).first()
         if row is None:
-            raise NotFound(mesh_id)
+            raise NotFound("mesh", mesh_id, "mesh")
         return _record(row)
 
     def find(self, mesh_id: str) -> MeshRecord | None:

@@ -16,23 +16,11 @@ from sqlalchemy import delete, func, insert, select, update
 from sqlalchemy.engine import Engine
 
 from server.storage.db import RampRow, utcnow
+from server.storage.errors import Conflict, Forbidden, NotFound
 
 ID_BYTES = 16  # 128 bits: ids can't be guessed or enumerated
 TOKEN_BYTES = 24
-
-
-class NotFound(Exception):
-    pass
-
-
-class Forbidden(Exception):
-    pass
-
-
-class Conflict(Exception):
-    def __init__(self, current_version: int):
-        super().__init__(current_version)
-        self.current_version = current_version
+KIND = "saved ramp"
 
 
 @dataclass(frozen=True)
@@ -92,7 +80,7 @@ class RampStore:
         with self.engine.connect() as conn:
             row = conn.execute(select(RampRow).where(RampRow.id == ramp_id)).first()
         if row is None:
-            raise NotFound(ramp_id)
+            raise NotFound(KIND, ramp_id)
         return _saved(row)
 
     def list(self, q: str | None = None, limit: int = 50,
@@ -144,7 +132,7 @@ class RampStore:
             row = conn.execute(select(RampRow.edit_token_hash, RampRow.version)
                                .where(RampRow.id == ramp_id)).first()
         if row is None:
-            raise NotFound(ramp_id)
+            raise NotFound(KIND, ramp_id)
         if not token or not secrets.compare_digest(row.edit_token_hash, hash_token(token)):
-            raise Forbidden(ramp_id)
-        raise Conflict(row.version)
+            raise Forbidden(KIND, ramp_id)
+        raise Conflict(KIND, ramp_id, row.version, expected_version)
