@@ -43,8 +43,9 @@ def check_api_key(settings: Settings, x_api_key: str | None) -> None:
 
 def require_write_access(
     request: Request,
-    x_api_key: Annotated[str | None, Header(description="needed for writes when the server "
-                                            "sets SHADE_TABLE_API_KEY")] = None,
+    x_api_key: Annotated[
+        str | None, Header(description="needed for writes when the server sets SHADE_TABLE_API_KEY")
+    ] = None,
 ) -> None:
     check_api_key(request.app.state.settings, x_api_key)
 
@@ -76,8 +77,14 @@ MeshServiceDep = Annotated[MeshService, Depends(_meshes)]
 RendererDep = Annotated[RenderService, Depends(_renderer)]
 BlobsDep = Annotated[BlobStore, Depends(_blobs)]
 WriteAccess = Depends(require_write_access)
-EditToken = Annotated[str | None, Header(alias="X-Edit-Token",
-                                         description="the edit_token returned on create")]
-IfMatch = Annotated[str | None, Header(alias="If-Match",
-                                       description='optional: the version (ETag) you edited, '
-                                       'e.g. "3"; a newer one on the server → 409')]
+EditToken = Annotated[
+    str | None, Header(alias="X-Edit-Token", description="the edit_token returned on create")
+]
+IfMatch = Annotated[
+    str | None,
+    Header(
+        alias="If-Match",
+        description="optional: the version (ETag) you edited, "
+        'e.g. "3"; a newer one on the server → 409',
+    ),
+]

@@ -13,8 +13,9 @@ from server.errors import BodyTooLarge, error_response
 
 
 class BodyLimitMiddleware:
-    def __init__(self, app: ASGIApp, default_limit: int, upload_limit: int,
-                 upload_paths: frozenset[str]):
+    def __init__(
+        self, app: ASGIApp, default_limit: int, upload_limit: int, upload_paths: frozenset[str]
+    ):
         self.app = app
         self.default_limit = default_limit
         self.upload_limit = upload_limit
@@ -38,9 +39,12 @@ class BodyLimitMiddleware:
                 break
         if declared is not None and declared > limit:
             response = error_response(
-                413, "too_large",
-                f"the request body ({declared} bytes) is over the limit of {limit} bytes", field,
-                headers={"Connection": "close"})
+                413,
+                "too_large",
+                f"the request body ({declared} bytes) is over the limit of {limit} bytes",
+                field,
+                headers={"Connection": "close"},
+            )
             await response(scope, receive, send)
             return
 

@@ -53,14 +53,18 @@ def _instance(cls: type) -> domain.ShadeTableError:
 
 
 def test_every_renderer_error_is_documented():
-    classes = {c for _, c in inspect.getmembers(domain, inspect.isclass)
-               if issubclass(c, domain.ShadeTableError)}
+    classes = {
+        c
+        for _, c in inspect.getmembers(domain, inspect.isclass)
+        if issubclass(c, domain.ShadeTableError)
+    }
     assert classes <= set(DOCUMENTED), classes - set(DOCUMENTED)
     assert set(STATUS) <= classes  # the table lists domain classes only
 
 
-@pytest.mark.parametrize("cls,status", DOCUMENTED.items(), ids=lambda v: getattr(v, "__name__",
-                                                                                  str(v)))
+@pytest.mark.parametrize(
+    "cls,status", DOCUMENTED.items(), ids=lambda v: getattr(v, "__name__", str(v))
+)
 def test_status_table(cls, status):
     assert status_for(_instance(cls)) == status
 
@@ -88,16 +92,19 @@ def test_library_errors_over_http(live_server):
         made = c.post("api/ramps", json=RAMP).json()
         rid, token = made["id"], made["edit_token"]
         err = _error(c.get("api/ramps/no-such-ramp"), 404)
-        assert err == {"code": "not_found", "field": "id",
-                       "message": "no saved ramp with id 'no-such-ramp'"}
-        err = _error(c.put(f"api/ramps/{rid}", json=RAMP, headers={"X-Edit-Token": "wrong"}),
-                     403)
+        assert err == {
+            "code": "not_found",
+            "field": "id",
+            "message": "no saved ramp with id 'no-such-ramp'",
+        }
+        err = _error(c.put(f"api/ramps/{rid}", json=RAMP, headers={"X-Edit-Token": "wrong"}), 403)
         assert (err["code"], err["field"]) == ("forbidden", "X-Edit-Token")
         assert rid in err["message"]
         ok = c.put(f"api/ramps/{rid}", json=RAMP, headers={"X-Edit-Token": token})
         assert ok.json()["version"] == 2
-        stale = c.put(f"api/ramps/{rid}", json=RAMP,
-                      headers={"X-Edit-Token": token, "If-Match": '"1"'})
+        stale = c.put(
+            f"api/ramps/{rid}", json=RAMP, headers={"X-Edit-Token": token, "If-Match": '"1"'}
+        )
         err = _error(stale, 409)
         assert (err["code"], err["field"]) == ("conflict", "If-Match")
         assert err["message"].startswith(f"saved ramp {rid!r} is at version 2, not 1")
@@ -105,20 +112,29 @@ def test_library_errors_over_http(live_server):
         err = _error(c.delete(f"api/ramps/{rid}"), 403)
         assert err["field"] == "X-Edit-Token"
         err = _error(c.get("api/presets/no-such-preset"), 404)
-        assert err == {"code": "not_found", "field": "preset_id",
-                       "message": "no preset named 'no-such-preset'"}
+        assert err == {
+            "code": "not_found",
+            "field": "preset_id",
+            "message": "no preset named 'no-such-preset'",
+        }
 
 
 def test_mesh_errors_over_http(live_server):
     with live_server.client() as c:
         err = _error(c.get("api/meshes/feedface"), 404)
-        assert err == {"code": "not_found", "field": "mesh",
-                       "message": "no mesh with id 'feedface'"}
+        assert err == {
+            "code": "not_found",
+            "field": "mesh",
+            "message": "no mesh with id 'feedface'",
+        }
         err = _error(c.delete("api/meshes/feedface"), 404)
         assert err["message"] == "no mesh with id 'feedface'"
         err = _error(c.delete("api/meshes/torus"), 409)
-        assert err == {"code": "builtin", "field": "id",
-                       "message": "'torus' is a built-in mesh and can't be deleted"}
+        assert err == {
+            "code": "builtin",
+            "field": "id",
+            "message": "'torus' is a built-in mesh and can't be deleted",
+        }
         err = _error(c.post("api/render", json={"mesh": "feedface"}), 404)
         assert (err["code"], err["field"]) == ("not_found", "mesh")
 
@@ -143,8 +159,10 @@ def test_lost_mesh_data_is_410_and_no_renderer_is_503(start_server):
 
 # --- a keyed server refuses an unauthenticated upload before reading it -------------------
 
-MULTIPART_HEAD = (b"--XyZ\r\nContent-Disposition: form-data; name=\"file\"; "
-                  b"filename=\"big.obj\"\r\nContent-Type: application/octet-stream\r\n\r\n")
+MULTIPART_HEAD = (
+    b'--XyZ\r\nContent-Disposition: form-data; name="file"; '
+    b'filename="big.obj"\r\nContent-Type: application/octet-stream\r\n\r\n'
+)
 
 
 def _peak_rss(pid: int) -> int:
@@ -162,8 +180,14 @@ def _read_status(s: socket.socket) -> tuple[int, bytes]:
             break
         data += chunk
     head, _, body = data.partition(b"\r\n\r\n")
-    length = next((int(line.split(b":")[1]) for line in head.split(b"\r\n")
-                   if line.lower().startswith(b"content-length:")), 0)
+    length = next(
+        (
+            int(line.split(b":")[1])
+            for line in head.split(b"\r\n")
+            if line.lower().startswith(b"content-length:")
+        ),
+        0,
+    )
     while len(body) < length and (chunk := s.recv(65536)):
         body += chunk
     return int(head.split()[1]), body
@@ -177,16 +201,22 @@ def keyed_server(start_server):
 def test_unauthenticated_upload_refused_before_its_body(keyed_server):
     """A 60 MiB upload declared, 64 KiB of it sent: the 401 comes without the rest."""
     with socket.create_connection((keyed_server.host, keyed_server.port), timeout=5) as s:
-        s.sendall(b"POST /api/meshes HTTP/1.1\r\nHost: x\r\n"
-                  b"Content-Type: multipart/form-data; boundary=XyZ\r\n"
-                  b"Content-Length: %d\r\n\r\n" % (60 * MiB) + MULTIPART_HEAD
-                  + b"v 0 0 0\n" * (64 * 1024 // 8))
+        s.sendall(
+            b"POST /api/meshes HTTP/1.1\r\nHost: x\r\n"
+            b"Content-Type: multipart/form-data; boundary=XyZ\r\n"
+            b"Content-Length: %d\r\n\r\n"
+            % (60 * MiB)
+            + MULTIPART_HEAD
+            + b"v 0 0 0\n" * (64 * 1024 // 8)
+        )
         t0 = time.monotonic()
         status, body = _read_status(s)  # a server that waited for the body times out here
     assert status == 401 and time.monotonic() - t0 < 1
     assert json.loads(body)["error"] == {
-        "code": "unauthorized", "field": "X-API-Key",
-        "message": "this server needs an X-API-Key header for writes"}
+        "code": "unauthorized",
+        "field": "X-API-Key",
+        "message": "this server needs an X-API-Key header for writes",
+    }
 
 
 def test_unauthenticated_60_mib_upload_costs_no_memory(keyed_server):
@@ -200,6 +230,5 @@ def test_unauthenticated_60_mib_upload_costs_no_memory(keyed_server):
         grown = _peak_rss(keyed_server.proc.pid) - before
         assert grown < 16 * MiB, f"the server grew by {grown / MiB:.1f} MiB"
         assert elapsed < 5
-        ok = c.post("api/meshes", files={"file": ("t.obj", OBJ)},
-                    headers={"X-API-Key": "s3cret"})
+        ok = c.post("api/meshes", files={"file": ("t.obj", OBJ)}, headers={"X-API-Key": "s3cret"})
         assert ok.status_code == 201, ok.text

@@ -56,10 +56,16 @@ def _version(if_match: str | None) -> int | None:
     return int(text)
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, response_model=CreatedRamp,
-             dependencies=[WriteAccess], summary="Save a ramp; returns its edit_token once")
-def create_ramp(body: RampDocument, store: RampStoreDep, request: Request,
-                response: Response) -> dict:
+@router.post(
+    "",
+    status_code=status.HTTP_201_CREATED,
+    response_model=CreatedRamp,
+    dependencies=[WriteAccess],
+    summary="Save a ramp; returns its edit_token once",
+)
+def create_ramp(
+    body: RampDocument, store: RampStoreDep, request: Request, response: Response
+) -> dict:
     doc = parse_ramp(body.raw()).to_dict()
     saved, token = store.create(doc)
     out = _out(request, saved)
@@ -77,30 +83,48 @@ def list_ramps(
     offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
 ) -> dict:
     items, total = store.list(q, limit, offset)
-    return {"items": [_out(request, s) for s in items], "total": total, "limit": limit,
-            "offset": offset}
+    return {
+        "items": [_out(request, s) for s in items],
+        "total": total,
+        "limit": limit,
+        "offset": offset,
+    }
 
 
 @router.get("/{ramp_id}", response_model=SavedRampOut, summary="One saved ramp")
-def get_ramp(ramp_id: RampId, store: RampStoreDep, request: Request,
-             response: Response) -> dict:
+def get_ramp(ramp_id: RampId, store: RampStoreDep, request: Request, response: Response) -> dict:
     saved = store.get(ramp_id)
     response.headers.update(_etag(saved))
     return _out(request, saved)
 
 
-@router.put("/{ramp_id}", response_model=SavedRampOut, dependencies=[WriteAccess],
-            summary="Replace a saved ramp (needs X-Edit-Token)")
-def update_ramp(ramp_id: RampId, body: RampDocument, store: RampStoreDep, request: Request,
-                response: Response, token: EditToken = None, if_match: IfMatch = None) -> dict:
+@router.put(
+    "/{ramp_id}",
+    response_model=SavedRampOut,
+    dependencies=[WriteAccess],
+    summary="Replace a saved ramp (needs X-Edit-Token)",
+)
+def update_ramp(
+    ramp_id: RampId,
+    body: RampDocument,
+    store: RampStoreDep,
+    request: Request,
+    response: Response,
+    token: EditToken = None,
+    if_match: IfMatch = None,
+) -> dict:
     doc = parse_ramp(body.raw()).to_dict()
     saved = store.update(ramp_id, token, doc, _version(if_match))
     response.headers.update(_etag(saved))
     return _out(request, saved)
 
 
-@router.delete("/{ramp_id}", status_code=status.HTTP_204_NO_CONTENT,
-               dependencies=[WriteAccess], summary="Delete a saved ramp (needs X-Edit-Token)")
+@router.delete(
+    "/{ramp_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    dependencies=[WriteAccess],
+    summary="Delete a saved ramp (needs X-Edit-Token)",
+)
 def delete_ramp(ramp_id: RampId, store: RampStoreDep, token: EditToken = None) -> Response:
     store.delete(ramp_id, token)
     return Response(status_code=204)
@@ -112,8 +136,9 @@ def delete_ramp(ramp_id: RampId, store: RampStoreDep, token: EditToken = None) -
     summary="A saved ramp as a file, by URL: texture.png, texture.tres, texture.shd, ...",
     responses={200: {"content": {"application/octet-stream": {}}}},
 )
-async def ramp_texture(ramp_id: RampId, ext: str, store: RampStoreDep,
-                       request: Request) -> Response:
+async def ramp_texture(
+    ramp_id: RampId, ext: str, store: RampStoreDep, request: Request
+) -> Response:
     saved = await run_in_threadpool(store.get, ramp_id)
     fmt = format_for_extension(ext, "ext")
     ramp = parse_ramp(saved.doc)

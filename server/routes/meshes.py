@@ -19,18 +19,28 @@ UPLOAD_DOC = (
 )
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, response_model=MeshOut,
-             dependencies=[WriteAccess], summary="Upload a mesh", description=UPLOAD_DOC,
-             responses={200: {"model": MeshOut, "description": "already stored"}})
+@router.post(
+    "",
+    status_code=status.HTTP_201_CREATED,
+    response_model=MeshOut,
+    dependencies=[WriteAccess],
+    summary="Upload a mesh",
+    description=UPLOAD_DOC,
+    responses={200: {"model": MeshOut, "description": "already stored"}},
+)
 async def upload_mesh(
-    file: Annotated[UploadFile, File(description="the mesh file (or a .zip of OBJ+MTL+"
-                                     "textures, or glTF+bin)")],
+    file: Annotated[
+        UploadFile, File(description="the mesh file (or a .zip of OBJ+MTL+textures, or glTF+bin)")
+    ],
     meshes: MeshServiceDep,
 ) -> JSONResponse:
     filename = file.filename or "upload"
     info, created = await run_in_threadpool(meshes.ingest, file.file, filename)
-    return JSONResponse(info.to_dict(), status_code=201 if created else 200,
-                        headers={"Location": f"/api/meshes/{info.id}"})
+    return JSONResponse(
+        info.to_dict(),
+        status_code=201 if created else 200,
+        headers={"Location": f"/api/meshes/{info.id}"},
+    )
 
 
 @router.get("", response_model=MeshList, summary="Built-in meshes, then uploads (newest first)")
@@ -44,9 +54,12 @@ async def get_mesh(mesh_id: MeshId, meshes: MeshServiceDep) -> dict:
     return (await run_in_threadpool(meshes.info, mesh_id)).to_dict()
 
 
-@router.delete("/{mesh_id}", status_code=status.HTTP_204_NO_CONTENT,
-               dependencies=[WriteAccess],
-               summary="Delete an upload (built-ins: 409)")
+@router.delete(
+    "/{mesh_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    dependencies=[WriteAccess],
+    summary="Delete an upload (built-ins: 409)",
+)
 async def delete_mesh(mesh_id: MeshId, meshes: MeshServiceDep) -> Response:
     await run_in_threadpool(meshes.delete, mesh_id)
     return Response(status_code=204)

@@ -24,16 +24,22 @@ class Forbidden(ForbiddenError):
     """The edit token is missing or is not this record's."""
 
     def __init__(self, kind: str, ident: str):
-        super().__init__(f"the edit token (X-Edit-Token) is missing or wrong for {kind} "
-                         f"{_shown(ident)}", "X-Edit-Token")
+        super().__init__(
+            f"the edit token (X-Edit-Token) is missing or wrong for {kind} {_shown(ident)}",
+            "X-Edit-Token",
+        )
 
 
 class Conflict(ConflictError):
     """A conditional write against a version that is no longer the current one."""
 
-    def __init__(self, kind: str, ident: str, current_version: int,
-                 expected_version: int | None = None):
+    def __init__(
+        self, kind: str, ident: str, current_version: int, expected_version: int | None = None
+    ):
         expected = "" if expected_version is None else f", not {expected_version}"
-        super().__init__(f"{kind} {_shown(ident)} is at version {current_version}{expected}: "
-                         f"reload it and apply your edit again", "If-Match")
+        super().__init__(
+            f"{kind} {_shown(ident)} is at version {current_version}{expected}: "
+            f"reload it and apply your edit again",
+            "If-Match",
+        )
         self.current_version = current_version

@@ -35,12 +35,30 @@ class MeshRecord:
 
 
 def _record(row) -> MeshRecord:
-    return MeshRecord(row.id, row.sha256, row.name, row.filename, row.format, row.size_bytes,
-                      row.content_hash, row.stats, row.created_at)
+    return MeshRecord(
+        row.id,
+        row.sha256,
+        row.name,
+        row.filename,
+        row.format,
+        row.size_bytes,
+        row.content_hash,
+        row.stats,
+        row.created_at,
+    )
 
 
-_COLS = (MeshRow.id, MeshRow.sha256, MeshRow.name, MeshRow.filename, MeshRow.format,
-         MeshRow.size_bytes, MeshRow.content_hash, MeshRow.stats, MeshRow.created_at)
+_COLS = (
+    MeshRow.id,
+    MeshRow.sha256,
+    MeshRow.name,
+    MeshRow.filename,
+    MeshRow.format,
+    MeshRow.size_bytes,
+    MeshRow.content_hash,
+    MeshRow.stats,
+    MeshRow.created_at,
+)
 
 
 class MeshStore:
@@ -68,10 +86,16 @@ class MeshStore:
     def add(self, record: MeshRecord) -> tuple[MeshRecord, bool]:
         """Insert; if the same bytes were stored meanwhile, return that row. -> (row, created)"""
         values = {
-            "id": record.id, "sha256": record.sha256, "name": record.name[:255],
-            "filename": record.filename[:255], "format": record.format,
-            "size_bytes": record.size_bytes, "content_hash": record.content_hash,
-            "stats": record.stats, "created_ns": time.time_ns(), "created_at": utcnow(),
+            "id": record.id,
+            "sha256": record.sha256,
+            "name": record.name[:255],
+            "filename": record.filename[:255],
+            "format": record.format,
+            "size_bytes": record.size_bytes,
+            "content_hash": record.content_hash,
+            "stats": record.stats,
+            "created_ns": time.time_ns(),
+            "created_at": utcnow(),
             "note": "",
         }
         try:

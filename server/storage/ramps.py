@@ -83,25 +83,35 @@ class RampStore:
             raise NotFound(KIND, ramp_id)
         return _saved(row)
 
-    def list(self, q: str | None = None, limit: int = 50,
-             offset: int = 0) -> tuple[list[SavedRamp], int]:
+    def list(
+        self, q: str | None = None, limit: int = 50, offset: int = 0
+    ) -> tuple[list[SavedRamp], int]:
         """Newest first; ``q`` matches a case-insensitive substring of the name."""
         where = []
         if q:
             where.append(RampRow.name.ilike(f"%{_escape_like(q)}%", escape="\\"))
-        cols = (RampRow.id, RampRow.name, RampRow.doc, RampRow.version, RampRow.created_at,
-                RampRow.updated_at)
+        cols = (
+            RampRow.id,
+            RampRow.name,
+            RampRow.doc,
+            RampRow.version,
+            RampRow.created_at,
+            RampRow.updated_at,
+        )
         with self.engine.connect() as conn:
             rows = conn.execute(
-                select(*cols).where(*where)
+                select(*cols)
+                .where(*where)
                 .order_by(RampRow.created_ns.desc(), RampRow.id.desc())
-                .limit(limit).offset(offset)
+                .limit(limit)
+                .offset(offset)
             ).all()
             total = conn.execute(select(func.count()).select_from(RampRow).where(*where)).scalar()
         return [_saved(r) for r in rows], int(total or 0)
 
-    def update(self, ramp_id: str, token: str | None, doc: dict,
-               expected_version: int | None = None) -> SavedRamp:
+    def update(
+        self, ramp_id: str, token: str | None, doc: dict, expected_version: int | None = None
+    ) -> SavedRamp:
         """Replace the document in one statement; raise NotFound/Forbidden/Conflict."""
         now = utcnow()
         where = [RampRow.id == ramp_id, RampRow.edit_token_hash == hash_token(token or "")]
@@ -109,11 +119,22 @@ class RampStore:
             where.append(RampRow.version == expected_version)
         with self.engine.begin() as conn:
             result = conn.execute(
-                update(RampRow).where(*where)
-                .values(doc=doc, name=doc.get("name", "")[:200],
-                        version=RampRow.version + 1, updated_at=now)
-                .returning(RampRow.id, RampRow.name, RampRow.doc, RampRow.version,
-                           RampRow.created_at, RampRow.updated_at)
+                update(RampRow)
+                .where(*where)
+                .values(
+                    doc=doc,
+                    name=doc.get("name", "")[:200],
+                    version=RampRow.version + 1,
+                    updated_at=now,
+                )
+                .returning(
+                    RampRow.id,
+                    RampRow.name,
+                    RampRow.doc,
+                    RampRow.version,
+                    RampRow.created_at,
+                    RampRow.updated_at,
+                )
             )
             row = result.first()
         if row is None:
@@ -122,15 +143,19 @@ class RampStore:
 
     def delete(self, ramp_id: str, token: str | None) -> None:
         with self.engine.begin() as conn:
-            result = conn.execute(delete(RampRow).where(
-                RampRow.id == ramp_id, RampRow.edit_token_hash == hash_token(token or "")))
+            result = conn.execute(
+                delete(RampRow).where(
+                    RampRow.id == ramp_id, RampRow.edit_token_hash == hash_token(token or "")
+                )
+            )
         if result.rowcount == 0:
             self._why_not(ramp_id, token, None)
 
     def _why_not(self, ramp_id: str, token: str | None, expected_version: int | None):
         with self.engine.connect() as conn:
-            row = conn.execute(select(RampRow.edit_token_hash, RampRow.version)
-                               .where(RampRow.id == ramp_id)).first()
+            row = conn.execute(
+                select(RampRow.edit_token_hash, RampRow.version).where(RampRow.id == ramp_id)
+            ).first()
         if row is None:
             raise NotFound(KIND, ramp_id)
         if not token or not secrets.compare_digest(row.edit_token_hash, hash_token(token)):
