@@ -1,4 +1,4 @@
-"""The ramp model and its sampling to a shade table. Pure numpy; see DESIGN.md §2.
+"""The ramp model and its sampling to a shade table. Pure numpy; see docs/DESIGN.md §2.
 
 A ramp is a list of colour stops on u in [0, 1] plus the rules for filling the space between
 them. ``sample`` turns it into the (W, 4) float32 table that the GL pipeline uploads as a 1D
@@ -110,7 +110,7 @@ class Ramp:
 
     @classmethod
     def from_dict(cls, data: object) -> "Ramp":
-        """A ramp document (DESIGN.md §2) -> Ramp, with errors that name the field."""
+        """A ramp document (docs/DESIGN.md §2) -> Ramp, with errors that name the field."""
         if not isinstance(data, Mapping):
             raise RampError("a ramp document must be a JSON object")
         unknown = set(data) - _DOCUMENT_KEYS

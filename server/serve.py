@@ -1,7 +1,7 @@
 """Run the service: ``serve(host, port, data_dir, workers)`` is what ``shade-table serve`` calls.
 
 Each uvicorn worker process builds its own app through the factory, so each owns one GL
-context (DESIGN.md §4). With several workers on SQLite they share the file (WAL); for several
+context (docs/DESIGN.md §4). With several workers on SQLite they share the file (WAL); for several
 machines point SHADE_TABLE_DATABASE_URL at PostgreSQL.
 """
 

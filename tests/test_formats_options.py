@@ -90,7 +90,7 @@ def test_every_texel_writer_takes_mapping(name):
 @pytest.mark.parametrize("mapping", ["half_lambert", "clamped"])
 def test_two_tone_texels(name, mapping):
     """Dark texels 0–21 and light 22–31 for half-Lambert; 0–11 and 12–31 for clamped
-    (DESIGN.md §2). shd holds the grey: the dark colour's luminance."""
+    (docs/DESIGN.md §2). shd holds the grey: the dark colour's luminance."""
     table = _written_table(TWO_TONE, name, mapping=mapping)
     assert table.shape == (32, 4)
     edge = HALF_LAMBERT_DARK if mapping == "half_lambert" else 12

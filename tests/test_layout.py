@@ -1,4 +1,4 @@
-"""The architecture's import rules (DESIGN.md §1), checked in fresh interpreters."""
+"""The architecture's import rules (docs/ARCHITECTURE.md), checked in fresh interpreters."""
 
 import ast
 import subprocess

@@ -1,4 +1,4 @@
-"""Ramp semantics (DESIGN.md §2) against independently worked values."""
+"""Ramp semantics (docs/DESIGN.md §2) against independently worked values."""
 
 import math
 

@@ -161,7 +161,7 @@ def test_documents_drop_editor_ids(js):
 
 
 def test_two_tone_reference_table(js):
-    """DESIGN.md §2: two-tone, ε = 0.375, W = 32 -> texels 0–11 dark, 12–31 light."""
+    """docs/DESIGN.md §2: two-tone, ε = 0.375, W = 32 -> texels 0–11 dark, 12–31 light."""
     out = js("""const R = M.rampMath;
                 const ramp = R.fromDocument({stops: [{position: 0, color: "#66667f"},
                                                      {position: 0.375, color: "#ffffff"}]});

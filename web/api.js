@@ -1,4 +1,4 @@
-// The HTTP API of DESIGN.md §5, as the editor uses it. Paths are relative to the page's
+// The HTTP API of docs/DESIGN.md §5, as the editor uses it. Paths are relative to the page's
 // directory ("api/..."), so the editor works when the app is mounted under a prefix.
 
 export class ApiError extends Error {

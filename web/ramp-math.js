@@ -1,5 +1,5 @@
 // Ramp maths for the editor: stop lists, clamping, keyboard steps and a sampler that mirrors
-// renderer/ramp.py (DESIGN.md §2). No DOM.
+// renderer/ramp.py (docs/DESIGN.md §2). No DOM.
 //
 // In the editor a stop is {id, position, color} with ``color`` a canonical hex string. The id
 // only gives a stop an identity while it is dragged past its neighbours; ``toDocument`` drops
@@ -69,7 +69,7 @@ export function fromDocument(doc) {
   };
 }
 
-/** The editor's ramp -> the JSON document of DESIGN.md §2 (what the API takes). */
+/** The editor's ramp -> the JSON document of docs/DESIGN.md §2 (what the API takes). */
 export function toDocument(ramp) {
   return {
     name: ramp.name || "",

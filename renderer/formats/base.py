@@ -99,7 +99,7 @@ ENCODING_OPTION = "srgb (default) or linear: linear-light colour channels"
 
 
 def mapping_option(value: object) -> str:
-    """The ``mapping`` writer option (DESIGN.md §2), validated; ``FormatError`` otherwise."""
+    """The ``mapping`` writer option (docs/DESIGN.md §2), validated; ``FormatError`` otherwise."""
     return choice_option({"mapping": value}, "mapping", "clamped", MAPPINGS)
 
 

@@ -1,4 +1,4 @@
-"""The ramp document itself (DESIGN.md §2) as a file: versioned JSON."""
+"""The ramp document itself (docs/DESIGN.md §2) as a file: versioned JSON."""
 
 import json
 

@@ -1,6 +1,6 @@
 """RenderWorker: GL in a child process (``renderer.gl.child``); callers get Futures.
 
-HTTP handlers never touch GL (DESIGN.md §4): they call ``worker.render(...)`` and await the
+HTTP handlers never touch GL (docs/DESIGN.md §4): they call ``worker.render(...)`` and await the
 Future (``asyncio.wrap_future``). The queue is bounded; a full queue raises ``QueueFullError``
 at once so the server can answer 503 with Retry-After instead of piling up work.
 

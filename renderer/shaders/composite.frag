@@ -34,7 +34,7 @@ vec3 texel(int i) {
     return texelFetch(u_ramp, ivec2(clamp(i, 0, u_ramp_width - 1), 0), 0).rgb;
 }
 
-// Texel floor(u W), exactly a GL_NEAREST clamp-to-edge 1D lookup (DESIGN.md section 2); with
+// Texel floor(u W), exactly a GL_NEAREST clamp-to-edge 1D lookup (docs/DESIGN.md section 2); with
 // soften, the two texels either side of the nearest texel boundary blended over u_soften px.
 vec3 ramp(float u, float fw) {
     float t = u * float(u_ramp_width);

@@ -1,4 +1,4 @@
-"""The saved-ramp library (DESIGN.md §6).
+"""The saved-ramp library (docs/DESIGN.md §5).
 
 Ids are unguessable; the ``edit_token`` comes back once, on create, and PUT/DELETE need it in
 ``X-Edit-Token``. Every response carries the ramp's ``version`` (also as the ETag); sending it
