@@ -106,8 +106,8 @@ def main():
 
     from renderer.gl.context import create_context, renderer_info
     from renderer.gl.pipeline import CelRenderer
+    from renderer.params import RenderParams
     from renderer.ramp import Ramp
-    from renderer.scene import RenderParams
 
     meshes = ["1k", "10k"] if args.quick else list(SPHERES)
     sizes = (256, 512) if args.quick else SIZES
@@ -188,7 +188,7 @@ def silhouette_costs(ctx, repeats, quick=False):
     except Exception as e:  # the corpus is optional
         print(f"corpus meshes skipped: {e}", file=sys.stderr)
     meshes["sphere 100k"] = sphere("100k") if not quick else sphere("10k")
-    from renderer.scene import RenderParams
+    from renderer.params import RenderParams
 
     r = CelRenderer(ctx)
     for name, mesh in meshes.items():

@@ -1,7 +1,7 @@
 """Render many mesh files with one ramp: ``shade-table render MESH... --ramp RAMP -o DIR``.
 
-Each mesh becomes ``OUT/<stem>.png``. A file that can't be loaded or rendered is reported and
-skipped; the batch goes on.
+Each mesh (a file, or a built-in name) becomes ``OUT/<stem>.png``. A file that can't be loaded
+or rendered is reported and skipped; the batch goes on.
 """
 
 from collections.abc import Callable, Iterable
@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from renderer.errors import ShadeTableError
+from renderer.params import RenderParams
 from renderer.ramp import Ramp
-from renderer.scene import RenderParams
 
 
 @dataclass
@@ -30,6 +30,16 @@ class BatchItem:
         return self.error is None
 
 
+def _mesh(path: Path):
+    """A mesh file, or a built-in mesh by name where no such file exists."""
+    from renderer import builtins
+    from renderer.mesh import load
+
+    if not path.exists() and path.name == str(path) and path.name in builtins.BUILTINS:
+        return builtins.builtin(path.name)
+    return load(path)
+
+
 def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams | dict | None,
                  out_dir: str | Path,
                  progress: Callable[[int, int, BatchItem], None] | None = None,
@@ -37,8 +47,6 @@ def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams |
     """Render each mesh file to ``out_dir/<stem>.png``; ``progress(done, total, item)`` after
     each. ``renderer``: a ``CelRenderer`` to reuse (one is created otherwise)."""
     from PIL import Image
-
-    from renderer.mesh import load
 
     paths = [Path(p) for p in paths]
     if not isinstance(params, RenderParams):
@@ -60,7 +68,7 @@ def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams |
         for i, path in enumerate(paths):
             item = BatchItem(path)
             try:
-                mesh = load(path)
+                mesh = _mesh(path)
                 item.triangles = len(mesh.indices)
                 item.warnings = list(mesh.warnings)
                 res = renderer.render(mesh, None, table, params)

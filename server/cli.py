@@ -10,10 +10,13 @@ import sys
 from pathlib import Path
 
 from renderer.errors import ShadeTableError
+from renderer.params import RenderParams
 from renderer.ramp import Ramp
+from server.cli_flags import add_render_flags, apply_render_flags, flag_for
 
 EXIT_BAD_INPUT = 2
 EXIT_PARTIAL = 1
+DEFAULT_RAMP = "lander-two-tone"
 
 
 def load_ramp(spec: str) -> Ramp:
@@ -94,18 +97,34 @@ def cmd_presets(args) -> int:
 def cmd_render(args) -> int:
     from tqdm import tqdm
 
-    from renderer import batch
-    from renderer.scene import RenderParams
+    from renderer import batch, cost, params
 
-    ramp = load_ramp(args.ramp)
-    params = RenderParams.from_dict(_render_request(args))
-    with tqdm(total=len(args.meshes), unit="mesh", disable=args.quiet or None) as bar:
+    request = apply_render_flags(args, _read_params(args.params) if args.params else {})
+    meshes = args.meshes or ([request["mesh"]] if isinstance(request.get("mesh"), str) else [])
+    if not meshes:
+        raise ShadeTableError("give mesh files or built-in names, or a mesh in --params", "MESH")
+    ramp_spec = args.ramp if args.ramp is not None else request.get("ramp", DEFAULT_RAMP)
+    if request.get("ramp_id") is not None:
+        raise ShadeTableError("ramp_id names a saved ramp on a server; give --ramp instead",
+                              "ramp_id")
+    # The API's own request model checks it, so a file that the API refuses is refused here in
+    # the same words; mesh and ramp are the CLI's own.
+    try:
+        body = params.validate(params.RenderRequest,
+                               {**request, "mesh": meshes[0], "ramp": None, "ramp_id": None})
+    except ShadeTableError as exc:
+        exc.field = flag_for(args, exc.field) or exc.field
+        raise
+    render_params = body.params()
+    cost.check(render_params, cost.RenderLimits())
+    ramp = _ramp(ramp_spec)
+    with tqdm(total=len(meshes), unit="mesh", disable=args.quiet or None) as bar:
 
         def progress(done, total, item):
             bar.set_postfix_str(item.path.name, refresh=False)
             bar.update(1)
 
-        results = batch.render_files(args.meshes, ramp, params, Path(args.output), progress)
+        results = batch.render_files(meshes, ramp, render_params, Path(args.output), progress)
     failed = [r for r in results if r.error]
     for r in failed:
         print(f"error: {r.path}: {r.error}", file=sys.stderr)
@@ -114,32 +133,26 @@ def cmd_render(args) -> int:
     return EXIT_PARTIAL if failed else 0
 
 
-def _render_request(args) -> dict:
-    width, _, height = args.size.partition("x")
+def _read_params(path: str) -> dict:
+    """A render request body, as ``POST /api/render`` takes it, from a file or - (stdin)."""
+    text = sys.stdin.read() if path == "-" else _read_bytes(Path(path)).decode("utf-8", "replace")
     try:
-        size = [int(width), int(height or width)]
-    except ValueError:
-        raise ShadeTableError(f"expected WxH like 512x512, got {args.size!r}", "--size") from None
-    request = {
-        "size": size,
-        "shading": args.shading,
-        "mapping": args.mapping,
-        "background": args.background,
-        "camera": {"yaw": args.yaw, "pitch": args.pitch, "zoom": args.zoom, "fov": args.fov,
-                   "projection": "orthographic" if args.ortho else "perspective", "up": args.up},
-        "outline": {
-            "silhouette": {"width": args.silhouette, "color": args.line_color},
-            "crease": {"width": args.crease, "color": args.line_color, "angle": args.crease_angle},
-            "material": {"width": args.material_lines, "color": args.line_color},
-        },
-    }
-    if args.light:
-        try:
-            direction = [float(v) for v in args.light.split(",")]
-        except ValueError:
-            raise ShadeTableError(f"expected X,Y,Z, got {args.light!r}", "--light") from None
-        request["light"] = {"direction": direction}
-    return request
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ShadeTableError(f"not valid JSON: {exc.msg} at line {exc.lineno}",
+                              "--params") from None
+    if not isinstance(doc, dict):
+        raise ShadeTableError("must hold a JSON object (a render request body)", "--params")
+    return doc
+
+
+def _ramp(spec) -> Ramp:
+    """--ramp or the request's ramp: a preset name, a ramp file, or an inline document."""
+    if isinstance(spec, dict):
+        return Ramp.from_dict(spec)
+    if not isinstance(spec, str):
+        raise ShadeTableError("must be a ramp document, a preset name or a ramp file", "ramp")
+    return load_ramp(spec)
 
 
 def cmd_serve(args) -> int:
@@ -182,28 +195,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the ramp documents")
     p.set_defaults(func=cmd_presets)
 
-    p = sub.add_parser("render", help="batch-render mesh files with a ramp to PNGs")
-    p.add_argument("meshes", nargs="+", metavar="MESH")
-    p.add_argument("--ramp", default="lander-two-tone", help="ramp file or preset name")
+    p = sub.add_parser("render", help="batch-render mesh files with a ramp to PNGs",
+                       description="Render each MESH (a file, or a built-in name such as "
+                       "torus) to DIR/<name>.png. --params takes the JSON body of POST "
+                       "/api/render; each flag below sets one of its fields on top.")
+    p.add_argument("meshes", nargs="*", metavar="MESH",
+                   help="mesh files or built-in names (default: the mesh in --params)")
+    p.add_argument("--params", metavar="JSON", help="a render request body file (- for stdin)")
+    p.add_argument("--ramp", help="ramp file or preset name (default: the ramp in --params, "
+                   f"else {DEFAULT_RAMP})")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--size", default="512x512", help="WxH (default 512x512)")
-    p.add_argument("--yaw", type=float, default=30.0)
-    p.add_argument("--pitch", type=float, default=20.0)
-    p.add_argument("--zoom", type=float, default=1.0)
-    p.add_argument("--fov", type=float, default=35.0)
-    p.add_argument("--ortho", action="store_true", help="orthographic projection")
-    p.add_argument("--up", choices=["auto", "y", "z"], default="auto",
-                   help="y (glTF, OBJ) or z (CAD); auto: z for STL, else y")
-    p.add_argument("--light", help="view-space light direction X,Y,Z")
-    p.add_argument("--shading", choices=["pixel", "vertex"], default="pixel")
-    p.add_argument("--mapping", choices=["clamped", "half_lambert"], default="clamped")
-    p.add_argument("--background", default="#ffffff", help="hex colour or 'transparent'")
-    p.add_argument("--silhouette", type=float, default=2.0, help="line width px (0 = off)")
-    p.add_argument("--crease", type=float, default=1.0, help="crease line width px (0 = off)")
-    p.add_argument("--crease-angle", type=float, default=40.0, help="degrees")
-    p.add_argument("--material-lines", type=float, default=1.0, help="width px (0 = off)")
-    p.add_argument("--line-color", default="#000000")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_render_flags(p, RenderParams)
     p.set_defaults(func=cmd_render)
     return parser
 

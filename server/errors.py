@@ -17,6 +17,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from renderer import params
 from renderer.errors import (
     BusyError,
     ConflictError,
@@ -78,23 +79,6 @@ class BodyTooLarge(HttpError):
         super().__init__(413, f"request body is over the limit of {limit} bytes", field)
 
 
-class ApiError(Exception):
-    """Only until server/routes/render.py raises domain errors (its typed request model)."""
-
-    def __init__(self, status: int, code: str, message: str, field: str | None = None):
-        super().__init__(message)
-        self.status, self.code, self.message, self.field = status, code, message, field
-
-
-def not_found(kind: str, ident: str, field: str | None = None) -> NotFoundError:
-    """Only until server/routes/render.py raises domain errors."""
-    return NotFoundError(f"no {kind} with id {ident!r}", field)
-
-
-async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
-    return error_response(exc.status, exc.code, exc.message, exc.field)
-
-
 def error_body(code: str, message: str, field: str | None = None) -> dict:
     return {"error": {"code": code, "message": message, "field": field}}
 
@@ -143,6 +127,11 @@ def domain_error_response(exc: ShadeTableError, settings: Settings) -> JSONRespo
                           headers_for(exc, settings))
 
 
+_NOT_AN_OBJECT = {"missing", "model_attributes_type", "model_type", "dict_type"}
+#: where a request-validation error's location starts: not part of the field's name
+_PLACES = {("body",), ("query",), ("path",), ("header",), ("cookie",), ("form",)}
+
+
 async def _shade_table_error(request: Request, exc: ShadeTableError) -> JSONResponse:
     return domain_error_response(exc, request.app.state.settings)
 
@@ -156,17 +145,16 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
         return error_response(400, "malformed_json",
                               f"the body is not valid JSON{': ' + str(detail) if detail else ''}")
     loc = tuple(first.get("loc", ()))
-    field = field_path(loc)
-    msg = first.get("msg", "invalid value")
-    if loc == ("body",):
+    if loc == ("body",) and first.get("type") in _NOT_AN_OBJECT:
         msg = ("the request body is missing: send a JSON object (Content-Type: application/json)"
                if first.get("type") == "missing" else
                "the request body must be a JSON object (Content-Type: application/json)")
-    elif first.get("type") == "missing":
-        msg = "missing"
+        return error_response(422, "invalid_request", msg)
+    # The same words (and the same 413 for a number over its limit) as the CLI gets.
+    error = params.describe({**first, "loc": loc[1:] if tuple(loc[:1]) in _PLACES else loc})
     if len(errors) > 1:
-        msg += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
-    return error_response(422, "invalid_request", msg, field)
+        error.message += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
+    return await _shade_table_error(request, error)
 
 
 async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
@@ -188,7 +176,6 @@ async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
 
 def install(app: FastAPI) -> None:
     app.add_exception_handler(ShadeTableError, _shade_table_error)
-    app.add_exception_handler(ApiError, _api_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
     app.add_exception_handler(Exception, _unexpected)

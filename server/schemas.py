@@ -1,13 +1,14 @@
-"""Pydantic models of the HTTP API: structure and OpenAPI examples only.
+"""The HTTP API's own response models and OpenAPI examples.
 
-Semantics (positions in [0, 1], hex colours, widths, camera ranges...) are checked by the
-renderer (``Ramp.from_dict``, ``RenderParams.from_dict``) so the API and the CLI report the
-same problem in the same words; that is why nested parameters are typed loosely here.
+The request bodies of renders (and the ramp document) are declared once, in
+``renderer.params``, where the CLI reads them too; this module adds what only HTTP has.
 """
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
+
+from renderer.params import RampDocument
 
 TWO_TONE = {
     "name": "Lander two-tone",
@@ -36,42 +37,13 @@ RENDER_EXAMPLE = {
     "base_color": None,
 }
 
-_ENUM = "json_schema_extra"
-
-
-class StopModel(BaseModel):
-    model_config = ConfigDict(extra="allow")
-    position: Any = Field(description="u in [0, 1]", json_schema_extra={"type": "number"})
-    color: Any = Field(description="#rrggbb or #rrggbbaa, sRGB",
-                       json_schema_extra={"type": "string"})
-
-
-class RampDocument(BaseModel):
-    """A ramp document (DESIGN.md §2). Unknown keys are refused by the renderer."""
-
-    model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [TWO_TONE]})
-    version: Any = Field(1, json_schema_extra={"type": "integer"})
-    name: Any = Field("", json_schema_extra={"type": "string"})
-    stops: list[StopModel] = Field(description="at most 256; unsorted is fine")
-    interpolation: Any = Field("constant", json_schema_extra={
-        "type": "string", "enum": ["constant", "linear", "smooth", "cubic"]})
-    color_space: Any = Field("srgb", json_schema_extra={
-        "type": "string", "enum": ["srgb", "linear", "oklab"]})
-    width: Any = Field(32, description="texels, 2..4096",
-                       json_schema_extra={"type": "integer"})
-
-    def raw(self) -> dict:
-        return self.model_dump(exclude_unset=True)
-
-
 class SampleRequest(RampDocument):
     """A ramp document plus how to sample it."""
 
     model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [TWO_TONE]})
-    mapping: Any = Field("clamped", json_schema_extra={
-        "type": "string", "enum": ["clamped", "half_lambert"]})
-    encoding: Any = Field("srgb", json_schema_extra={
-        "type": "string", "enum": ["srgb", "linear"]})
+    mapping: Literal["clamped", "half_lambert"] = Field(
+        "clamped", description="clamped max(N·L, 0), or half_lambert 0.5·N·L + 0.5")
+    encoding: Literal["srgb", "linear"] = "srgb"
 
 
 class SampledTable(BaseModel):
@@ -122,32 +94,6 @@ class MeshList(BaseModel):
     items: list[MeshOut]
 
 
-class RenderRequest(BaseModel):
-    """Every field but ``mesh`` is optional; see DESIGN.md §5 for the defaults."""
-
-    model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [RENDER_EXAMPLE]})
-    mesh: str = Field(description="a built-in name (sphere, torus, ...) or an uploaded mesh id")
-    ramp: RampDocument | str | None = Field(
-        None, description="a ramp document, or a preset id or saved-ramp id")
-    ramp_id: str | None = Field(None, description="a saved ramp's id, instead of ramp")
-    format: Any = Field("png", json_schema_extra={"type": "string",
-                                                  "enum": ["png", "webp", "jpeg"]})
-    size: Any = Field(None, json_schema_extra={"type": "array", "items": {"type": "integer"},
-                                               "example": [512, 512]})
-    background: Any = Field(None, description='"#rrggbb", "#rrggbbaa" or "transparent"')
-    shading: Any = Field(None, json_schema_extra={"enum": ["pixel", "vertex"]})
-    mapping: Any = Field(None, json_schema_extra={"enum": ["clamped", "half_lambert"]})
-    light: Any = Field(None, description="direction [x,y,z] or azimuth/elevation, color, space")
-    camera: Any = Field(None, description="yaw, pitch, zoom, fov, projection, up")
-    outline: Any = Field(None, description="silhouette, crease, material, boundary lines; "
-                         "false turns all off")
-    base_color: Any = None
-    antialias: Any = Field(None, description='MSAA samples, "none" or {msaa, supersample}')
-    soften: Any = None
-    specular: Any = None
-    rim: Any = None
-
-
 SHEET_EXAMPLE = {
     "mesh": "torus",
     "ramps": [TWO_TONE, {"stops": [{"position": 0, "color": "#202040"},
@@ -159,29 +105,8 @@ SHEET_EXAMPLE = {
 }
 
 
-class SheetRequest(BaseModel):
-    model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [SHEET_EXAMPLE]})
-    mesh: str
-    ramps: list[Any] = Field(description="ramp documents or saved-ramp ids (rows)")
-    views: list[Any] | None = Field(None, description="cameras (columns)")
-    format: Any = Field("png", json_schema_extra={"enum": ["png", "webp", "jpeg"]})
-    labels: bool = True
-    size: Any = Field(None, description="one cell, [w, h]")
-
-
 TURNTABLE_EXAMPLE = {"mesh": "knot", "ramp": TWO_TONE, "frames": 24, "size": [256, 256],
                      "format": "webp", "fps": 12}
-
-
-class TurntableRequest(BaseModel):
-    model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [TURNTABLE_EXAMPLE]})
-    mesh: str
-    ramp: RampDocument | str | None = None
-    ramp_id: str | None = None
-    frames: Any = Field(24, json_schema_extra={"type": "integer"})
-    fps: Any = Field(12, json_schema_extra={"type": "number"})
-    format: Any = Field("webp", json_schema_extra={"enum": ["webp", "gif"]})
-    size: Any = None
 
 
 class ErrorDetail(BaseModel):

@@ -12,6 +12,9 @@ import platformdirs
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from renderer.cost import RenderLimits
+from renderer.params import MAX_SIZE
+
 MiB = 1024 * 1024
 
 
@@ -32,7 +35,13 @@ class Settings(BaseSettings):
     max_upload_bytes: int = Field(64 * MiB, ge=1)
     max_body_bytes: int = Field(4 * MiB, ge=1024, description="JSON request bodies")
     max_triangles: int = Field(5_000_000, ge=1)
-    max_image: int = Field(4096, ge=16, description="largest render side in pixels")
+    max_image: int = Field(4096, ge=16, le=MAX_SIZE, description="largest render side, pixels")
+    max_frame_samples: int = Field(RenderLimits.max_frame_samples, ge=1, description=(
+        "G-buffer samples of one frame (width × height × MSAA × supersample²); 22 bytes each"))
+    max_request_pixels: int = Field(RenderLimits.max_request_pixels, ge=1, description=(
+        "output pixels of a whole request (every sheet cell or turntable frame)"))
+    max_request_samples: int = Field(RenderLimits.max_request_samples, ge=1, description=(
+        "samples a whole request shades (frames × samples a frame): its time budget"))
     max_sheet_cells: int = Field(64, ge=1)
     max_frames: int = Field(120, ge=1)
     max_queue: int = Field(16, ge=1, description="render jobs waiting before 503")
@@ -47,6 +56,10 @@ class Settings(BaseSettings):
     @classmethod
     def _expand(cls, value: Path) -> Path:
         return Path(value).expanduser()
+
+    def render_limits(self) -> RenderLimits:
+        return RenderLimits(self.max_image, self.max_frame_samples, self.max_request_pixels,
+                            self.max_request_samples)
 
     @property
     def resolved_database_url(self) -> str:

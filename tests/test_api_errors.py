@@ -64,8 +64,8 @@ def test_oversized_json_body(client):
 
 
 @pytest.mark.parametrize("extra,status,field", [
-    ({"size": [100000, 100000]}, 413, "size"),
-    ({"size": [-5, 10]}, 422, "size"),
+    ({"size": [100000, 100000]}, 413, "size[0]"),
+    ({"size": [-5, 10]}, 422, "size[0]"),
     ({"size": "big"}, 422, "size"),
     ({"camera": {"fov": float("inf")}}, None, "camera.fov"),
     ({"camera": {"yaw": "left"}}, 422, "camera.yaw"),
@@ -138,9 +138,10 @@ BIG = "1" + "0" * 400  # a JSON integer past the float range (BIG in a body belo
     ("api/render/turntable", '{"mesh": "sphere", "soften": -BIG}',
      422, "invalid_params", "soften"),
     # a size of Infinity or NaN: int() of it raised
-    ("api/render", '{"mesh": "sphere", "size": [Infinity, 64]}', 422, "invalid_params", "size"),
+    ("api/render", '{"mesh": "sphere", "size": [Infinity, 64]}',
+     422, "invalid_params", "size[0]"),
     ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "size": [64, NaN]}',
-     422, "invalid_params", "size"),
+     422, "invalid_params", "size[1]"),
     # the sheet's shared camera merged into each view with ** before anyone checked it
     ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "views": [{}], '
      '"camera": "front"}', 422, "invalid_params", "camera"),

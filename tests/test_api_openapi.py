@@ -80,3 +80,73 @@ def test_examples_work_when_pasted(schema, live_server):
             assert r.status_code < 300, f"{method} {path} example {name}: {r.text[:300]}"
             seen += 1
     assert seen >= 5
+
+
+def _resolve(schema, node):
+    """Follow $ref and the anyOf [X, null] of an optional field down to X."""
+    while True:
+        if "$ref" in node:
+            node = schema["components"]["schemas"][node["$ref"].rsplit("/", 1)[1]]
+        elif "anyOf" in node and len(node["anyOf"]) == 2 and {"type": "null"} in node["anyOf"]:
+            node = next(n for n in node["anyOf"] if n != {"type": "null"})
+        else:
+            return node
+
+
+def _field(schema, model, dotted):
+    node = schema["components"]["schemas"][model]
+    prop = None
+    for part in dotted.split("."):
+        prop = _resolve(schema, node)["properties"][part]
+        node = prop
+    return prop
+
+
+def test_nested_render_fields_are_typed_with_ranges_and_defaults(schema):
+    width = _field(schema, "RenderRequest", "outline.silhouette.width")
+    assert (width["type"], width["minimum"], width["maximum"], width["default"]) == (
+        "number", 0, 64.0, 2.0)
+    assert width["description"]
+    yaw = _field(schema, "RenderRequest", "camera.yaw")
+    assert (yaw["type"], yaw["default"], yaw["minimum"], yaw["maximum"]) == (
+        "number", 30.0, -3600, 3600)
+    msaa = _field(schema, "RenderRequest", "antialias.msaa")
+    assert msaa["enum"] == [1, 2, 4, 8, 16] and msaa["default"] == 4
+    assert _field(schema, "RenderRequest", "quality")["enum"] == ["full", "draft"]
+    assert _field(schema, "SheetRequest", "size")["default"] == [256, 256]
+    assert _field(schema, "TurntableRequest", "frames")["maximum"] == 360
+
+
+def _untyped(schema, node, path, seen):
+    """Every property below ``node`` with no type, enum, reference or union."""
+    node = _resolve(schema, node)
+    found = []
+    for alt in node.get("anyOf", []):
+        found += _untyped(schema, alt, path, seen)
+    for name, prop in node.get("properties", {}).items():
+        if not any(k in prop for k in ("type", "enum", "$ref", "anyOf", "const")):
+            found.append(f"{path}.{name}")
+        key = json.dumps(prop, sort_keys=True)
+        if key not in seen:
+            seen.add(key)
+            found += _untyped(schema, prop, f"{path}.{name}", seen)
+    if "items" in node:
+        found += _untyped(schema, node["items"], f"{path}[]", seen)
+    for item in node.get("prefixItems", []):
+        found += _untyped(schema, item, f"{path}[]", seen)
+    return found
+
+
+@pytest.mark.parametrize("model", ["RenderRequest", "SheetRequest", "TurntableRequest"])
+def test_no_untyped_property_in_render_requests(schema, model):
+    root = schema["components"]["schemas"][model]
+    assert _untyped(schema, root, model, set()) == []
+    assert root["additionalProperties"] is False
+
+
+def test_render_defaults_route_is_the_schema_default(live_server, schema):
+    with live_server.client() as c:
+        defaults = c.get("api/render/defaults").json()
+    assert defaults["camera"]["yaw"] == _field(schema, "RenderRequest", "camera.yaw")["default"]
+    assert defaults["outline"]["silhouette"]["width"] == 2.0
+    assert defaults["size"] == [512, 512] and defaults["quality"] == "full"

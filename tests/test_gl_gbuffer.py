@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from renderer import builtins
+from renderer.params import RenderParams
 from renderer.ramp import Ramp
-from renderer.scene import RenderParams
 
 pytestmark = pytest.mark.gl
 
@@ -91,35 +91,70 @@ CHANGES = {
     "camera": {"camera": {"yaw": 31}},
     "zoom": {"camera": {"zoom": 1.1}},
     "light": {"light": {"direction": [0.1, 0.5, 0.8]}},
-    "light_color": {"light": {"color": "#ff0000"}},
     "size": {"size": [100, 96]},
     "outline": {"outline": {"silhouette": {"width": 3}}},
     "crease_angle": {"outline": {"crease": {"angle": 20}}},
     "shading": {"shading": "vertex"},
     "mapping": {"mapping": "half_lambert"},
     "base_color": {"base_color": "#ff8040"},
-    "background": {"background": "transparent"},
     "antialias": {"antialias": 1},
     "supersample": {"antialias": {"supersample": 2}},
-    "soften": {"soften": 1.0},
+    "quality": {"quality": "draft"},
     "specular": {"specular": {"threshold": 0.9}},
     "rim": {"rim": {"width": 0.3}},
+    "world_light": {"light": {"space": "world"}},
+    "boundary": {"outline": {"boundary": True}},
 }
+#: what only the composite reads: these reuse the G-buffer (the specular and rim bands are on
+#: in the base for their colour changes to show)
+COMPOSITE_CHANGES = {
+    "background": {"background": "#203040"},
+    "transparent": {"background": "transparent"},
+    "soften": {"soften": 1.0},
+    "light_color": {"light": {"color": "#ffd0a0"}},
+    "line_color": {"outline": {"silhouette": {"color": "#ff0000"},
+                               "material": {"color": "#00ff00"}}},
+    "specular_color": {"specular": {"color": "#ff00ff"}},
+    "rim_color": {"rim": {"color": "#00ffff"}},
+}
+BANDS_ON = {"specular": True, "rim": True}
 
 
-@pytest.mark.parametrize("change", sorted(CHANGES))
-def test_any_other_change_redraws_the_geometry(renderer, change):
+def _render_after_base(renderer, base, change):
     mesh = builtins.torus()
-    base = {"size": [96, 96]}
     renderer.render(mesh, "gbuffer-test/torus", _table(A), RenderParams.from_dict(base))
     hit = renderer.render(mesh, "gbuffer-test/torus", _table(B), RenderParams.from_dict(base))
     assert hit.info["gbuffer_hit"]
     passes = renderer.geometry_passes
-    other = RenderParams.from_dict(base | CHANGES[change])
-    res = renderer.render(mesh, "gbuffer-test/torus", _table(B), other)
+    changed = {**base, **change}
+    for part in ("light", "outline", "specular", "rim"):
+        if isinstance(base.get(part), dict) and part in change:
+            changed[part] = {**base[part], **change[part]}
+    other = RenderParams.from_dict(changed)
+    return mesh, other, renderer.render(mesh, "gbuffer-test/torus", _table(B), other), passes
+
+
+@pytest.mark.parametrize("change", sorted(CHANGES))
+def test_any_other_change_redraws_the_geometry(renderer, change):
+    mesh, other, res, passes = _render_after_base(renderer, {"size": [96, 96]}, CHANGES[change])
     assert res.info["gbuffer_hit"] is False and res.timings["geometry"] > 0.0
     assert renderer.geometry_passes == passes + 1
     # ... and it is right: the same as a render with an empty G-buffer cache.
+    renderer.gbuffers.clear()
+    _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B),
+                                            other).image)
+
+
+@pytest.mark.parametrize("change", sorted(COMPOSITE_CHANGES))
+def test_a_colour_soften_or_background_change_runs_only_the_composite(renderer, change):
+    base = {"size": [96, 96], **BANDS_ON}
+    mesh, other, res, passes = _render_after_base(renderer, base, COMPOSITE_CHANGES[change])
+    assert res.info["gbuffer_hit"] is True and res.timings["geometry"] == 0.0
+    assert renderer.geometry_passes == passes
+    # ... and the picture changed, and is the one a cold cache draws.
+    before = renderer.render(mesh, "gbuffer-test/torus", _table(B),
+                             RenderParams.from_dict(base)).image
+    assert np.abs(res.image.astype(int) - before.astype(int)).max() > 8
     renderer.gbuffers.clear()
     _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B),
                                             other).image)

@@ -49,7 +49,8 @@ SCENES = {
         "background": "transparent", "light": {"azimuth": 40, "elevation": 50}}),
     "sphere_vertex_half_lambert": ("sphere", SMOOTH, {
         "shading": "vertex", "mapping": "half_lambert", "size": [200, 160],
-        "antialias": {"supersample": 2}, "light": {"direction": [1, 1, 0.2], "space": "world"}}),
+        "antialias": {"msaa": 1, "supersample": 2},
+        "light": {"direction": [1, 1, 0.2], "space": "world"}}),
 }
 
 

@@ -6,8 +6,9 @@ import pytest
 from renderer import builtins
 from renderer.color import linear_to_srgb, srgb_to_linear
 from renderer.edges import edges_of
+from renderer.params import RenderParams
 from renderer.ramp import Ramp
-from renderer.scene import RenderParams, frame, project
+from renderer.scene import frame, project
 
 pytestmark = pytest.mark.gl
 

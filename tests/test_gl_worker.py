@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from renderer import builtins
+from renderer.params import RenderParams
 from renderer.ramp import Ramp
-from renderer.scene import RenderParams
 
 pytestmark = pytest.mark.gl
 

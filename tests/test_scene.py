@@ -1,26 +1,27 @@
 """RenderParams validation and the camera maths (no GL)."""
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from renderer.errors import LimitError, ShadeTableError
-from renderer.scene import Camera, RenderParams, frame, project
+from renderer.params import Camera, RenderParams
+from renderer.scene import eye_direction, frame, project, rotation
 
 
 def test_defaults_match_the_design():
     p = RenderParams.from_dict({})
     assert p.size == (512, 512)
     # The design's example says y-up; "auto" keeps that for glTF/OBJ and turns STL (CAD) z-up.
-    assert p.camera == Camera(30, 20, 1.0, 35, "perspective", "auto")
+    assert p.camera == Camera(yaw=30, pitch=20, zoom=1.0, fov=35, projection="perspective",
+                              up="auto")
     assert p.camera.for_mesh("glb").up == "y"
     assert p.light.direction == (0.5, 0.6, 0.62) and p.light.space == "view"
     assert p.outline.silhouette.width == 2 and p.outline.crease.width == 1
-    assert p.outline.crease_angle == 40 and p.outline.material.width == 1
-    assert p.outline.boundary is None
-    assert p.background == (1.0, 1.0, 1.0, 1.0)
+    assert p.outline.crease.angle == 40 and p.outline.material.width == 1
+    assert p.outline.boundary is None and p.outline.silhouette.method == "edges"
+    assert p.background == "#ffffff" and p.rgba("background") == (1.0, 1.0, 1.0, 1.0)
     assert (p.shading, p.mapping, p.msaa, p.supersample, p.soften) == ("pixel", "clamped", 4, 1, 0)
     assert p.base_color is None and p.specular is None and p.rim is None
 
@@ -37,9 +38,10 @@ def test_design_example_parses_and_round_trips():
                     "material": {"width": 1, "color": "#000000"}},
         "base_color": None,
     }
-    p = RenderParams.from_dict(body, ignore={"mesh", "format"})
+    body = {k: v for k, v in body.items() if k not in ("mesh", "format")}
+    p = RenderParams.from_dict(body)
     # Every default but the up axis, which defaults to "auto" (z for STL, y otherwise).
-    assert p == replace(RenderParams(), camera=replace(Camera(), up="y"))
+    assert p == RenderParams(camera=Camera(up="y"))
     assert RenderParams.from_dict(p.to_dict()) == p
 
 
@@ -52,12 +54,12 @@ def test_design_example_parses_and_round_trips():
     ({"camera": {"zoom": float("nan")}}, "camera.zoom"),
     ({"camera": {"yaww": 3}}, "camera.yaww"),
     ({"camera": []}, "camera"),
-    ({"size": [0, 10]}, "size"),
-    ({"size": [10.5, 10]}, "size"),
+    ({"size": [0, 10]}, "size[0]"),
+    ({"size": [10, 10.5]}, "size[1]"),
     ({"size": "big"}, "size"),
     ({"background": "red"}, "background"),
     ({"light": {"direction": [0, 0, 0]}}, "light.direction"),
-    ({"light": {"direction": [0, 1]}}, "light.direction"),
+    ({"light": {"direction": [0, 1]}}, "light.direction[2]"),
     ({"light": {"direction": [0, 1, 1], "azimuth": 3}}, "light.direction"),
     ({"light": {"space": "model"}}, "light.space"),
     ({"light": {"color": "#12"}}, "light.color"),
@@ -84,7 +86,7 @@ def test_bad_params_name_the_field(body, field):
 def test_limits():
     with pytest.raises(LimitError) as e:
         RenderParams.from_dict({"size": [4097, 10]})
-    assert e.value.field == "size"
+    assert e.value.field == "size[0]"
     assert RenderParams.from_dict({"size": [4096, 4096]}).size == (4096, 4096)
     with pytest.raises(LimitError):
         RenderParams.from_dict({"size": [4096, 4096], "antialias": {"supersample": 4}})
@@ -101,7 +103,9 @@ def test_line_off_forms():
 def test_antialias_forms():
     assert RenderParams.from_dict({"antialias": 2}).msaa == 2
     p = RenderParams.from_dict({"antialias": {"supersample": 2}})
-    assert (p.msaa, p.supersample) == (1, 2)
+    assert (p.msaa, p.supersample) == (4, 2)
+    draft = RenderParams.from_dict({"antialias": {"supersample": 2}, "quality": "draft"})
+    assert (draft.msaa, draft.supersample) == (1, 1)
     assert RenderParams.from_dict({"antialias": "none"}).msaa == 1
     assert RenderParams.from_dict({"background": "transparent"}).background is None
 
@@ -152,13 +156,13 @@ def test_zoom_magnifies():
 def test_orbit_and_up_axis():
     # yaw 0, pitch 0: looking down -z with y up; the eye sits on +z.
     cam = Camera(yaw=0, pitch=0)
-    assert np.allclose(cam.eye_direction(), [0, 0, 1])
-    assert np.allclose(Camera(yaw=90, pitch=0).eye_direction(), [1, 0, 0], atol=1e-12)
-    assert np.allclose(Camera(yaw=0, pitch=90).eye_direction(), [0, 1, 0], atol=1e-12)
+    assert np.allclose(eye_direction(cam), [0, 0, 1])
+    assert np.allclose(eye_direction(Camera(yaw=90, pitch=0)), [1, 0, 0], atol=1e-12)
+    assert np.allclose(eye_direction(Camera(yaw=0, pitch=90)), [0, 1, 0], atol=1e-12)
     # z up: the front view looks along +y from -y, and world +z is screen up.
     zup = Camera(yaw=0, pitch=0, up="z")
-    assert np.allclose(zup.eye_direction(), [0, -1, 0], atol=1e-12)
-    assert np.allclose(zup.rotation() @ [0, 0, 1], [0, 1, 0], atol=1e-12)
+    assert np.allclose(eye_direction(zup), [0, -1, 0], atol=1e-12)
+    assert np.allclose(rotation(zup) @ [0, 0, 1], [0, 1, 0], atol=1e-12)
 
 
 def test_world_light_follows_the_camera_rotation():

@@ -24,7 +24,6 @@ need to update the table"); its cost is O(pixels × samples), independent of the
 import re
 import time
 from collections import OrderedDict
-from dataclasses import replace
 from importlib import resources
 
 import moderngl
@@ -42,12 +41,15 @@ from renderer.gl.gbuffer import (
     max_samples,
 )
 from renderer.gl.result import RenderResult
-from renderer.scene import Frame, RenderParams, frame
+from renderer.params import RenderParams, linear_rgb
+from renderer.scene import Frame, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
 # the bounding radius wins the depth test against their own faces without showing edges that
 # are really hidden.
 LINE_PULL = 0.004
+#: the G-buffer records a line sample's kind by its index here; the composite colours it
+LINE_KINDS = ("silhouette", "crease", "material", "boundary")
 HULL_PUSH = 0.002  # clip-space depth push of the inverted hull, times w
 
 
@@ -182,7 +184,7 @@ class CelRenderer:
         ctx = self.ctx
         t0 = time.perf_counter()
         gm, uploaded = self.cache.get(mesh, key)
-        params = replace(params, camera=params.camera.for_mesh(gm.format))
+        params = params.model_copy(update={"camera": params.camera.for_mesh(gm.format)})
         t1 = time.perf_counter()
         self.set_table(table)
 
@@ -190,9 +192,9 @@ class CelRenderer:
         out_size = params.size
         size = (out_size[0] * ss, out_size[1] * ss)
         samples = min(params.msaa, self.max_samples)
-        # Everything but the table is in params, so (mesh, params) names the G-buffer's
-        # contents. repr: RenderParams is a frozen dataclass of numbers, strings and tuples.
-        gkey = (gm.key, repr(params))
+        # (mesh, what the geometry passes read) names the G-buffer's contents; the table and
+        # the composite-only fields (colours, soften, background) are not part of it.
+        gkey = (gm.key, params.geometry_key())
         gb, hit = self.gbuffers.get(gkey, size, samples)
         hit = hit and not uploaded
         # A G-buffer whose job failed anywhere is dropped: its contents are not to be trusted.
@@ -272,15 +274,19 @@ class CelRenderer:
         s(prog, "u_soften", float(params.soften) * ss)
         light = params.light.linear_color()
         sp, rim = params.specular, params.rim
-        spec = (np.zeros(3) if sp is None else srgb_to_linear(np.asarray(sp.color)) * light)
-        rimc = np.zeros(3) if rim is None else srgb_to_linear(np.asarray(rim.color))
+        spec = np.zeros(3) if sp is None else sp.linear_color() * light
+        rimc = np.zeros(3) if rim is None else rim.linear_color()
+        s(prog, "u_light_color", tuple(float(c) for c in light))
+        lines = [getattr(params.outline, kind) for kind in LINE_KINDS]
+        s(prog, "u_line_colors", [tuple(float(c) for c in line.linear_color())
+                                  if line is not None else (0.0, 0.0, 0.0) for line in lines])
         s(prog, "u_spec", tuple(float(c) for c in spec))
         s(prog, "u_rim", tuple(float(c) for c in rimc))
         s(prog, "u_factor", ss)
         transparent = params.background is None
         s(prog, "u_transparent", int(transparent))
         bg = (0.0, 0.0, 0.0) if transparent else tuple(
-            float(c) for c in srgb_to_linear(np.asarray(params.background[:3])))
+            float(c) for c in linear_rgb(params.background))
         s(prog, "u_background", bg)
         vao.render(moderngl.TRIANGLES, vertices=3)
 
@@ -297,7 +303,6 @@ class CelRenderer:
         self._common(prog, fr)
         s = self._set
         s(prog, "u_light", tuple(float(c) for c in fr.light_dir))
-        s(prog, "u_light_color", tuple(float(c) for c in params.light.linear_color()))
         s(prog, "u_mapping", 1 if params.mapping == "half_lambert" else 0)
         s(prog, "u_vertex_shading", 1 if params.shading == "vertex" else 0)
         s(prog, "u_ortho", int(fr.orthographic))
@@ -313,7 +318,7 @@ class CelRenderer:
         vao = self._vao(gm, "cel")
         override = None
         if params.base_color is not None:
-            override = srgb_to_linear(np.asarray(params.base_color[:3]))
+            override = linear_rgb(params.base_color)
         for mi, first, count in gm.ranges:
             mat = gm.materials[mi]
             if override is not None:
@@ -340,13 +345,13 @@ class CelRenderer:
         vao = None
         kinds = [("boundary", o.boundary, gm.line_ranges["boundary"]),
                  ("material", o.material, gm.line_ranges["material"]),
-                 ("crease", o.crease, gm.crease_range(o.crease_angle))]
-        for _, line, (first, count) in kinds:
+                 ("crease", o.crease, gm.crease_range(o.crease.angle if o.crease else 180.0))]
+        for kind, line, (first, count) in kinds:
             if line is None or count == 0:
                 continue
             vao = vao or self._vao(gm, "lines")
             self._line_uniforms(prog, fr, size, line.width * ss, LINE_PULL * fr.radius)
-            prog["u_color"] = tuple(float(c) for c in line.linear_color())
+            prog["u_line_kind"] = LINE_KINDS.index(kind)
             vao.render(moderngl.LINES, vertices=count, first=first)
 
     def _draw_silhouette(self, gm: GpuMesh, params: RenderParams, fr: Frame, size, ss: int
@@ -354,22 +359,22 @@ class CelRenderer:
         line = params.outline.silhouette
         if line is None:
             return
-        method = params.outline.silhouette_method
+        method = line.method
         prog = self.programs[method]
-        color = tuple(float(c) for c in line.linear_color())
+        kind = LINE_KINDS.index("silhouette")
         width = line.width * ss
         if method == "edges":
             if gm.adjacency_count == 0:
                 return
             self._line_uniforms(prog, fr, size, width, LINE_PULL * fr.radius)
-            prog["u_color"] = color
+            prog["u_line_kind"] = kind
             self._vao(gm, "edges").render(moderngl.LINES_ADJACENCY,
                                           vertices=4 * gm.adjacency_count)
         elif method == "backface":
             # Pushed back a little, so lines on back faces the viewer sees (inside an open
             # mesh) stay behind their own surface.
             self._line_uniforms(prog, fr, size, width, -LINE_PULL * fr.radius)
-            prog["u_color"] = color
+            prog["u_line_kind"] = kind
             self._vao(gm, "backface").render(moderngl.TRIANGLES, vertices=3 * gm.triangles)
         else:  # hull
             self._common(prog, fr)
@@ -377,7 +382,7 @@ class CelRenderer:
             prog["u_width"] = float(width)
             prog["u_eps"] = float(fr.radius * 1e-3)
             prog["u_push"] = HULL_PUSH
-            prog["u_color"] = color
+            prog["u_line_kind"] = kind
             self.ctx.enable(moderngl.CULL_FACE)
             self.ctx.front_face = "ccw"
             self.ctx.cull_face = "front"

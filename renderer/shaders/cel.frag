@@ -1,12 +1,11 @@
 #version 330 core
 // Geometry half of the cel pass: everything per sample that the shade table does not change,
 // into the G-buffer (gbuffer.glsl). composite.frag then reads texel floor(u W) of the table
-// and multiplies: out = ramp(u) x surface x light (+ specular, rim bands).
+// and multiplies: out = ramp(u) x surface x light colour (+ specular, rim bands).
 
 uniform int u_vertex_shading;
 uniform int u_mapping;
 uniform vec3 u_light;
-uniform vec3 u_light_color;   // linear
 
 uniform vec3 u_surface;       // linear: base_color override, or the material colour
 uniform int u_use_texture;
@@ -61,6 +60,6 @@ void main() {
         float r = 1.0 - max(dot(n, v), 0.0);
         if (r >= 1.0 - u_rim_width && (u_rim_lit_only == 0 || ndl > 0.0)) rim = 1.0;
     }
-    g_surface = vec4(surface * u_light_color, gbuffer_code(u, spec, rim));
+    g_surface = vec4(surface, gbuffer_code(u, spec, rim));
     g_fwidth = fw;
 }

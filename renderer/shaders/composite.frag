@@ -1,7 +1,7 @@
 #version 330 core
 // The only pass that reads the shade table. Per sample of the G-buffer (gbuffer.glsl):
-//   surface: ramp(u) x (surface x light) + specular x light + rim     (linear light)
-//   line:    the line colour
+//   surface: ramp(u) x surface x light + specular x light + rim     (linear light)
+//   line:    the colour of its kind
 //   nothing: transparent black (premultiplied), the background goes in below
 // then the average of the MSAA samples and of the u_factor x u_factor supersamples (a box
 // filter in linear light), the composite over the background (or un-premultiplied, straight
@@ -22,6 +22,8 @@ uniform sampler2D u_gfwidth;
 uniform sampler2D u_ramp;     // W x 1, linear light, read with texelFetch (GL_NEAREST)
 uniform int u_ramp_width;
 uniform float u_soften;       // band-edge softening width in render-target pixels; 0 = hard
+uniform vec3 u_light_color;   // linear
+uniform vec3 u_line_colors[4]; // linear, by line kind (silhouette, crease, material, boundary)
 uniform vec3 u_spec;          // linear specular colour x light colour
 uniform vec3 u_rim;           // linear rim colour
 uniform int u_factor;         // supersampling factor
@@ -62,12 +64,16 @@ void main() {
             ivec2 p = o + ivec2(x, y);
             for (int s = 0; s < SAMPLES; ++s) {
                 vec4 g = FETCH(u_gsurface, p, s);
-                if (g.a < -0.5) { acc += vec4(g.rgb, 1.0); continue; }  // line
+                if (g.a < -0.5) {                                       // line
+                    acc += vec4(u_line_colors[int(g.r + 0.5)], 1.0);
+                    continue;
+                }
                 if (g.a < 0.5) continue;                                // nothing drawn
                 float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
                 float u = g.a - 1.0 - 2.0 * k;
                 float fw = u_soften > 0.0 ? FETCH(u_gfwidth, p, s).r : 0.0;
-                vec3 c = ramp(u, fw) * g.rgb + mod(k, 2.0) * u_spec + floor(k * 0.5) * u_rim;
+                vec3 c = ramp(u, fw) * g.rgb * u_light_color + mod(k, 2.0) * u_spec
+                         + floor(k * 0.5) * u_rim;
                 acc += vec4(c, 1.0);
             }
         }

@@ -1,10 +1,11 @@
 #version 330 core
-// Lines and silhouettes: the sample is the line colour, whatever the ramp.
-uniform vec3 u_color;   // linear
+// Lines and silhouettes: the sample records which kind of line covers it; the composite
+// colours it, so a line-colour change does not redraw the geometry.
+uniform int u_line_kind;   // LINE_KINDS in pipeline.py: silhouette, crease, material, boundary
 
 #include "gbuffer.glsl"
 
 void main() {
-    g_surface = vec4(u_color, -1.0);
+    g_surface = vec4(float(u_line_kind), 0.0, 0.0, -1.0);
     g_fwidth = 0.0;
 }

@@ -1,11 +1,12 @@
 // The G-buffer every geometry pass writes (per sample when multisampled; cleared to zero).
-//   g_surface  RGBA32F  rgb: surface x light colour (cel) or the line colour (lines), linear
+//   g_surface  RGBA32F  rgb: the surface colour, linear (cel); r: the line kind (lines)
 //                       a:   what covers the sample, and for a surface u and its bands:
 //                            0 nothing (background), -1 a line,
 //                            1 + u + 2 specular + 4 rim (u in [0, 1], bands 0 or 1) a surface
 //   g_fwidth   R16F     fwidth(u) per pixel, for soften (read only when soften > 0)
-// One fetch a sample in the composite. Nothing here depends on the shade table, so a ramp
-// change re-runs only composite.frag.
+// One fetch a sample in the composite. Nothing here depends on the shade table or on any
+// colour but the surface's, so a ramp, light-colour, line-colour, specular-colour, rim-colour,
+// soften or background change re-runs only composite.frag.
 layout(location = 0) out vec4 g_surface;
 layout(location = 1) out float g_fwidth;
 

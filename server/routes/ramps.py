@@ -33,10 +33,7 @@ def ramp_file(ramp, fmt: str, options: dict, kind: str = "attachment") -> Respon
 
 @router.post("/sample", summary="Sample a ramp to its shade table", response_model=SampledTable)
 def sample_ramp(body: SampleRequest) -> dict:
-    doc = body.raw()
-    mapping = doc.pop("mapping", "clamped")
-    encoding = doc.pop("encoding", "srgb")
-    return sampled(parse_ramp(doc), mapping, encoding)
+    return sampled(body.to_ramp(), body.mapping, body.encoding)
 
 
 @router.post(

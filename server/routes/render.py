@@ -6,53 +6,47 @@ then await the GL worker. Only the 1D table changes when only the ramp does: the
 the mesh on the GPU under its content hash.
 """
 
+import asyncio
 import base64
 import time
-from dataclasses import replace
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends, Header
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
-from renderer import compose, presets
-from renderer.errors import LimitError, ShadeTableError
-from renderer.ramp import Ramp, sample
-from renderer.scene import RenderParams
-from server.deps import MeshServiceDep, RampStoreDep, RendererDep, SettingsDep
-from server.documents import parse_ramp, sampled
-from server.errors import ApiError, not_found
-from server.jsonbody import JSONRoute
-from server.schemas import (
-    RENDER_EXAMPLE,
-    SHEET_EXAMPLE,
-    TURNTABLE_EXAMPLE,
+from renderer import compose, cost, presets
+from renderer.errors import LimitError, NotFoundError
+from renderer.gl.errors import RenderTimeoutError
+from renderer.params import (
     RampDocument,
+    RenderParams,
     RenderRequest,
     SheetRequest,
     TurntableRequest,
 )
-from server.storage import NotFound
+from renderer.ramp import Ramp, sample
+from server.deps import MeshServiceDep, RampStoreDep, RendererDep, SettingsDep
+from server.documents import parse_ramp, sampled
+from server.jsonbody import JSONRoute
+from server.schemas import RENDER_EXAMPLE, SHEET_EXAMPLE, TURNTABLE_EXAMPLE
 
 router = APIRouter(prefix="/api/render", tags=["render"], route_class=JSONRoute)
 
-SERVER_KEYS = frozenset({"mesh", "ramp", "ramp_id", "format", "quality"})
-SHEET_KEYS = SERVER_KEYS | {"ramps", "views", "labels"}
-TURNTABLE_KEYS = SERVER_KEYS | {"frames", "fps"}
 DEFAULT_RAMP = "lander-two-tone"
 IMAGE_RESPONSES = {
     200: {"description": "the image (or JSON with Accept: application/json)",
           "content": {"image/png": {}, "image/webp": {}, "image/jpeg": {},
                       "application/json": {}}},
     404: {"description": "unknown mesh or ramp_id"},
+    413: {"description": "over a size, sample or frame limit (the message names it)"},
     503: {"description": "render queue full or render timed out (Retry-After)"},
 }
 
 
-def resolve_ramp(ramp: Any, ramp_id: str | None, store, field: str = "ramp") -> Ramp:
+def resolve_ramp(ramp: RampDocument | str | None, ramp_id: str | None, store,
+                 field: str = "ramp") -> Ramp:
     """An inline document, a preset name, a saved ramp's id, or (neither given) the default."""
-    if ramp is not None and ramp_id is not None:
-        raise ApiError(422, "invalid_request", "give ramp or ramp_id, not both", "ramp_id")
     if ramp_id is None and isinstance(ramp, str):
         preset = presets.PRESETS.get(ramp)
         if preset is not None:
@@ -61,15 +55,13 @@ def resolve_ramp(ramp: Any, ramp_id: str | None, store, field: str = "ramp") -> 
     if ramp_id is not None:
         try:
             saved = store.get(ramp_id)
-        except NotFound:
-            raise not_found("saved ramp or preset", ramp_id,
-                            "ramp_id" if field == "ramp" else field) from None
+        except NotFoundError:
+            raise NotFoundError(f"no saved ramp or preset with id {ramp_id!r:.80}",
+                                "ramp_id" if field == "ramp" else field) from None
         return parse_ramp(saved.doc)
     if ramp is None:
         return presets.PRESETS[DEFAULT_RAMP]
-    if isinstance(ramp, RampDocument):
-        ramp = ramp.raw()
-    return parse_ramp(ramp, field)
+    return parse_ramp(ramp.raw(), field)
 
 
 def _wants_json(accept: str | None) -> bool:
@@ -82,7 +74,7 @@ def _ms(t0: float) -> float:
 
 class RenderContext:
     """What every render handler needs, as one dependency: the services, the request's start
-    time, and the steps they share (ramp, parameters, rendering a list of jobs)."""
+    time, and the steps they share (ramp, budget, rendering a list of jobs)."""
 
     def __init__(self, settings: SettingsDep, renderer: RendererDep, meshes: MeshServiceDep,
                  store: RampStoreDep):
@@ -95,23 +87,28 @@ class RenderContext:
     async def ramp(self, ramp: Any, ramp_id: str | None = None, field: str = "ramp") -> Ramp:
         return await run_in_threadpool(resolve_ramp, ramp, ramp_id, self.store, field)
 
-    def params(self, raw: dict, ignore=SERVER_KEYS) -> RenderParams:
-        params = RenderParams.from_dict(raw, ignore=ignore)
-        w, h = params.size
-        if max(w, h) > self.settings.max_image:
-            raise LimitError(f"{max(w, h)} pixels is over this server's limit of "
-                             f"{self.settings.max_image}", "size")
-        return params
+    def check(self, params: RenderParams, frames: int = 1, what: str = "render") -> None:
+        """The whole request's cost against this server's budget, before any work."""
+        cost.check(params, self.settings.render_limits(), frames, what)
 
     async def render(self, mesh_id: str, jobs: list[tuple[Ramp, RenderParams]]):
-        """Render each (ramp, params) of one mesh -> (mesh, results, worker total ms)."""
-        mesh = await run_in_threadpool(self.meshes.mesh, mesh_id)
-        key = await run_in_threadpool(self.meshes.content_key, mesh_id, mesh)
+        """Render each (ramp, params) of one mesh -> (mesh, results, worker total ms), all of
+        it within the render timeout: a sheet or turntable gets one budget, not one a frame."""
+        timeout = self.settings.render_timeout_s
         results, total_ms = [], 0.0
-        for ramp, params in jobs:
-            result, timings = await self.renderer.render(mesh, key, sample(ramp), params)
-            total_ms += timings.get("total_ms", 0.0)
-            results.append((result, timings))
+        try:
+            async with asyncio.timeout(timeout):
+                mesh = await run_in_threadpool(self.meshes.mesh, mesh_id)
+                key = await run_in_threadpool(self.meshes.content_key, mesh_id, mesh)
+                for ramp, params in jobs:
+                    result, timings = await self.renderer.render(mesh, key, sample(ramp),
+                                                                 params)
+                    total_ms += timings.get("total_ms", 0.0)
+                    results.append((result, timings))
+        except TimeoutError:
+            raise RenderTimeoutError(
+                f"the request took longer than this server's render timeout of {timeout:g} s "
+                f"({len(results)} of {len(jobs)} images done)") from None
         return mesh, results, total_ms
 
     def headers(self, render_ms: float) -> dict[str, str]:
@@ -126,53 +123,45 @@ class RenderContext:
 Context = Annotated[RenderContext, Depends()]
 
 
-def _raw(body, default_size: list[int] | None = None) -> dict:
-    raw = body.model_dump(exclude_unset=True)
-    if default_size is not None:
-        raw.setdefault("size", default_size)
-    return raw
+@router.get("/defaults", summary="Every render field's default, as a render request body",
+            response_model=RenderParams)
+def render_defaults() -> dict:
+    """The editor starts from these, so no client repeats the server's defaults."""
+    return RenderParams().to_dict()
 
 
 @router.post("", summary="Render a mesh cel-shaded with a ramp", response_class=Response,
              responses=IMAGE_RESPONSES)
 async def render(
     body: Annotated[RenderRequest, Body(openapi_examples={
-        "torus": {"summary": "DESIGN §5 example", "value": RENDER_EXAMPLE},
+        "torus": {"summary": "the documented example", "value": RENDER_EXAMPLE},
         "minimal": {"summary": "only the mesh", "value": {"mesh": "sphere"}},
     })],
     ctx: Context,
     accept: Annotated[str | None, Header()] = None,
 ) -> Response:
-    raw = _raw(body)
-    fmt = compose.image_format(raw.get("format", "png"))
+    params = body.params()
+    ctx.check(params)
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
-    params = ctx.params(raw)
     mesh, [(result, timings)], _ = await ctx.render(body.mesh, [(ramp, params)])
     t1 = time.perf_counter()
-    data = await run_in_threadpool(compose.encode, result.image, fmt)
+    data = await run_in_threadpool(compose.encode, result.image, body.format)
     timings["encode_ms"] = _ms(t1)
     timings["request_ms"] = _ms(ctx.t0)
     render_ms = timings.get("total_ms", 0.0)
+    media_type = compose.IMAGE_FORMATS[body.format]
     if _wants_json(accept):
         return JSONResponse({
             "image": base64.b64encode(data).decode("ascii"),
-            "media_type": compose.IMAGE_FORMATS[fmt],
-            "format": fmt,
+            "media_type": media_type,
+            "format": body.format,
             "size": [int(result.image.shape[1]), int(result.image.shape[0])],
             "ramp": sampled(ramp),
             "mesh": {"id": body.mesh, **mesh.stats()},
+            "params": params.to_dict(),
             "timings": timings,
         }, headers=ctx.headers(render_ms))
-    return ctx.response(data, compose.IMAGE_FORMATS[fmt], render_ms)
-
-
-def _camera_label(view: dict) -> str:
-    parts = []
-    for key in ("yaw", "pitch", "zoom"):
-        if key in view:
-            parts.append(f"{key} {view[key]:g}" if isinstance(view[key], int | float)
-                         else f"{key} {view[key]}")
-    return ", ".join(parts) or "default view"
+    return ctx.response(data, media_type, render_ms)
 
 
 @router.post("/sheet", summary="Ramps (rows) × views (columns) in one labelled grid",
@@ -182,68 +171,42 @@ async def render_sheet(
         "figure 6": {"summary": "two ramps, two views", "value": SHEET_EXAMPLE}})],
     ctx: Context,
 ) -> Response:
-    raw = _raw(body, [256, 256])
-    fmt = compose.image_format(raw.get("format", "png"))
-    if not body.ramps:
-        raise ApiError(422, "invalid_request", "give at least one ramp", "ramps")
-    # The shared camera (null: the default view), checked as itself before views merge into it.
-    raw["camera"] = camera = raw.get("camera") or {}
-    ctx.params(raw, SHEET_KEYS)
-    views = body.views if body.views is not None else [camera]
-    if not views:
-        raise ApiError(422, "invalid_request", "give at least one view", "views")
+    views = body.cell_params()
     cells = len(body.ramps) * len(views)
     if cells > ctx.settings.max_sheet_cells:
-        raise LimitError(f"{cells} cells is over the limit of {ctx.settings.max_sheet_cells}",
-                         "ramps")
+        raise LimitError(f"{len(body.ramps)} ramps × {len(views)} views is {cells} cells, over "
+                         f"the limit of {ctx.settings.max_sheet_cells}", "ramps")
+    for params in views:
+        ctx.check(params, cells, "sheet")
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
-    params_per_view = []
-    for j, view in enumerate(views):
-        if not isinstance(view, dict):
-            raise ApiError(422, "invalid_request", "a view must be a camera object",
-                           f"views[{j}]")
-        try:
-            params_per_view.append(ctx.params({**raw, "camera": {**camera, **view}}, SHEET_KEYS))
-        except ShadeTableError as e:
-            if e.field and e.field.startswith("camera"):
-                e.field = f"views[{j}]" + e.field[len("camera"):]
-            raise
     _, results, render_ms = await ctx.render(
-        body.mesh, [(ramp, params) for ramp in ramps for params in params_per_view])
+        body.mesh, [(ramp, params) for ramp in ramps for params in views])
     images = [result.image for result, _ in results]
     grid = [images[i:i + len(views)] for i in range(0, len(images), len(views))]
-    row_labels = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)] if body.labels else None
-    col_labels = [_camera_label(v) for v in views] if body.labels else None
+    row_labels = col_labels = None
+    if body.labels:
+        row_labels = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
+        col_labels = [v.label() for v in body.views] if body.views else ["default view"]
     image = await run_in_threadpool(compose.contact_sheet, grid, row_labels, col_labels)
-    data = await run_in_threadpool(compose.encode, image, fmt)
-    return ctx.response(data, compose.IMAGE_FORMATS[fmt], render_ms)
+    data = await run_in_threadpool(compose.encode, image, body.format)
+    return ctx.response(data, compose.IMAGE_FORMATS[body.format], render_ms)
 
 
 @router.post("/turntable", summary="An animated orbit (WebP or GIF)", response_class=Response,
-             responses={200: {"content": {"image/webp": {}, "image/gif": {}}}})
+             responses={200: {"content": {"image/webp": {}, "image/gif": {}}},
+                        413: IMAGE_RESPONSES[413], 503: IMAGE_RESPONSES[503]})
 async def render_turntable(
     body: Annotated[TurntableRequest, Body(openapi_examples={
         "knot": {"summary": "24 frames", "value": TURNTABLE_EXAMPLE}})],
     ctx: Context,
 ) -> Response:
-    raw = _raw(body, [256, 256])
-    fmt = compose.image_format(raw.get("format", "webp"), compose.ANIMATION_FORMATS)
-    frames = raw.get("frames", 24)
-    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
-        raise ApiError(422, "invalid_request", "must be a whole number ≥ 1", "frames")
-    if frames > ctx.settings.max_frames:
-        raise LimitError(f"{frames} frames is over the limit of {ctx.settings.max_frames}",
+    if body.frames > ctx.settings.max_frames:
+        raise LimitError(f"{body.frames} frames is over the limit of {ctx.settings.max_frames}",
                          "frames")
-    fps = raw.get("fps", 12)
-    if isinstance(fps, bool) or not isinstance(fps, int | float) or not 1 <= fps <= 60:
-        raise ApiError(422, "invalid_request", "must be a number in [1, 60]", "fps")
+    frames = body.frame_params()
+    ctx.check(frames[0], len(frames), "turntable")
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
-    base = ctx.params(raw, TURNTABLE_KEYS)
-    # One orbit from the requested yaw; frames past camera.yaw's range are still the same view.
-    jobs = [(ramp, replace(base, camera=replace(base.camera,
-                                                yaw=base.camera.yaw + 360.0 * i / frames)))
-            for i in range(frames)]
-    _, results, render_ms = await ctx.render(body.mesh, jobs)
-    data = await run_in_threadpool(compose.animate, [r.image for r, _ in results], fmt,
-                                   float(fps))
-    return ctx.response(data, compose.ANIMATION_FORMATS[fmt], render_ms)
+    _, results, render_ms = await ctx.render(body.mesh, [(ramp, p) for p in frames])
+    data = await run_in_threadpool(compose.animate, [r.image for r, _ in results], body.format,
+                                   float(body.fps))
+    return ctx.response(data, compose.ANIMATION_FORMATS[body.format], render_ms)

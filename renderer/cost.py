@@ -1,0 +1,72 @@
+"""What a render request will cost, known before any work starts, and the budget it must fit.
+
+A render's memory is its G-buffer (per sample: RGBA32F surface, R16F fwidth, 32-bit depth) and
+its output images; its time grows with the samples it shades and the frames it draws. Both are
+products of numbers in the request (size × MSAA × supersample² × frames), so a request over
+budget is refused with a ``LimitError`` naming the limit, instead of failing gigabytes later.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from renderer.errors import LimitError
+from renderer.params import RenderParams
+
+#: G-buffer bytes per sample: RGBA32F surface + R16F fwidth + 32-bit depth/stencil
+GBUFFER_BYTES_PER_SAMPLE = 16 + 2 + 4
+
+
+@dataclass(frozen=True)
+class RenderLimits:
+    """Per-request budgets; the server reads them from its settings (``SHADE_TABLE_MAX_...``).
+
+    The defaults let a 4096² image with 4× MSAA through (a 1.5 GB G-buffer), and a 120-frame
+    512² turntable, and keep several such requests at once inside a 24 GB machine."""
+
+    max_side: int = 4096  # largest output side, pixels
+    max_frame_samples: int = 4096 * 4096 * 4  # one frame's G-buffer samples
+    max_request_pixels: int = 64 * 1024 * 1024  # output pixels of every frame or cell together
+    max_request_samples: int = 256 * 1024 * 1024  # samples shaded by the whole request
+
+
+@dataclass(frozen=True)
+class Cost:
+    frames: int
+    pixels: int  # output pixels of one frame
+    samples: int  # G-buffer samples of one frame
+
+    @property
+    def gbuffer_bytes(self) -> int:
+        return self.samples * GBUFFER_BYTES_PER_SAMPLE
+
+
+def cost(params: RenderParams, frames: int = 1) -> Cost:
+    w, h = params.size
+    ss = params.supersample
+    return Cost(frames, w * h, w * h * ss * ss * params.msaa)
+
+
+def check(params: RenderParams, limits: RenderLimits, frames: int = 1,
+          what: str = "render") -> Cost:
+    """``cost(params, frames)``, or a LimitError naming the first limit it breaks."""
+    c = cost(params, frames)
+    w, h = params.size
+    if max(w, h) > limits.max_side:
+        raise LimitError(f"{max(w, h)} pixels a side is over this server's limit of "
+                         f"{limits.max_side} (max_side)", "size")
+    if c.samples > limits.max_frame_samples:
+        raise LimitError(
+            f"{w}×{h} × {params.msaa} MSAA samples × {params.supersample}² supersampling is "
+            f"{c.samples:,} samples a frame ({c.gbuffer_bytes / 2**30:.1f} GiB of G-buffer), "
+            f"over the limit of {limits.max_frame_samples:,} (max_frame_samples); lower the "
+            "size, antialias.msaa or antialias.supersample", "antialias")
+    if frames * c.pixels > limits.max_request_pixels:
+        raise LimitError(f"this {what} makes {frames} × {w}×{h} = {frames * c.pixels:,} output "
+                         f"pixels, over the limit of {limits.max_request_pixels:,} "
+                         "(max_request_pixels)", "size")
+    if frames * c.samples > limits.max_request_samples:
+        raise LimitError(f"this {what} shades {frames} × {c.samples:,} = "
+                         f"{frames * c.samples:,} samples, over the limit of "
+                         f"{limits.max_request_samples:,} (max_request_samples)", "antialias")
+    return c

@@ -1,0 +1,616 @@
+"""The render request, declared once: every field's type, range, default and meaning.
+
+These pydantic models are the only place a render is validated. The HTTP API takes them as its
+request bodies (so ``/openapi.json`` shows every nested field typed), the CLI reads the same JSON
+(``shade-table render --params``) and maps each of its flags onto a field, and the editor reads
+the defaults from the server. Unknown keys are refused at every level, so a typo never silently
+renders the default.
+
+Colours are kept in their JSON form (canonical lower-case ``#rrggbb[aa]``, sRGB-encoded); the
+renderer asks for linear values where it needs them. The shorthands people type (``"size": 512``,
+``"antialias": 4``, ``"outline": false``, a line as ``true``/``false``, ``"specular": true``)
+are normalised before validation, so the schema shows only the canonical form.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Annotated, Any, Literal, TypeVar
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from renderer.color import format_hex, parse_hex, srgb_to_linear
+from renderer.errors import LimitError, ShadeTableError, UnsupportedFormatError
+
+MAX_SIZE = 4096
+MAX_LINE_WIDTH = 64.0
+#: a side of the supersampled frame; past this the G-buffer alone is gigabytes
+MAX_SUPERSAMPLED_SIDE = 8192
+DEFAULT_LIGHT = (0.5, 0.6, 0.62)
+#: formats whose files come from CAD, where z is up (glTF, OBJ and the rest are y-up)
+Z_UP_FORMATS = frozenset({"stl"})
+
+Projection = Literal["perspective", "orthographic"]
+UpAxis = Literal["auto", "y", "z"]
+LightSpace = Literal["view", "world"]
+Shading = Literal["pixel", "vertex"]
+Mapping_ = Literal["clamped", "half_lambert"]
+SilhouetteMethod = Literal["edges", "hull", "backface"]
+Quality = Literal["full", "draft"]
+
+
+def _format_name(value: object) -> object:
+    """'JPG' -> 'jpeg': file-extension spellings of the same encoding."""
+    if isinstance(value, str):
+        value = value.lower()
+        return "jpeg" if value == "jpg" else value
+    return value
+
+
+ImageFormat = Annotated[Literal["png", "webp", "jpeg"], BeforeValidator(_format_name)]
+AnimationFormat = Annotated[Literal["webp", "gif"], BeforeValidator(_format_name)]
+
+
+class ParamsError(ShadeTableError):
+    """A render parameter that is malformed or out of range; ``field`` names it."""
+
+    code = "invalid_params"
+
+
+# --- field types -----------------------------------------------------------------------------
+
+
+def _canonical_hex(value: object) -> str:
+    try:
+        return format_hex(parse_hex(value))
+    except ShadeTableError as e:
+        raise ValueError(e.message) from None
+
+
+# Strict: pydantic's lax mode would read true as 1 and "3" as 3; a render parameter is never
+# either. (A strict float still takes a JSON integer.)
+Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Whole = Annotated[int, Field(strict=True)]
+HEX_PATTERN = "^#[0-9a-fA-F]{6}([0-9a-fA-F]{2})?$"
+Hex = Annotated[str, BeforeValidator(_canonical_hex),
+                Field(json_schema_extra={"pattern": HEX_PATTERN}, examples=["#000000"])]
+
+
+def Between(lo: float, hi: float) -> Any:
+    """An optional number field's type: a Number in [lo, hi] (the bounds stay on the number,
+    not the null, so the schema shows them as minimum and maximum)."""
+    return Annotated[Number, Field(ge=lo, le=hi)] | None
+
+
+def linear_rgb(hex_color: str) -> np.ndarray:
+    """``#rrggbb[aa]`` -> (3,) float32 linear RGB (alpha dropped)."""
+    return srgb_to_linear(np.asarray(parse_hex(hex_color)[:3])).astype(np.float32)
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=False)
+
+
+def _on_off(default: dict | None):
+    """A before-validator for an optional part: ``true`` turns it on with its defaults,
+    ``false`` or ``null`` turns it off."""
+
+    def normalise(value: object) -> object:
+        if value is True:
+            return default if default is not None else {}
+        if value is False:
+            return None
+        return value
+
+    return BeforeValidator(normalise)
+
+
+# --- the parts of a render -------------------------------------------------------------------
+
+
+class Camera(_Model):
+    """An orbit camera framing the mesh's bounding sphere. Angles in degrees."""
+
+    yaw: Number = Field(30.0, ge=-3600, le=3600, description="turn about the up axis, degrees; "
+                        "positive turns the camera towards +x")
+    pitch: Number = Field(20.0, ge=-90, le=90, description="height above the horizon, degrees")
+    zoom: Number = Field(1.0, ge=0.05, le=50, description="lens zoom; 1 frames the whole mesh")
+    fov: Number = Field(35.0, ge=1, le=150, description="vertical field of view, degrees "
+                        "(perspective only)")
+    projection: Projection = Field("perspective", description="perspective or orthographic")
+    up: UpAxis = Field("auto", description="the mesh's up axis; auto is z for STL (CAD), "
+                       "y for glTF, OBJ and the rest")
+
+    def for_mesh(self, mesh_format: str) -> Camera:
+        """This camera with ``up="auto"`` resolved for a mesh loaded from ``mesh_format``."""
+        if self.up != "auto":
+            return self
+        up = "z" if mesh_format.lower() in Z_UP_FORMATS else "y"
+        return self.model_copy(update={"up": up})
+
+
+class Light(_Model):
+    """A directional light. ``direction`` points from the surface towards the light."""
+
+    direction: tuple[Number, Number, Number] = Field(
+        DEFAULT_LIGHT, description="[x, y, z] towards the light, any length but zero")
+    azimuth: Between(-3600, 3600) = Field(None, exclude=True, description=(
+        "instead of direction: degrees from the viewer (view space) or +z (world), "
+        "positive towards +x"))
+    elevation: Between(-90, 90) = Field(None, exclude=True, description=(
+        "instead of direction: degrees above the horizontal, towards +y"))
+    color: Hex = Field("#ffffff", description="light colour, sRGB")
+    space: LightSpace = Field("view", description="view: fixed to the camera; world: fixed "
+                              "to the mesh, so orbiting moves the terminator")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _angles_to_direction(cls, data: Any) -> Any:
+        if not isinstance(data, Mapping) or ("azimuth" not in data and "elevation" not in data):
+            return data
+        if "direction" in data:
+            raise _Breach("give either direction or azimuth/elevation, not both", "direction")
+        data = dict(data)
+        az, el = data.get("azimuth", 0.0), data.get("elevation", 0.0)
+        if all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+               for v in (az, el)):
+            a, e = math.radians(az), math.radians(el)
+            # Azimuth 0 points at the viewer (view) or along +z (world); positive azimuth
+            # turns towards +x; elevation lifts towards +y.
+            data["direction"] = (math.cos(e) * math.sin(a), math.sin(e),
+                                 math.cos(e) * math.cos(a))
+        return data
+
+    @field_validator("direction")
+    @classmethod
+    def _not_zero(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not all(math.isfinite(c) and abs(c) <= 1e6 for c in v):
+            raise ValueError("each component must be a finite number within ±1e6")
+        if math.hypot(*v) < 1e-9:
+            raise ValueError("must not be the zero vector")
+        return v
+
+    def linear_color(self) -> np.ndarray:
+        return linear_rgb(self.color)
+
+
+class Line(_Model):
+    """One kind of outline. A width of 0 turns it off."""
+
+    width: Number = Field(1.0, ge=0, le=MAX_LINE_WIDTH, description="output pixels")
+    color: Hex = Field("#000000", description="sRGB")
+
+    def linear_color(self) -> np.ndarray:
+        return linear_rgb(self.color)
+
+
+class SilhouetteLine(Line):
+    width: Number = Field(2.0, ge=0, le=MAX_LINE_WIDTH, description="output pixels")
+    method: SilhouetteMethod = Field("edges", description=(
+        "edges: front/back face edges as quads; hull: an inflated back-face shell; "
+        "backface: back faces drawn as wide lines"))
+
+
+class CreaseLine(Line):
+    angle: Number = Field(40.0, ge=0, le=180, description="draw edges whose faces meet at more "
+                          "than this many degrees")
+
+
+def _zero_width_off(line: Line | None) -> Line | None:
+    return None if line is not None and line.width == 0 else line
+
+
+class Outline(_Model):
+    """Lines drawn over the shaded mesh; each kind ``true``, ``false``/``null`` or an object."""
+
+    silhouette: Annotated[SilhouetteLine | None, _on_off(None)] = Field(
+        SilhouetteLine(), description="the outline against the background and other parts")
+    crease: Annotated[CreaseLine | None, _on_off(None)] = Field(
+        CreaseLine(), description="edges sharper than angle")
+    material: Annotated[Line | None, _on_off(None)] = Field(
+        Line(), description="borders between materials")
+    boundary: Annotated[Line | None, _on_off(None)] = Field(
+        None, description="open edges (holes, sheet borders)")
+
+    @field_validator("silhouette", "crease", "material", "boundary")
+    @classmethod
+    def _width_zero_is_off(cls, line: Line | None) -> Line | None:
+        return _zero_width_off(line)
+
+
+class Antialias(_Model):
+    """Edge smoothing: multisampling, and rendering larger then filtering down."""
+
+    msaa: Literal[1, 2, 4, 8, 16] = Field(4, description="samples per pixel (capped to the "
+                                          "driver's maximum)")
+    supersample: Literal[1, 2, 3, 4] = Field(1, description="render k× larger per side, then "
+                                             "box-filter down")
+
+
+class Specular(_Model):
+    """A hard highlight band: where N·H ≥ threshold the colour is added."""
+
+    color: Hex = Field("#ffffff", description="sRGB")
+    threshold: Number = Field(0.95, ge=0, le=1, description="N·H above which the band shows")
+
+    def linear_color(self) -> np.ndarray:
+        return linear_rgb(self.color)
+
+
+class Rim(_Model):
+    """A hard rim band: where 1 − N·V ≥ 1 − width the colour is added."""
+
+    color: Hex = Field("#ffffff", description="sRGB")
+    width: Number = Field(0.25, ge=0, le=1, description="fraction of the N·V range, from the "
+                          "silhouette in")
+    lit_only: bool = Field(True, strict=True, description="only on the side facing the light")
+
+    def linear_color(self) -> np.ndarray:
+        return linear_rgb(self.color)
+
+
+def _size_shorthand(value: object) -> object:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return [value, value]
+    return value
+
+
+def _antialias_shorthand(value: object) -> object:
+    if value is None or value is False or value == "none":
+        return {"msaa": 1, "supersample": 1}
+    if isinstance(value, int) and not isinstance(value, bool):
+        return {"msaa": value}
+    return value
+
+
+def _background(value: object) -> object:
+    return None if value == "transparent" else value
+
+
+Side = Annotated[Whole, Field(ge=1, le=MAX_SIZE)]
+
+
+class RenderParams(_Model):
+    """How to render: everything but which mesh and which ramp."""
+
+    camera: Camera = Field(Camera(), description="the orbit camera")
+    light: Light = Field(Light(), description="the directional light")
+    outline: Annotated[Outline, BeforeValidator(
+        lambda v: {k: None for k in Outline.model_fields} if v is None or v is False else v)
+    ] = Field(Outline(), description="silhouette, crease, material and boundary lines; "
+              "false turns all off")
+    size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
+        (512, 512), description="[width, height] in pixels (a number: square)")
+    background: Annotated[Hex | None, BeforeValidator(_background)] = Field(
+        "#ffffff", description='"#rrggbb", "#rrggbbaa", or "transparent" (null)')
+    shading: Shading = Field("pixel", description="pixel: N·L per pixel; vertex: per vertex, "
+                             "then interpolated (Lander's original)")
+    mapping: Mapping_ = Field("clamped", description="how N·L indexes the table: "
+                              "clamped max(N·L, 0), or half_lambert 0.5·N·L + 0.5")
+    base_color: Hex | None = Field(None, description="replace the surface colour of every "
+                                   "material (sRGB); null keeps the mesh's own")
+    antialias: Annotated[Antialias, BeforeValidator(_antialias_shorthand)] = Field(
+        Antialias(), description='edge smoothing; a number is MSAA samples, "none" turns it off')
+    soften: Number = Field(0.0, ge=0, le=16, description="band edges blurred over this many "
+                           "output pixels; 0 keeps them hard")
+    specular: Annotated[Specular | None, _on_off(None)] = Field(
+        None, description="a hard highlight band (true for the defaults)")
+    rim: Annotated[Rim | None, _on_off(None)] = Field(
+        None, description="a hard rim-light band (true for the defaults)")
+    quality: Quality = Field("full", description="draft: no antialiasing, for frames during a "
+                             "drag; full: as requested")
+
+    @model_validator(mode="after")
+    def _supersampled_side(self) -> RenderParams:
+        side = max(self.size) * self.antialias.supersample
+        if side > MAX_SUPERSAMPLED_SIDE:
+            raise _Breach(f"size × supersample must stay within {MAX_SUPERSAMPLED_SIDE} pixels "
+                          f"a side, got {max(self.size)} × {self.antialias.supersample}",
+                          "antialias.supersample", LimitError)
+        return self
+
+    # What the GL side reads. Draft frames drop the samples, the costliest part on a CPU.
+    @property
+    def msaa(self) -> int:
+        return 1 if self.quality == "draft" else self.antialias.msaa
+
+    @property
+    def supersample(self) -> int:
+        return 1 if self.quality == "draft" else self.antialias.supersample
+
+    @property
+    def aspect(self) -> float:
+        return self.size[0] / self.size[1]
+
+    def geometry_key(self) -> str:
+        """What the geometry passes read, as a key for their cached G-buffer: everything but
+        the fields only the composite reads (so a new field is geometry unless listed there,
+        which can only cost a redraw, never show a stale picture)."""
+        return self.model_dump_json(exclude=COMPOSITE_ONLY)
+
+    def rgba(self, name: Literal["background", "base_color"]) -> tuple[float, ...] | None:
+        """A colour field as sRGB floats, or None where it is off."""
+        value = getattr(self, name)
+        return None if value is None else parse_hex(value)
+
+    @classmethod
+    def from_dict(cls, data: object) -> RenderParams:
+        """Validate a JSON object; ``ParamsError``/``LimitError`` name the dotted field."""
+        return validate(cls, {} if data is None else data)
+
+    def to_dict(self) -> dict:
+        """The canonical JSON form; ``from_dict`` of it gives these parameters back."""
+        return self.model_dump(mode="json")
+
+    def with_camera(self, **changes: Any) -> RenderParams:
+        """These parameters with camera fields changed, validated."""
+        return self.model_validate({**self.to_dict(),
+                                    "camera": {**self.camera.model_dump(), **changes}})
+
+
+#: fields only the composite pass reads (renderer/shaders/composite.frag)
+COMPOSITE_ONLY: dict[str, Any] = {
+    "background": True, "soften": True,
+    "light": {"color"}, "specular": {"color"}, "rim": {"color"},
+    "outline": {kind: {"color"} for kind in ("silhouette", "crease", "material", "boundary")},
+}
+
+
+class _Breach(ValueError):
+    """Raised by a model validator to report a problem under one of the model's fields (and as
+    a chosen error class), where pydantic would file it under the model as a whole."""
+
+    def __init__(self, message: str, field: str | None,
+                 error: type[ShadeTableError] = ParamsError):
+        super().__init__(message)
+        self.message, self.field, self.error = message, field, error
+
+
+# --- the request bodies ----------------------------------------------------------------------
+
+
+class Stop(BaseModel):
+    """One ramp stop."""
+
+    model_config = ConfigDict(extra="forbid")
+    position: float = Field(ge=0, le=1, description="u in [0, 1]")
+    color: str = Field(description="#rrggbb or #rrggbbaa, sRGB",
+                       json_schema_extra={"pattern": HEX_PATTERN})
+
+
+class RampDocument(BaseModel):
+    """A ramp document: stops, interpolation, colour space and table width.
+
+    The fields are typed for readers and generated clients; the checking is
+    ``Ramp.from_dict``'s, run over exactly what was sent, so the API, the importers and the CLI
+    report a bad ramp in the same words (and as ``invalid_ramp``)."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{
+        "name": "Lander two-tone",
+        "stops": [{"position": 0.0, "color": "#66667f"},
+                  {"position": 0.375, "color": "#ffffff"}],
+        "interpolation": "constant", "color_space": "srgb", "width": 32}]})
+    version: Literal[1] = Field(1, description="document version; this build reads 1")
+    name: str = Field("", max_length=200)
+    stops: list[Stop] = Field(min_length=1, max_length=256,
+                              description="at most 256; unsorted is fine")
+    interpolation: Literal["constant", "linear", "smooth", "cubic"] = "constant"
+    color_space: Literal["srgb", "linear", "oklab"] = Field(
+        "srgb", description="where colours are mixed between stops")
+    width: int = Field(32, ge=2, le=4096, description="texels in the table")
+    _raw: dict = PrivateAttr(default_factory=dict)
+    _ramp: Any = PrivateAttr(None)
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _checked_as_a_ramp(cls, data: Any, handler: Any) -> Any:
+        from renderer.ramp import Ramp
+
+        # A subclass's own fields (how to sample, say) are not part of the document.
+        own = set(cls.model_fields) - set(RampDocument.model_fields)
+        doc = {k: v for k, v in data.items() if k not in own} if isinstance(data, dict) else data
+        try:
+            ramp = Ramp.from_dict(doc)
+        except ShadeTableError as e:
+            raise _Breach(e.message, e.field, type(e)) from None
+        model = handler(data)
+        model._raw, model._ramp = doc, ramp
+        return model
+
+    def raw(self) -> dict:
+        """The document as it was sent."""
+        return dict(self._raw)
+
+    def to_ramp(self):
+        """The validated ``renderer.ramp.Ramp``."""
+        return self._ramp
+
+
+RampRef = RampDocument | str
+
+
+class _Subject(_Model):
+    mesh: str = Field(description="a built-in name (sphere, torus, ...) or an uploaded mesh id",
+                      min_length=1, max_length=200)
+
+
+class _OneRamp(_Model):
+    ramp: RampRef | None = Field(None, description="a ramp document, or a preset or saved-ramp "
+                                 "id; the default is lander-two-tone")
+    ramp_id: str | None = Field(None, description="a saved ramp's id, instead of ramp")
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if self.ramp is not None and self.ramp_id is not None:
+            raise _Breach("give ramp or ramp_id, not both", "ramp_id")
+        return self
+
+
+class RenderRequest(RenderParams, _Subject, _OneRamp):
+    """``POST /api/render``: one image of one mesh with one ramp."""
+
+    format: ImageFormat = Field("png", description="image encoding")
+
+    def params(self) -> RenderParams:
+        return RenderParams.model_validate(self.model_dump(include=set(RenderParams.model_fields),
+                                                           mode="json"))
+
+
+class View(_Model):
+    """One column of a sheet: the camera fields that differ from the request's camera."""
+
+    yaw: Between(-3600, 3600) = None
+    pitch: Between(-90, 90) = None
+    zoom: Between(0.05, 50) = None
+    fov: Between(1, 150) = None
+    projection: Projection | None = None
+    up: UpAxis | None = None
+
+    def label(self) -> str:
+        parts = [f"{k} {v:g}" for k in ("yaw", "pitch", "zoom")
+                 if (v := getattr(self, k)) is not None]
+        return ", ".join(parts) or "default view"
+
+
+class SheetRequest(RenderParams, _Subject):
+    """``POST /api/render/sheet``: ramps (rows) × views (columns) in one labelled grid."""
+
+    size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
+        (256, 256), description="one cell, [width, height] in pixels")
+    ramps: list[RampRef] = Field(min_length=1, description="ramp documents, preset or "
+                                 "saved-ramp ids (rows)")
+    views: list[View] | None = Field(None, min_length=1, description="cameras (columns); "
+                                     "null: the request's camera alone")
+    labels: bool = Field(True, description="name the rows and columns")
+    format: ImageFormat = Field("png", description="image encoding")
+
+    def cell_params(self) -> list[RenderParams]:
+        """One RenderParams per view (column)."""
+        base = RenderParams.model_validate(self.model_dump(include=set(RenderParams.model_fields),
+                                                           mode="json"))
+        views = self.views or [View()]
+        return [base.with_camera(**v.model_dump(exclude_none=True)) for v in views]
+
+
+class TurntableRequest(RenderParams, _Subject, _OneRamp):
+    """``POST /api/render/turntable``: one orbit from camera.yaw, as an animation."""
+
+    size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
+        (256, 256), description="[width, height] in pixels")
+    frames: Whole = Field(24, ge=1, le=360, description="frames in one orbit")
+    fps: Number = Field(12.0, ge=1, le=60, description="frames a second")
+    format: AnimationFormat = Field("webp", description="animation encoding")
+
+    def frame_params(self) -> list[RenderParams]:
+        base = RenderParams.model_validate(self.model_dump(include=set(RenderParams.model_fields),
+                                                           mode="json"))
+        yaw = base.camera.yaw
+        return [base.model_copy(update={"camera": base.camera.model_copy(
+            update={"yaw": yaw + 360.0 * i / self.frames})}) for i in range(self.frames)]
+
+
+# --- errors in words -------------------------------------------------------------------------
+
+
+def field_path(loc: tuple[str | int, ...]) -> str | None:
+    """('outline', 'silhouette', 'width') -> 'outline.silhouette.width'; ('stops', 3) ->
+    'stops[3]'. pydantic's branch tags (``function-after[...]``, ``RampDocument``, ``str``)
+    are not fields and are dropped."""
+    parts = list(loc)
+    if parts[:1] in (["body"], ["query"]):
+        parts = parts[1:]
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif not _is_branch_tag(part):
+            out += f".{part}" if out else part
+    return out or None
+
+
+def _is_branch_tag(part: str) -> bool:
+    return "[" in part or part[:1].isupper() or part in ("str", "int", "float", "bool", "none")
+
+
+def describe(error: Mapping) -> ShadeTableError:
+    """One pydantic error (``ValidationError.errors()`` item) -> a ShadeTableError in words.
+
+    An integer over its maximum is a LimitError (413): a limit, not a typo."""
+    kind = error.get("type", "")
+    loc = tuple(error.get("loc", ()))
+    field = field_path(loc)
+    ctx = error.get("ctx") or {}
+    value = error.get("input")
+    shown = _shown(value)
+    if kind == "extra_forbidden":
+        return ParamsError(f"unknown field {str(loc[-1])!r}", field)
+    if kind == "missing":
+        return ParamsError("missing", field)
+    if kind in ("value_error", "assertion_error"):
+        exc = ctx.get("error")
+        if isinstance(exc, _Breach):
+            inner = f"{field}.{exc.field}" if field and exc.field else (exc.field or field)
+            return exc.error(exc.message, inner)
+        msg = str(exc) if exc is not None else error.get("msg", "")
+        return ParamsError(msg.removeprefix("Value error, "), field)
+    if kind == "literal_error":
+        error_class = UnsupportedFormatError if loc[-1:] == ("format",) else ParamsError
+        return error_class(f"must be one of {ctx.get('expected', '')}, got {shown}", field)
+    if kind in ("less_than_equal", "less_than") and isinstance(ctx.get("le", ctx.get("lt")), int) \
+            and not isinstance(value, bool):
+        return LimitError(f"must be at most {ctx.get('le', ctx.get('lt'))}, got {shown}", field)
+    bounds = {"greater_than_equal": "at least {ge}", "greater_than": "more than {gt}",
+              "less_than_equal": "at most {le}", "less_than": "less than {lt}"}
+    if kind in bounds:
+        return ParamsError(f"must be {bounds[kind].format(**ctx)}, got {shown}", field)
+    if kind == "finite_number":
+        return ParamsError(f"must be a finite number, got {shown}", field)
+    if kind in ("int_from_float", "int_parsing", "int_type"):
+        return ParamsError(f"must be a whole number, got {shown}", field)
+    if kind in ("float_type", "float_parsing"):
+        return ParamsError(f"must be a number, got {shown}", field)
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return ParamsError(f"must be an object, got {shown}", field)
+    if kind in ("tuple_type", "list_type"):
+        return ParamsError(f"must be a list, got {shown}", field)
+    if kind == "too_short" and field is not None and isinstance(value, list):
+        return ParamsError(f"must have at least {ctx.get('min_length')} item(s)", field)
+    if kind == "too_long" and isinstance(value, list):
+        return ParamsError(f"must have at most {ctx.get('max_length')} item(s), "
+                           f"got {len(value)}", field)
+    if kind in ("string_type", "bool_type"):
+        what = "text" if kind == "string_type" else "true or false"
+        return ParamsError(f"must be {what}, got {shown}", field)
+    if kind == "string_too_long":
+        return LimitError(f"must be at most {ctx.get('max_length')} characters", field)
+    return ParamsError(str(error.get("msg", "invalid value")), field)
+
+
+def _shown(value: object) -> str:
+    text = repr(value)
+    if isinstance(value, int) and not isinstance(value, bool) and len(text) > 12:
+        return f"{text[:12]}… ({len(text)} digits)"
+    return text if len(text) <= 40 else text[:39] + "…"
+
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def validate(model: type[M], data: object) -> M:
+    """``model.model_validate(data)`` with the first problem raised as a ShadeTableError."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        errors = e.errors(include_url=False)
+        raise describe(errors[0]) from None
