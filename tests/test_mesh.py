@@ -401,3 +401,145 @@ def test_path_finds_mtl_beside_it_but_not_for_stored_uploads(tmp_path):
     mesh = load(stored, "box.obj")
     assert [m.name for m in mesh.materials] == ["default"]
     assert any("box.mtl" in w and "not found" in w for w in mesh.warnings)
+
+
+# -- face colours -------------------------------------------------------------------------------
+
+# A unit square of two triangles sharing the diagonal (0,0)-(1,1): face 0 below it is red,
+# face 1 above it is green.
+TWO_FACE_PLY = b"""ply
+format ascii 1.0
+element vertex 4
+property float x
+property float y
+property float z
+element face 2
+property list uchar int vertex_indices
+property uchar red
+property uchar green
+property uchar blue
+end_header
+0 0 0
+1 0 0
+1 1 0
+0 1 0
+3 0 1 2 255 0 0
+3 0 2 3 0 255 0
+"""
+RED = np.array([1, 0, 0, 1], np.float32)
+GREEN = np.array([0, 1, 0, 1], np.float32)
+
+
+def _corner_colors_by_face(mesh):
+    """{"below" / "above" the diagonal: (3, 4) colours of that face's corners}."""
+    out = {}
+    for face in mesh.indices:
+        cx, cy, _ = mesh.positions[face].mean(axis=0)
+        out["below" if cy < cx else "above"] = mesh.colors[face]
+    assert sorted(out) == ["above", "below"]
+    return out
+
+
+def _assert_red_below_green_above(mesh):
+    assert mesh.triangles == 2
+    assert mesh.vertices == 6  # the two diagonal vertices split, one copy per colour
+    corners = _corner_colors_by_face(mesh)
+    assert np.array_equal(corners["below"], np.tile(RED, (3, 1)))
+    assert np.array_equal(corners["above"], np.tile(GREEN, (3, 1)))
+
+
+def test_ply_face_colours_land_on_every_corner_of_their_face():
+    mesh = load(TWO_FACE_PLY, "two.ply")
+    assert mesh.colors.dtype == np.float32
+    _assert_red_below_green_above(mesh)
+    # the split copies of a shared vertex keep one position and one normal
+    for corner in ([0, 0, 0], [1, 1, 0]):
+        at = (mesh.positions == corner).all(axis=1)
+        assert at.sum() == 2
+        assert np.array_equal(mesh.normals[at][0], mesh.normals[at][1])
+
+
+def test_ply_face_colours_with_file_normals_and_quads():
+    ply = (
+        TWO_FACE_PLY.replace(b"property float z\n", b"property float z\nproperty float nx\n"
+                             b"property float ny\nproperty float nz\n")
+        .replace(b"element face 2", b"element face 1")
+        .replace(b"0 0 0\n1 0 0\n1 1 0\n0 1 0\n", b"0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n"
+                 b"0 1 0 0 0 1\n")
+        .replace(b"3 0 1 2 255 0 0\n3 0 2 3 0 255 0\n", b"4 0 1 2 3 255 128 0\n")
+    )  # fmt: skip
+    mesh = load(ply, "quad.ply")
+    assert mesh.triangles == 2 and not any("computed" in w for w in mesh.warnings)
+    want = np.append(srgb_to_linear(np.array([1.0, 128 / 255, 0.0])), 1).astype(np.float32)
+    assert np.array_equal(mesh.colors[mesh.indices].reshape(-1, 4), np.tile(want, (6, 1)))
+    assert np.array_equal(mesh.normals, np.tile([0, 0, 1], (mesh.vertices, 1)).astype(np.float32))
+
+
+def _polygon_ply(encoding: str, polygons) -> bytes:
+    """A PLY of five vertices in the z = 0 plane and ``polygons`` [(indices, (r, g, b)), ...]."""
+    verts = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (2, 0.5, 0)]
+    head = (
+        f"ply\nformat {encoding} 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+        f"property float z\nelement face {len(polygons)}\nproperty list uchar int "
+        "vertex_indices\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+        "end_header\n"
+    ).encode()
+    if encoding == "ascii":
+        rows = [" ".join(map(str, v)) for v in verts]
+        rows += [" ".join(map(str, [len(f), *f, *c])) for f, c in polygons]
+        return head + ("\n".join(rows) + "\n").encode()
+    body = b"".join(struct.pack("<3f", *v) for v in verts)
+    body += b"".join(struct.pack(f"<B{len(f)}i3B", len(f), *f, *c) for f, c in polygons)
+    return head + body
+
+
+@pytest.mark.parametrize(
+    ("encoding", "polygons"),
+    [
+        ("ascii", [((0, 1, 2, 3), (0, 0, 255)), ((1, 4, 2), (255, 0, 0))]),  # quad + triangle
+        # binary, quads only (the second repeats a corner: one of its triangles has no area)
+        ("binary_little_endian", [((0, 1, 2, 3), (0, 0, 255)), ((1, 4, 4, 2), (255, 0, 0))]),
+    ],
+)
+def test_ply_polygon_colours_reach_every_triangle_of_the_polygon(encoding, polygons):
+    # trimesh keeps one colour per polygon but splits the quad into two triangles
+    mesh = load(_polygon_ply(encoding, polygons), "polygons.ply")
+    assert mesh.triangles >= 3
+    for face in mesh.indices:
+        in_quad = mesh.positions[face][:, 0].max() <= 1
+        want = np.float32([0, 0, 1, 1] if in_quad else [1, 0, 0, 1])
+        assert np.array_equal(mesh.colors[face], np.tile(want, (3, 1)))
+
+
+def test_off_face_colours_land_on_every_corner_of_their_face():
+    ints = b"OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2 255 0 0\n3 0 2 3 0 255 0 255\n"
+    floats = ints.replace(b"255 0 0\n", b"1.0 0.0 0.0\n").replace(b"0 255 0 255", b"0 1.0 0 1")
+    for data in (ints, floats):
+        _assert_red_below_green_above(load(data, "two.off"))
+
+
+def test_off_face_colours_on_polygons_and_uncoloured_faces():
+    # a quad (triangulated by trimesh into two triangles) in blue, a plain triangle beside it
+    data = b"OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0 0\n4 0 1 2 3 0 0 255\n3 1 4 2\n"
+    mesh = load(data, "poly.off")
+    assert mesh.triangles == 3
+    for face in mesh.indices:
+        inside_quad = mesh.positions[face][:, 0].max() <= 1
+        want = [0, 0, 1, 1] if inside_quad else [1, 1, 1, 1]  # no colour: white, no tint
+        assert np.array_equal(mesh.colors[face], np.tile(np.float32(want), (3, 1)))
+    # a colormap index (one integer) needs a colormap OFF doesn't carry: no colours at all
+    indexed = data.replace(b" 0 0 255\n", b" 7\n")
+    assert load(indexed, "poly.off").colors is None
+
+
+def test_obj_face_colours_are_per_face_materials():
+    # OBJ has no per-face colour: a face's colour is its material's Kd (trimesh keeps those)
+    obj = b"mtllib two.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+    obj += b"usemtl red\nf 1 2 3\nusemtl green\nf 1 3 4\n"
+    mtl = b"newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\n"
+    mesh = load(obj, "two.obj", resolver={"two.mtl": mtl})
+    assert mesh.colors is None and mesh.triangles == 2
+    for face, material in zip(mesh.indices, mesh.face_materials, strict=True):
+        cx, cy, _ = mesh.positions[face].mean(axis=0)
+        want = RED if cy < cx else GREEN
+        assert np.array_equal(mesh.materials[material].base_color, want)

@@ -22,6 +22,12 @@ import numpy as np
 
 from renderer.color import srgb_to_linear
 from renderer.errors import LimitError, MeshError, ShadeTableError, UnsupportedFormatError
+from renderer.mesh._face_colors import (
+    off_face_colors,
+    per_triangle,
+    ply_face_lengths,
+    split_corners,
+)
 from renderer.mesh._guards import check_counts, check_gltf, gltf_json
 from renderer.mesh._normals import split_normals
 from renderer.mesh._resolve import ContainedResolver, directory_resolver
@@ -93,6 +99,8 @@ def load(
         if doc is not None:
             check_gltf(doc, fmt)
     scene, notes = _trimesh_load(data, ext, fmt, resolver)
+    if ext == "off":
+        _attach_off_face_colors(scene, data)
     warnings_out = list(notes)
     missing = getattr(resolver, "missing", [])
     warnings_out += [f"referenced file {m!r} was not found" for m in missing]
@@ -376,6 +384,11 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         uv = None
     if colors is not None and len(colors) != n:
         colors = None
+    if getattr(geom.visual, "kind", None) == "face":
+        positions, normals, uv, colors, faces = _face_colors_on_corners(
+            geom, ext, positions, normals, uv, faces, notes
+        )
+        n = len(positions)
 
     # world transform: positions by the matrix, normals by its inverse transpose
     if not np.allclose(transform, np.eye(4)):
@@ -466,13 +479,39 @@ def _visual(geom, ext, notes):
             colors = _colors(raw, ext)
     elif kind == "vertex":
         colors = _colors(visual.vertex_colors, ext)
-    elif kind == "face":
-        # per-face colours: give each corner its own vertex so the colour stays flat
-        fc = _colors(visual.face_colors, ext)
-        notes.append("face colours were converted to vertex colours")
-        colors = np.zeros((len(geom.vertices), 4))
-        colors[np.asarray(geom.faces)[:, 0]] = fc  # a rough fallback for the shared vertices
     return uv, colors, material
+
+
+def _attach_off_face_colors(scene, data: bytes) -> None:
+    """trimesh reads no colours from OFF: give its geometry the file's face colours."""
+    import trimesh
+
+    meshes = [g for g in scene.geometry.values() if isinstance(g, trimesh.Trimesh)]
+    found = off_face_colors(data) if len(meshes) == 1 else None
+    if found is not None:
+        colors = per_triangle(*found, len(meshes[0].faces))
+        if colors is not None:
+            meshes[0].visual = trimesh.visual.ColorVisuals(meshes[0], face_colors=colors)
+
+
+def _face_colors_on_corners(geom, ext, positions, normals, uv, faces, notes):
+    """Per-face colours onto each face's own corners (``_face_colors``).
+
+    Returns (positions, normals, uv, colours, faces) over the new vertices.
+    """
+    lengths = ply_face_lengths(geom) if ext == "ply" else None
+    raw = per_triangle(np.asarray(geom.visual.face_colors), lengths, len(faces))
+    if raw is None:
+        notes.append("face colours don't line up with the triangles: ignored")
+        return positions, normals, uv, None, faces
+    source, faces, corner_colors = split_corners(faces, raw)
+    return (
+        positions[source],
+        None if normals is None else normals[source],
+        None if uv is None else uv[source],
+        _colors(corner_colors, ext),
+        faces,
+    )
 
 
 def _is_placeholder(material, ext) -> bool:
