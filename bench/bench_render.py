@@ -9,6 +9,10 @@ For each mesh size (1k, 10k, 100k, 300k triangles; UV spheres) and image size (2
   ramp    ramp-only: the previous request with a different ramp, the editor's hot path (an
           artist dragging a stop): only the 1D table is rewritten and, the G-buffer of that
           (mesh, params) being cached, only the composite pass runs (no geometry)
+  colour  composite-only: the previous request with another background colour (or line,
+          light, specular or rim colour, or soften): the G-buffer stays, only the composite
+          pass runs, as for a ramp change
+  draft   the camera nudged with quality "draft" (no MSAA or supersampling): an orbit frame
   redraw  the cached mesh with the camera nudged (yaw + 0.01° per repeat): the geometry passes
           into the G-buffer, then the composite; what every ramp change cost before the
           G-buffer (geometry and composite medians are reported separately)
@@ -133,6 +137,22 @@ def main():
                 times.append((time.perf_counter() - t) * 1000)
                 assert res.info["cache_hit"] and res.info["gbuffer_hit"]
                 comp.append(res.timings["composite"])
+            colour = []
+            for i in range(args.repeats):
+                bg = RenderParams.from_dict({"size": [size, size],
+                                             "background": ["#202830", "#ffffff"][i % 2]})
+                t = time.perf_counter()
+                res = r.render(mesh, key, ramps[0], bg)
+                colour.append((time.perf_counter() - t) * 1000)
+                assert i == 0 or res.info["gbuffer_hit"]
+            draft = []
+            for i in range(args.repeats):
+                moved = RenderParams.from_dict({"size": [size, size], "quality": "draft",
+                                                "camera": {"yaw": 30 - 0.01 * (i + 1)}})
+                t = time.perf_counter()
+                res = r.render(mesh, key, ramps[0], moved)
+                draft.append((time.perf_counter() - t) * 1000)
+                assert not res.info["gbuffer_hit"]
             redraw, geo, rcomp = [], [], []
             for i in range(args.repeats):
                 moved = RenderParams.from_dict({"size": [size, size],
@@ -147,11 +167,13 @@ def main():
                 "triangles": len(mesh.indices), "first": first_ms,
                 "upload": first.timings["upload"], "ramp": statistics.median(times),
                 "ramp_composite": statistics.median(comp),
+                "colour": statistics.median(colour), "draft": statistics.median(draft),
                 "redraw": statistics.median(redraw), "redraw_geometry": statistics.median(geo),
                 "redraw_composite": statistics.median(rcomp)}
             r.release()
             print(f"{mname:>5} {size:>5}  first {first_ms:8.1f} ms  ramp-only "
-                  f"{row['ramp']:8.1f} ms  redraw {row['redraw']:8.1f} ms "
+                  f"{row['ramp']:8.1f} ms  colour {row['colour']:8.1f} ms  draft "
+                  f"{row['draft']:8.1f} ms  redraw {row['redraw']:8.1f} ms "
                   f"(geometry {row['redraw_geometry']:.1f} + composite "
                   f"{row['redraw_composite']:.1f})", flush=True)
 
@@ -231,16 +253,18 @@ def print_table(report):
     m = report["machine"]
     print(f"\nload average before {fmt_load(m['loadavg_before'])}, "
           f"after {fmt_load(m['loadavg_after'])}")
-    print("\n| triangles | size | first (ms) | ramp-only (ms) | redraw (ms) | geometry (ms) | "
-          "composite (ms) | pyrender (ms) | pyrender / ramp-only | pyrender first (ms) |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("\n| triangles | size | first (ms) | ramp-only (ms) | background-only (ms) | "
+          "draft orbit (ms) | redraw (ms) | geometry (ms) | composite (ms) | pyrender (ms) | "
+          "pyrender / ramp-only | pyrender first (ms) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for key, v in report["results"].items():
         _mname, size = key.split("/")
         pyr = v.get("pyr")
         tail = (f"{pyr:.1f} | {pyr / v['ramp']:.2f} | {v['pyr_first']:.1f}" if pyr
                 else "n/a | n/a | n/a")
         print(f"| {v['triangles']:,} | {size}² | {v['first']:.1f} | {v['ramp']:.1f} | "
-              f"{v['redraw']:.1f} | {v['redraw_geometry']:.1f} | {v['redraw_composite']:.1f} | "
+              f"{v['colour']:.1f} | {v['draft']:.1f} | {v['redraw']:.1f} | "
+              f"{v['redraw_geometry']:.1f} | {v['redraw_composite']:.1f} | "
               f"{tail} |")
     print("\n| mesh | triangles | no silhouette | edges | hull | backface |")
     print("|---|---:|---:|---:|---:|---:|")

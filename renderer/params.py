@@ -15,6 +15,8 @@ are normalised before validation, so the schema shows only the canonical form.
 from __future__ import annotations
 
 import math
+import types
+import typing
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal, TypeVar
 
@@ -518,6 +520,53 @@ class TurntableRequest(RenderParams, _Subject, _OneRamp):
         yaw = base.camera.yaw
         return [base.model_copy(update={"camera": base.camera.model_copy(
             update={"yaw": yaw + 360.0 * i / self.frames})}) for i in range(self.frames)]
+
+
+# --- walking the schema (for the CLI's flags and the editor's defaults) ---------------------
+
+def unwrap(annotation: Any) -> tuple[Any, bool]:
+    """``Annotated[X | None, ...]`` -> (X, optional)."""
+    optional = False
+    while True:
+        origin = typing.get_origin(annotation)
+        if origin is typing.Annotated:
+            annotation = typing.get_args(annotation)[0]
+        elif origin in (typing.Union, types.UnionType):
+            args = [a for a in typing.get_args(annotation) if a is not type(None)]
+            optional = optional or len(args) < len(typing.get_args(annotation))
+            if len(args) != 1:
+                return annotation, optional
+            annotation = args[0]
+        else:
+            return annotation, optional
+
+
+def is_model(annotation: Any) -> bool:
+    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
+
+
+def fields_of(model: type[BaseModel], prefix: str = ""):
+    """(dotted path, FieldInfo, inner annotation, is an optional part) for every field, depth
+    first: a sub-model's own entry (when it can be switched off), then its fields."""
+    for name, info in model.model_fields.items():
+        path = f"{prefix}{name}"
+        inner, optional = unwrap(info.annotation)
+        if is_model(inner):
+            if optional:
+                yield path, info, inner, True
+            yield from fields_of(inner, f"{path}.")
+        else:
+            yield path, info, inner, False
+
+
+
+
+def parts_on(model: type[BaseModel] = RenderParams) -> dict[str, dict]:
+    """Every part that is off by default (``outline.boundary``, ``specular``, ``rim``), as it
+    is when switched on: what a client shows before the user changes it."""
+    return {path: inner().model_dump(mode="json")
+            for path, info, inner, optional in fields_of(model)
+            if optional and info.default is None}
 
 
 # --- errors in words -------------------------------------------------------------------------

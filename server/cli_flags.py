@@ -9,11 +9,12 @@ Values are parsed only as far as JSON goes: the schema does the checking, with t
 
 import argparse
 import json
-import types
 import typing
 from typing import Any, Literal
 
 from pydantic import BaseModel
+
+from renderer.params import fields_of, is_model, unwrap
 
 #: short spellings kept from earlier versions of the CLI
 ALIASES = {
@@ -25,40 +26,6 @@ ALIASES = {
     "outline.material.width": ["--material-lines"], "quality": ["--quality"],
 }
 LINE_KINDS = ("silhouette", "crease", "material", "boundary")
-
-
-def _unwrap(annotation: Any) -> tuple[Any, bool]:
-    """``Annotated[X | None, ...]`` -> (X, optional)."""
-    optional = False
-    while True:
-        origin = typing.get_origin(annotation)
-        if origin is typing.Annotated:
-            annotation = typing.get_args(annotation)[0]
-        elif origin in (typing.Union, types.UnionType):
-            args = [a for a in typing.get_args(annotation) if a is not type(None)]
-            optional = optional or len(args) < len(typing.get_args(annotation))
-            if len(args) != 1:
-                return annotation, optional
-            annotation = args[0]
-        else:
-            return annotation, optional
-
-
-def _is_model(annotation: Any) -> bool:
-    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
-
-
-def _leaves(model: type[BaseModel], prefix: str = ""):
-    """(dotted path, FieldInfo, inner annotation, is an optional part) for every field."""
-    for name, info in model.model_fields.items():
-        path = f"{prefix}{name}"
-        inner, optional = _unwrap(info.annotation)
-        if _is_model(inner):
-            if optional:
-                yield path, info, inner, True
-            yield from _leaves(inner, f"{path}.")
-        else:
-            yield path, info, inner, False
 
 
 def _choices(annotation: Any) -> list | None:
@@ -76,7 +43,7 @@ def _help(info, annotation: Any) -> str:
     if isinstance(default, BaseModel):
         default = "on"
     elif default is None:
-        default = "off" if _is_model(_unwrap(info.annotation)[0]) else None
+        default = "off" if is_model(unwrap(info.annotation)[0]) else None
     if default is not None:
         shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
         parts.append(f"default {shown}")
@@ -85,7 +52,7 @@ def _help(info, annotation: Any) -> str:
 
 def add_render_flags(parser: argparse.ArgumentParser, model: type[BaseModel]) -> None:
     group = parser.add_argument_group("render parameters (the API's render fields)")
-    for path, info, annotation, is_part in _leaves(model):
+    for path, info, annotation, is_part in fields_of(model):
         flag = "--" + path.replace(".", "-").replace("_", "-")
         if is_part:
             group.add_argument(flag, dest=f"part:{path}", choices=["on", "off"],

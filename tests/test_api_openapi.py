@@ -146,7 +146,11 @@ def test_no_untyped_property_in_render_requests(schema, model):
 
 def test_render_defaults_route_is_the_schema_default(live_server, schema):
     with live_server.client() as c:
-        defaults = c.get("api/render/defaults").json()
+        body = c.get("api/render/defaults").json()
+    defaults = body["request"]
     assert defaults["camera"]["yaw"] == _field(schema, "RenderRequest", "camera.yaw")["default"]
     assert defaults["outline"]["silhouette"]["width"] == 2.0
     assert defaults["size"] == [512, 512] and defaults["quality"] == "full"
+    assert defaults["outline"]["boundary"] is None and defaults["rim"] is None
+    assert body["parts_on"]["outline.boundary"] == {"width": 1.0, "color": "#000000"}
+    assert body["parts_on"]["rim"]["lit_only"] is True

@@ -266,16 +266,36 @@ def test_latest_only_ignores_stale_results_and_aborts_them(js):
 
 # ------------------------------------------------------------------ render-request.js, api.js
 
+def _server_defaults():
+    """What GET /api/render/defaults answers (the route returns exactly this)."""
+    from renderer.params import RenderParams, parts_on
+
+    return {"request": RenderParams().to_dict(), "parts_on": parts_on()}
+
+
+def test_the_default_view_is_the_servers_defaults_and_the_editors_choices(js):
+    out = js("""const Q = M.renderRequest;
+                return [Q.useDefaults(arg), Q.EDITOR_CHOICES];""", _server_defaults())
+    view, choices = out
+    assert view["camera"] == {"yaw": 30, "pitch": 20, "zoom": 1, "up": "auto"}
+    assert view["light"] == {"azimuth": 39, "elevation": 37}  # [0.5, 0.6, 0.62]
+    assert view["outline"]["silhouette"] == {"on": True, "width": 2}
+    assert view["outline"]["boundary"] == {"on": False, "width": 1}
+    assert view["outline"]["crease"] == {"on": False, "width": 1, "angle": 40}
+    assert (view["mesh"], view["background"]) == (choices["mesh"], choices["background"])
+    assert (view["shading"], view["mapping"], view["baseColor"]) == ("pixel", "clamped", None)
+
+
 def test_render_request_names_every_outline_and_the_light(js):
     out = js("""const R = M.rampMath, Q = M.renderRequest;
                 const ramp = R.fromDocument({stops: [{position: 0, color: "#000000"}]});
-                const view = JSON.parse(JSON.stringify(Q.DEFAULT_VIEW));
+                const view = JSON.parse(JSON.stringify(Q.useDefaults(arg)));
                 view.outline.crease.on = true;
                 view.baseColor = "#ffffff";
                 return [Q.renderRequest(ramp, view, [320, 240]), Q.lightDirection(0, 0),
                         Q.lightDirection(90, 0), Q.wrapDegrees(190), Q.wrapDegrees(-180),
                         Q.previewSize(600, 700, 1), Q.previewSize(2000, 1000, 2),
-                        Q.previewSize(10, 10, 1)];""")
+                        Q.previewSize(10, 10, 1)];""", _server_defaults())
     body, d0, d90, w190, w180, s1, s2, s3 = out
     assert body["outline"] == {
         "silhouette": {"width": 2, "color": "#000000"},
@@ -294,13 +314,13 @@ def test_render_request_names_every_outline_and_the_light(js):
 def test_render_request_sends_the_camera_up_axis(js):
     out = js("""const R = M.rampMath, Q = M.renderRequest;
                 const ramp = R.fromDocument({stops: [{position: 0, color: "#000000"}]});
-                const view = JSON.parse(JSON.stringify(Q.DEFAULT_VIEW));
+                const view = JSON.parse(JSON.stringify(Q.useDefaults(arg)));
                 const auto = Q.renderRequest(ramp, view, [64, 64]).camera;
                 view.camera.up = "z";
                 const z = Q.renderRequest(ramp, view, [64, 64]).camera;
                 view.camera.up = "sideways";
                 const bad = Q.renderRequest(ramp, view, [64, 64]).camera;
-                return [auto, z, bad, Q.UP_AXES];""")
+                return [auto, z, bad, Q.UP_AXES];""", _server_defaults())
     auto, z, bad, axes = out
     assert auto == {"yaw": 30, "pitch": 20, "zoom": 1, "up": "auto"}
     assert z["up"] == "z" and bad["up"] == "auto"

@@ -68,6 +68,7 @@ export function listOf(body, key) {
 export const api = {
   health: (o) => request("api/health", o).then(json),
   presets: (o) => request("api/presets", o).then(json),
+  renderDefaults: (o) => request("api/render/defaults", o).then(json),
   meshes: (o) => request("api/meshes", o).then(json),
   sample: (doc, o = {}) => request("api/ramps/sample", { ...o, method: "POST", json: doc }).then(json),
   render: (body, o = {}) =>

@@ -14,7 +14,12 @@ import * as preview from "./features/preview.js";
 import * as rampPanel from "./features/ramp-panel.js";
 import * as strip from "./features/strip.js";
 import * as viewControls from "./features/view-controls.js";
+import { api } from "./api.js";
+import { useDefaults } from "./render-request.js";
 import { createStore } from "./store.js";
+
+// The server's render defaults come first: the view, saved or new, is laid over them.
+useDefaults(await api.renderDefaults());
 
 const store = createStore(persistence.initialState());
 const session = persistence.install(store);

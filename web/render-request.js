@@ -1,29 +1,61 @@
-// The editor's view settings -> the /api/render request body (DESIGN.md §5). No DOM.
+// The editor's view settings <-> the /api/render request body (docs/DESIGN.md). No DOM.
+//
+// The defaults are the server's (GET /api/render/defaults, declared once in renderer/params.py);
+// the editor only adds the choices below, which are its own and not the API's.
 
 import { toDocument } from "./ramp-math.js";
 
-export const DEFAULT_VIEW = Object.freeze({
+/** What the editor deliberately does differently from an API call's defaults. */
+export const EDITOR_CHOICES = Object.freeze({
   mesh: "torus",
-  light: { azimuth: 39, elevation: 37 }, // ≈ the default direction [0.5, 0.6, 0.62], view space
-  camera: { yaw: 30, pitch: 20, zoom: 1, up: "auto" }, // up: "auto" (z for STL, y otherwise) | "y" | "z"
-  outline: {
-    silhouette: { on: true, width: 2 },
-    crease: { on: false, width: 1, angle: 40 },
-    material: { on: true, width: 1 },
-    boundary: { on: false, width: 1 },
-    color: "#000000",
-  },
+  // A mid grey, so that black lines and white highlights both show against it.
   background: "#3a3d42",
-  baseColor: null, // a "#rrggbb" override of the surface colour, or null for the mesh's own
-  shading: "pixel",
-  mapping: "clamped",
+  // Creases on a smooth mesh are noise while shaping a ramp; one click turns them on.
+  crease: false,
 });
 
 export const OUTLINE_KINDS = ["silhouette", "crease", "material", "boundary"];
 export const UP_AXES = ["auto", "y", "z"];
 
+/** The default view, set once from the server's defaults (``useDefaults``) before the editor
+ * starts; a live binding, so every module sees it. */
+export let DEFAULT_VIEW = null;
+
 const rad = (d) => (d * Math.PI) / 180;
+const deg = (r) => (r * 180) / Math.PI;
 const round = (x, k = 1e4) => Math.round(x * k) / k;
+
+/** The inverse of ``lightDirection``: a direction -> whole-degree azimuth and elevation. */
+export function lightAngles([x, y, z]) {
+  const len = Math.hypot(x, y, z) || 1;
+  return { azimuth: Math.round(deg(Math.atan2(x, z))), elevation: Math.round(deg(Math.asin(y / len))) };
+}
+
+/** The editor's view from ``GET /api/render/defaults`` ({request, parts_on}). */
+export function viewFromDefaults({ request: d, parts_on: partsOn }) {
+  const outline = { color: d.outline.silhouette?.color ?? "#000000" };
+  for (const kind of OUTLINE_KINDS) {
+    const line = d.outline[kind] ?? partsOn[`outline.${kind}`];
+    outline[kind] = { on: d.outline[kind] != null, width: line.width };
+    if (line.angle !== undefined) outline[kind].angle = line.angle;
+  }
+  if (!EDITOR_CHOICES.crease) outline.crease.on = false;
+  return {
+    mesh: EDITOR_CHOICES.mesh,
+    light: lightAngles(d.light.direction),
+    camera: { yaw: d.camera.yaw, pitch: d.camera.pitch, zoom: d.camera.zoom, up: d.camera.up },
+    outline,
+    background: EDITOR_CHOICES.background,
+    baseColor: d.base_color, // a "#rrggbb" override of the surface colour, or null for the mesh's own
+    shading: d.shading,
+    mapping: d.mapping,
+  };
+}
+
+export function useDefaults(defaults) {
+  DEFAULT_VIEW = Object.freeze(viewFromDefaults(defaults));
+  return DEFAULT_VIEW;
+}
 
 /** Azimuth/elevation in degrees -> a unit direction towards the light, view space: azimuth 0
  * is straight at the viewer (+z), positive azimuth to the right (+x), elevation up (+y) —

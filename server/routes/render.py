@@ -14,6 +14,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Depends, Header
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
+from pydantic import BaseModel, Field
 
 from renderer import compose, cost, presets
 from renderer.errors import LimitError, NotFoundError
@@ -24,6 +25,7 @@ from renderer.params import (
     RenderRequest,
     SheetRequest,
     TurntableRequest,
+    parts_on,
 )
 from renderer.ramp import Ramp, sample
 from server.deps import MeshServiceDep, RampStoreDep, RendererDep, SettingsDep
@@ -123,11 +125,16 @@ class RenderContext:
 Context = Annotated[RenderContext, Depends()]
 
 
-@router.get("/defaults", summary="Every render field's default, as a render request body",
-            response_model=RenderParams)
+class RenderDefaults(BaseModel):
+    request: RenderParams = Field(description="every render field's default")
+    parts_on: dict[str, dict] = Field(description="the parts that are off by default "
+                                      "(outline.boundary, specular, rim) as they are when on")
+
+
+@router.get("/defaults", summary="Every render field's default", response_model=RenderDefaults)
 def render_defaults() -> dict:
     """The editor starts from these, so no client repeats the server's defaults."""
-    return RenderParams().to_dict()
+    return {"request": RenderParams().to_dict(), "parts_on": parts_on()}
 
 
 @router.post("", summary="Render a mesh cel-shaded with a ramp", response_class=Response,
