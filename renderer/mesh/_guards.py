@@ -2,15 +2,18 @@
 
 OFF and PLY headers declare element counts that loaders trust: ``OFF\n353535235358 6 0`` would
 make numpy reshape into 3.5e11 rows. A declared count that the remaining bytes cannot possibly
-hold is refused here, in microseconds.
+hold is refused here, in microseconds; so is a polygon count that fans out past the triangle
+limit (a k-gon is k − 2 triangles), counted from the face lines or a binary PLY's first face.
 """
 
 from __future__ import annotations
 
 import re
 import struct
+import time
 
 from renderer.errors import LimitError, MeshError
+from renderer.mesh._fanout import counted_face_triangles, obj_triangles
 
 _PLY_SIZES = {
     "char": 1, "int8": 1, "uchar": 1, "uint8": 1,
@@ -18,6 +21,23 @@ _PLY_SIZES = {
     "int": 4, "int32": 4, "uint": 4, "uint32": 4, "float": 4, "float32": 4,
     "double": 8, "float64": 8,
 }  # fmt: skip
+_PLY_CODES = {
+    "char": "b", "int8": "b", "uchar": "B", "uint8": "B", "short": "h", "int16": "h",
+    "ushort": "H", "uint16": "H", "int": "i", "int32": "i", "uint": "I", "uint32": "I",
+}  # fmt: skip
+
+
+class Deadline:
+    """The time budget of one load, checked between its steps (trimesh can't be interrupted,
+    so a step that has started finishes; the next one doesn't start)."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+        self.end = time.monotonic() + seconds
+
+    def check(self) -> None:
+        if time.monotonic() > self.end:
+            raise LimitError(f"the upload took longer than {self.seconds:g} s to process", "file")
 
 
 def check_counts(data: bytes, ext: str, limits) -> None:
@@ -27,6 +47,8 @@ def check_counts(data: bytes, ext: str, limits) -> None:
         _check_ply(data, limits)
     elif ext == "stl":
         _check_stl(data, limits)
+    elif ext == "obj":
+        _over("triangles (its faces fanned out)", obj_triangles(data), limits.max_triangles, "OBJ")
 
 
 def _over(what: str, count: int, limit: int, fmt: str) -> None:
@@ -58,43 +80,134 @@ def _check_off(data: bytes, limits) -> None:
         )
     _over("faces", nf, limits.max_triangles, "OFF")
     _over("vertices", nv, limits.max_vertices, "OFF")
+    # trimesh reads the lines after the "OFF" token, comments and blank lines dropped: the
+    # counts, nv vertices, then nf faces "k i1 ... ik"
+    start = data.find(b"OFF") + 3
+    triangles = counted_face_triangles(data, start, 1 + nv, nf, comments=True)
+    _over("triangles (its faces fanned out)", triangles, limits.max_triangles, "OFF")
 
 
 def _check_ply(data: bytes, limits) -> None:
     end = data.find(b"end_header", 0, 65536)
     if not data.startswith(b"ply") or end < 0:
         raise MeshError("PLY: no 'ply' ... 'end_header' header", "file")
-    body = len(data) - data.find(b"\n", end) - 1
-    binary = False
-    elements: list[list] = []  # [name, count, min_row_bytes]
+    start = data.find(b"\n", end) + 1
+    body = len(data) - start
+    fmt = "ascii"
+    elements: list[_PlyElement] = []
     for raw in data[:end].decode("latin-1").splitlines():
         words = raw.split()
         if not words:
             continue
         if words[0] == "format" and len(words) > 1:
-            binary = words[1] != "ascii"
+            fmt = words[1]
         elif words[0] == "element" and len(words) >= 3:
             if not re.fullmatch(r"\d+", words[2]):
                 raise MeshError(f"PLY: element {words[1]!r} has a bad count {words[2]!r}", "file")
-            elements.append([words[1], int(words[2]), 0])
+            elements.append(_PlyElement(words[1], int(words[2])))
         elif words[0] == "property" and elements and len(words) >= 3:
             if words[1] == "list" and len(words) >= 5:
-                size = _PLY_SIZES.get(words[2], 1)  # an empty list still stores its length
+                elements[-1].props.append((words[4], words[2], words[3]))
             else:
-                size = _PLY_SIZES.get(words[1], 1)
-            elements[-1][2] += size if binary else 2  # ascii: a digit and a separator
-    need = sum(count * max(row, 1) for _, count, row in elements)
+                elements[-1].props.append((words[2], None, words[1]))
+    binary = fmt != "ascii"
+    need = sum(e.count * max(e.min_row(binary), 1) for e in elements)
     if need > body:
-        desc = ", ".join(f"{count:,} {name}" for name, count, _ in elements)
+        desc = ", ".join(f"{e.count:,} {e.name}" for e in elements)
         raise MeshError(
             f"PLY: the header declares {desc}, more than the {body:,} bytes of data can hold",
             "file",
         )
-    for name, count, _ in elements:
-        if name == "face":
-            _over("faces", count, limits.max_triangles, "PLY")
-        elif name == "vertex":
-            _over("vertices", count, limits.max_vertices, "PLY")
+    for e in elements:
+        if e.name == "face":
+            _over("faces", e.count, limits.max_triangles, "PLY")
+        elif e.name == "vertex":
+            _over("vertices", e.count, limits.max_vertices, "PLY")
+    if any(e.name == "face" and e.count for e in elements):
+        triangles = (
+            _ply_binary_triangles(data, start, elements, fmt)
+            if binary
+            else _ply_ascii_triangles(data, start, elements)
+        )
+        _over("triangles (its faces fanned out)", triangles, limits.max_triangles, "PLY")
+
+
+class _PlyElement:
+    def __init__(self, name: str, count: int):
+        self.name = name
+        self.count = count
+        self.props: list[tuple[str, str | None, str]] = []  # (name, list count type, type)
+
+    def min_row(self, binary: bool) -> int:
+        """The fewest bytes a row can take (an empty list still stores its length)."""
+        if not binary:
+            return 2 * len(self.props)  # a digit and a separator
+        return sum(_PLY_SIZES.get(c if c else t, 1) for _, c, t in self.props)
+
+    def corner_list(self) -> int | None:
+        """Which property holds the face's corners (trimesh: vertex_indices or vertex_index,
+        else the only property)."""
+        for i, (name, count_type, _) in enumerate(self.props):
+            if count_type and name in ("vertex_indices", "vertex_index"):
+                return i
+        lists = [i for i, (_, c, _) in enumerate(self.props) if c]
+        return lists[0] if len(lists) == 1 else None
+
+
+def _ply_ascii_triangles(data: bytes, start: int, elements: list[_PlyElement]) -> int:
+    """One row a line; trimesh keeps blank lines as rows."""
+    skip = 0
+    for e in elements:
+        if e.name == "face":
+            col = e.corner_list()
+            if col is None:
+                return 0
+            # k is the first number when the list comes first; else estimate from the tokens
+            others = 0 if col == 0 else len(e.props) - 1
+            return counted_face_triangles(
+                data,
+                start,
+                skip,
+                e.count,
+                comments=False,
+                count_first=col == 0,
+                other_tokens=others,
+            )
+        skip += e.count
+    return 0
+
+
+def _ply_binary_triangles(data: bytes, start: int, elements: list[_PlyElement], fmt: str) -> int:
+    """trimesh sizes every list of an element by its first row: so do we."""
+    order = ">" if fmt == "binary_big_endian" else "<"
+    pos = start
+    for e in elements:
+        sizes = []  # bytes of each property in the first row
+        lengths = []
+        for _, count_type, item_type in e.props:
+            item = _PLY_SIZES.get(item_type, 1)
+            if count_type is None:
+                sizes.append(item)
+                lengths.append(1)
+                continue
+            code = _PLY_CODES.get(count_type, "B")
+            here = pos + sum(sizes)
+            if here + struct.calcsize(code) > len(data):
+                raise MeshError(f"PLY: the {e.name} data is cut short (truncated?)", "file")
+            (k,) = struct.unpack_from(order + code, data, here)
+            sizes.append(struct.calcsize(code) + max(int(k), 0) * item)
+            lengths.append(int(k))
+        row = sum(sizes)
+        if pos + row * e.count > len(data):
+            raise MeshError(
+                f"PLY: {e.count:,} {e.name} rows of {row:,} bytes are more than the data holds",
+                "file",
+            )
+        if e.name == "face":
+            col = e.corner_list()
+            return 0 if col is None else e.count * max(lengths[col] - 2, 0)
+        pos += row * e.count
+    return 0
 
 
 def _check_stl(data: bytes, limits) -> None:
@@ -109,78 +222,3 @@ def _check_stl(data: bytes, limits) -> None:
             f"{max(len(data) - 84, 0) // 50:,} (truncated?)",
             "file",
         )
-
-
-_GL_COMPONENT = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
-_GL_TYPE = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
-
-
-def gltf_json(data: bytes, ext: str) -> dict | None:
-    """The glTF JSON of a .gltf or .glb, or None when it can't be found (trimesh will say)."""
-    import json
-
-    try:
-        if ext == "glb":
-            if data[:4] != b"glTF" or len(data) < 20:
-                raise MeshError("GLB: no 'glTF' magic at the start of the file", "file")
-            (length,) = struct.unpack_from("<I", data, 12)
-            text = data[20 : 20 + length]
-        else:
-            text = data
-        doc = json.loads(text)
-    except (ValueError, UnicodeDecodeError) as exc:
-        fmt = "GLB" if ext == "glb" else "glTF"
-        raise MeshError(f"{fmt}: the JSON is not valid ({exc})", "file") from exc
-    return doc if isinstance(doc, dict) else None
-
-
-def check_gltf(doc: dict, fmt: str) -> None:
-    """Buffer views inside their buffers, accessors inside their views, integers everywhere.
-
-    tinygltf's BoundsChecking files (a byteLength of 1e300, counts past the end) otherwise reach
-    numpy as floats or huge slices.
-    """
-
-    def integer(value, what: str, default=None) -> int:
-        if value is None and default is not None:
-            return default
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise MeshError(
-                f"{fmt}: {what} must be a non-negative integer, got {value!r:.40}", "file"
-            )
-        return value
-
-    buffers = doc.get("buffers") or []
-    views = doc.get("bufferViews") or []
-    if not isinstance(buffers, list) or not isinstance(views, list):
-        raise MeshError(f"{fmt}: 'buffers' and 'bufferViews' must be lists", "file")
-    sizes = [
-        integer((b or {}).get("byteLength"), f"buffers[{i}].byteLength")
-        for i, b in enumerate(buffers)
-    ]
-    view_sizes = []
-    for i, v in enumerate(views):
-        v = v or {}
-        b = integer(v.get("buffer"), f"bufferViews[{i}].buffer")
-        offset = integer(v.get("byteOffset"), f"bufferViews[{i}].byteOffset", 0)
-        length = integer(v.get("byteLength"), f"bufferViews[{i}].byteLength")
-        if b >= len(sizes) or offset + length > sizes[b]:
-            raise MeshError(f"{fmt}: bufferViews[{i}] reaches past the end of its buffer", "file")
-        view_sizes.append(length)
-    for i, a in enumerate(doc.get("accessors") or []):
-        a = a or {}
-        count = integer(a.get("count"), f"accessors[{i}].count")
-        if "bufferView" not in a:
-            continue  # sparse / zero-filled accessor
-        view = integer(a.get("bufferView"), f"accessors[{i}].bufferView")
-        offset = integer(a.get("byteOffset"), f"accessors[{i}].byteOffset", 0)
-        size = _GL_COMPONENT.get(a.get("componentType"), 1) * _GL_TYPE.get(a.get("type"), 1)
-        stride = (views[view] or {}).get("byteStride") if view < len(views) else None
-        stride = stride if isinstance(stride, int) and stride > 0 else size
-        need = offset + (stride * (count - 1) + size if count else 0)
-        if view >= len(view_sizes) or need > view_sizes[view]:
-            raise MeshError(
-                f"{fmt}: accessors[{i}] ({count:,} elements) reaches past the end of its "
-                "buffer view",
-                "file",
-            )

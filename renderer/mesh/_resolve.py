@@ -17,27 +17,67 @@ from urllib.parse import unquote
 
 from trimesh.resolvers import Resolver
 
-from renderer.errors import LimitError
+from renderer.errors import LimitError, ShadeTableError
+
+
+class Reads:
+    """What every resolver of one load shares, namespaced copies included: the bytes read so
+    far against ``max_bytes``, each file's bytes (read at most once however often it is
+    referenced), what was missing or unreadable, and the first limit hit (trimesh swallows
+    exceptions from a texture reference; ``load`` raises it again afterwards)."""
+
+    def __init__(self, max_bytes: int | None = None, deadline=None):
+        self.max_bytes = max_bytes
+        self.deadline = deadline
+        self.read_bytes = 0
+        self.cache: dict[str, bytes] = {}
+        self.missing: list[str] = []
+        self.unreadable: list[str] = []
+        self.limit_error: LimitError | None = None
+
+    def remaining(self) -> int | None:
+        return None if self.max_bytes is None else max(self.max_bytes - self.read_bytes, 0)
+
+    def charge(self, name: str, data: bytes) -> None:
+        self.read_bytes += len(data)
+        if self.max_bytes is not None and self.read_bytes > self.max_bytes:
+            raise LimitError(
+                f"the model and the files it references exceed {self.max_bytes:,} bytes "
+                f"(at {name!r})",
+                "file",
+            )
+
+
+#: a file's bytes: the bytes themselves, or a reader given the most bytes the budget has left
+#: (None: no cap) that returns no more than one byte past them (``Reads.charge`` refuses it)
+Source = bytes | Callable[[int | None], bytes]
 
 
 class ContainedResolver(Resolver):
-    """A trimesh resolver over ``files`` (relative posix names → bytes or a loader)."""
+    """A trimesh resolver over ``files`` (relative posix names → a :data:`Source`)."""
 
     def __init__(
         self,
-        files: Mapping[str, bytes | Callable[[], bytes]],
+        files: Mapping[str, Source],
         base: str = "",
         max_bytes: int | None = None,
+        reads: Reads | None = None,
     ):
         self.files = dict(files)
         self.base = base.strip("/")
-        self.max_bytes = max_bytes
-        self.read_bytes = 0
-        self.missing: list[str] = []
+        self.reads = reads if reads is not None else Reads(max_bytes)
         self._lower = {k.lower(): k for k in self.files}
         self._by_name: dict[str, str] = {}
         for key in sorted(self.files, key=lambda k: (k.count("/"), k)):
             self._by_name.setdefault(posixpath.basename(key).lower(), key)
+
+    @property
+    def missing(self) -> list[str]:
+        return self.reads.missing
+
+    @property
+    def read_bytes(self) -> int:
+        return self.reads.read_bytes
 
     def _find(self, name: str) -> str | None:
         for raw in dict.fromkeys([name, unquote(name)]):
@@ -62,21 +102,36 @@ class ContainedResolver(Resolver):
             if key not in self.missing:
                 self.missing.append(str(key))
             raise FileNotFoundError(f"{key!r} not found")
+        try:
+            return self.read(found)
+        except LimitError as exc:
+            if self.reads.limit_error is None:
+                self.reads.limit_error = exc
+            raise
+        except ShadeTableError as exc:
+            if exc.message not in self.reads.unreadable:
+                self.reads.unreadable.append(exc.message)
+            raise
+
+    def read(self, found: str) -> bytes:
+        """The bytes of ``files[found]``, read once per load, within the byte budget."""
+        reads = self.reads
+        if found in reads.cache:
+            return reads.cache[found]
+        if reads.deadline is not None:
+            reads.deadline.check()
         value = self.files[found]
-        data = value() if callable(value) else value
-        self.read_bytes += len(data)
-        if self.max_bytes is not None and self.read_bytes > self.max_bytes:
-            raise LimitError(
-                f"the model and the files it references exceed {self.max_bytes:,} bytes", "file"
-            )
-        return bytes(data)
+        data = bytes(value(reads.remaining()) if callable(value) else value)
+        reads.charge(found, data)
+        reads.cache[found] = data
+        return data
 
     def write(self, name, data):
         raise PermissionError("mesh resolvers are read-only")
 
     def namespaced(self, namespace):
         base = posixpath.normpath(posixpath.join(self.base, namespace))
-        return ContainedResolver(self.files, base, self.max_bytes)
+        return ContainedResolver(self.files, base, reads=self.reads)
 
     def keys(self):
         return list(self.files)
@@ -88,8 +143,8 @@ class DirectoryResolver(ContainedResolver):
     The name fallback looks only in ``directory`` itself; symlinks out of it are not followed.
     """
 
-    def __init__(self, directory: Path, max_bytes: int | None = None):
-        super().__init__({}, "", max_bytes)
+    def __init__(self, directory: Path, max_bytes: int | None = None, reads: Reads | None = None):
+        super().__init__({}, "", max_bytes, reads)
         self.root = Path(directory).resolve()
 
     def _find(self, name: str) -> str | None:
@@ -103,13 +158,21 @@ class DirectoryResolver(ContainedResolver):
                     continue
                 path = (self.root / rel).resolve()
                 if path.is_relative_to(self.root) and path.is_file():
-                    self.files[rel] = path.read_bytes
+                    self.files[rel] = _file_reader(path)
                     return rel
         return None
 
     def namespaced(self, namespace):
-        return DirectoryResolver(self.root / namespace, self.max_bytes)
+        return DirectoryResolver(self.root / namespace, reads=self.reads)
 
 
-def directory_resolver(directory: Path, max_bytes: int) -> DirectoryResolver:
-    return DirectoryResolver(directory, max_bytes)
+def _file_reader(path: Path) -> Callable[[int | None], bytes]:
+    def read(cap: int | None) -> bytes:
+        with open(path, "rb") as f:
+            return f.read() if cap is None else f.read(cap + 1)
+
+    return read
+
+
+def directory_resolver(directory: Path, reads: Reads) -> DirectoryResolver:
+    return DirectoryResolver(directory, reads=reads)

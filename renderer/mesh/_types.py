@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,9 +26,24 @@ class MeshLimits:
     """What ``load`` accepts. Over a limit → ``LimitError`` (HTTP 413)."""
 
     max_bytes: int = 64 * MiB  # the upload, and the unpacked total of a zip
+    #: after fanning polygons out (a k-gon is k − 2), counted before trimesh triangulates
     max_triangles: int = 5_000_000
     max_vertices: int = 15_000_000  # after splitting vertices at creases and seams
     max_texture_size: int = 4096  # larger textures are downscaled (with a warning)
+    #: glTF accessors: what all of them declare (count × element size), those without data
+    #: (zero-filled) and sparse ones included, checked from the JSON. A file's own data is at
+    #: most ``max_bytes``; this leaves room for strided views, not for a 500-byte file that
+    #: declares 180M vertices (6 GB in trimesh)
+    max_accessor_bytes: int = 256 * MiB
+    #: one texture as decoded, read from its header first (a JPEG is decoded reduced when
+    #: that is enough): 8192² RGBA, 256 MiB for a moment, before it is scaled down to
+    #: ``max_texture_size``
+    max_texture_pixels: int = 8192 * 8192
+    #: every distinct texture of one mesh as kept (RGBA, after downscaling; one image used by
+    #: many materials counts once): four full-size 4096² textures
+    max_texture_bytes: int = 256 * MiB
+    #: the whole load (unzip, parse, textures, normals), checked between its steps
+    max_load_seconds: float = 60.0
 
 
 @dataclass(eq=False)
@@ -37,7 +53,9 @@ class Material:
     name : str
     base_color : (4,) float32, linear-light RGBA (MTL ``Kd`` is decoded from sRGB; glTF
         ``baseColorFactor`` is linear already)
-    texture : (h, w, 4) uint8 sRGB RGBA or None; rows top-to-bottom as in the image file
+    texture : (h, w, 4) uint8 sRGB RGBA or None; rows top-to-bottom as in the image file.
+        Materials that use one image share one array (the loader decodes it once): treat it
+        as read-only
     """
 
     name: str
@@ -153,7 +171,18 @@ class Mesh:
     @property
     def nbytes(self) -> int:
         total = sum(a.nbytes for a in self._arrays().values())
-        return total + sum(m.texture.nbytes for m in self.materials if m.texture is not None)
+        return total + sum(t.nbytes for t in self.textures())
+
+    def textures(self) -> list[np.ndarray]:
+        """The distinct texture arrays, in material order (a shared one once)."""
+        return list(
+            {id(m.texture): m.texture for m in self.materials if m.texture is not None}.values()
+        )
+
+    def _texture_refs(self) -> list[int]:
+        """Per material: its texture's index in ``textures()``, or -1."""
+        ids = {id(t): i for i, t in enumerate(self.textures())}
+        return [ids[id(m.texture)] if m.texture is not None else -1 for m in self.materials]
 
     def _arrays(self) -> dict[str, np.ndarray]:
         arrays = {
@@ -177,32 +206,47 @@ class Mesh:
         for key, arr in self._arrays().items():
             h.update(f"{key}:{arr.dtype.str}:{arr.shape}\0".encode())
             h.update(np.ascontiguousarray(arr).tobytes())
-        for mat in self.materials:
+        textures = self.textures()
+        hashed: set[int] = set()
+        for mat, ref in zip(self.materials, self._texture_refs(), strict=True):
             h.update(f"material:{mat.name}\0".encode())
             h.update(mat.base_color.tobytes())
-            if mat.texture is not None:
+            if ref in hashed:  # a shared texture: its bytes once, then its index
+                h.update(f"texture-ref:{ref}\0".encode())
+            elif ref >= 0:
+                hashed.add(ref)
                 h.update(f"texture:{mat.texture.shape}\0".encode())
-                h.update(mat.texture.tobytes())
+                h.update(textures[ref].tobytes())
         return h.hexdigest()
 
     # -- cache files -------------------------------------------------------------------------
 
     def save_npz(self, path: str | Path | io.IOBase) -> None:
-        """Write every array, material and texture to one ``.npz`` (no pickles)."""
+        """Write every array, material and texture to one ``.npz`` (no pickles).
+
+        Each distinct texture is stored once (``texture_<k>``, deflated: 40 materials sharing
+        one 4096² image were a 2.7 GB file), and ``material_textures`` says which material
+        uses which; the geometry is stored uncompressed, so loading it costs no inflating.
+        """
         arrays = dict(self._arrays())
         meta = {
-            "version": 1,
+            "version": 2,
             "name": self.name,
             "format": self.format,
             "warnings": self.warnings,
             "materials": [m.name for m in self.materials],
         }
         arrays["material_colors"] = np.stack([m.base_color for m in self.materials])
-        for i, mat in enumerate(self.materials):
-            if mat.texture is not None:
-                arrays[f"texture_{i}"] = mat.texture
+        arrays["material_textures"] = np.array(self._texture_refs(), dtype=np.int32)
         arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
-        np.savez(path, **arrays)
+        textures = {f"texture_{k}": t for k, t in enumerate(self.textures())}
+        with zipfile.ZipFile(path, "w", allowZip64=True) as archive:
+            for name, arr in [*arrays.items(), *textures.items()]:
+                compress = name in textures
+                archive.compression = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+                archive.compresslevel = 1 if compress else None  # images: fast, still small
+                with archive.open(f"{name}.npy", "w", force_zip64=True) as out:
+                    np.lib.format.write_array(out, np.asarray(arr), allow_pickle=False)
 
     @classmethod
     def load_npz(cls, path: str | Path | io.IOBase) -> Mesh:
@@ -210,13 +254,15 @@ class Mesh:
             with np.load(path, allow_pickle=False) as data:
                 meta = json.loads(data["meta"].tobytes().decode())
                 colors = data["material_colors"]
+                names = meta["materials"]
+                if "material_textures" in data:
+                    refs = data["material_textures"].tolist()
+                else:  # version 1: one texture_<i> per material i
+                    refs = [i if f"texture_{i}" in data else -1 for i in range(len(names))]
+                # read each stored texture once, so materials share it as they did
+                textures = {k: data[f"texture_{k}"] for k in set(refs) if k >= 0}
                 materials = [
-                    Material(
-                        name,
-                        colors[i],
-                        data.get(f"texture_{i}", None),
-                    )
-                    for i, name in enumerate(meta["materials"])
+                    Material(name, colors[i], textures.get(refs[i])) for i, name in enumerate(names)
                 ]
                 return cls(
                     positions=data["positions"],

@@ -5,7 +5,9 @@ counts (``_guards``) → trimesh (``process=False``: keep the file's vertices, n
 → walk the scene graph, one instance per node with its world transform → per geometry: check
 indices and positions, drop zero-area triangles, keep or compute normals → one combined array.
 
-Anything trimesh raises becomes a ``MeshError`` naming the format; nothing raw escapes.
+Every refusal names the file, the element and the problem in words (``_gltf``, ``_guards``,
+``_diagnose``); anything else trimesh or numpy raises becomes "could not read <file> as
+<format>", without the library's text. The whole load runs under ``limits.max_load_seconds``.
 """
 
 from __future__ import annotations
@@ -13,8 +15,8 @@ from __future__ import annotations
 import io
 import posixpath
 import warnings
-import zipfile
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,16 +24,20 @@ import numpy as np
 
 from renderer.color import srgb_to_linear
 from renderer.errors import LimitError, MeshError, ShadeTableError, UnsupportedFormatError
+from renderer.mesh._diagnose import bad_face_index
 from renderer.mesh._face_colors import (
     off_face_colors,
     per_triangle,
     ply_face_lengths,
     split_corners,
 )
-from renderer.mesh._guards import check_counts, check_gltf, gltf_json
+from renderer.mesh._gltf import check_gltf, gltf_json
+from renderer.mesh._guards import Deadline, check_counts
 from renderer.mesh._normals import split_normals
-from renderer.mesh._resolve import ContainedResolver, directory_resolver
+from renderer.mesh._resolve import ContainedResolver, Reads, directory_resolver
+from renderer.mesh._textures import Textures
 from renderer.mesh._types import Material, Mesh, MeshLimits
+from renderer.mesh._zip import extension, unzip
 from renderer.topology import face_corners, face_normals
 
 #: extension → the name used in messages
@@ -44,8 +50,6 @@ FORMAT_NAMES = {
     "off": "OFF",
     "zip": "zip",
 }
-#: inside a zip, the model file is the first of these kinds found (shallowest path first)
-_MODEL_PRIORITY = ["glb", "gltf", "obj", "ply", "off", "stl"]
 #: smoothing angle (degrees): where normals are computed, edges with a dihedral angle above it
 #: get split normals (hard edges); the default crease-line threshold has the same value
 DEFAULT_SMOOTHING_ANGLE = 40.0
@@ -78,45 +82,82 @@ def load(
     Raises ``UnsupportedFormatError`` (unknown extension), ``LimitError`` (over ``limits``),
     ``MeshError`` (anything else wrong with the file).
     """
-    data, name, resolver = _read(source, filename, limits, resolver)
-    ext = _extension(name)
-    if ext == "zip" or data[:4] == b"PK\x03\x04":
-        data, name, resolver = _unzip(data, name, limits)
-        ext = _extension(name)
-    if ext not in FORMAT_NAMES or ext == "zip":
-        known = ", ".join(f".{e}" for e in FORMAT_NAMES)
-        raise UnsupportedFormatError(
-            f"{name!r}: unsupported mesh format {('.' + ext) if ext else '(no extension)'}; "
-            f"use one of {known}",
-            "file",
-        )
-    fmt = FORMAT_NAMES[ext]
-    if not data.strip():
-        raise MeshError(f"{fmt}: the file is empty", "file")
-    check_counts(data, ext, limits)
-    if ext in ("gltf", "glb"):
-        doc = gltf_json(data, ext)
-        if doc is not None:
-            check_gltf(doc, fmt)
-    scene, notes = _trimesh_load(data, ext, fmt, resolver)
-    if ext == "off":
-        _attach_off_face_colors(scene, data)
-    warnings_out = list(notes)
-    missing = getattr(resolver, "missing", [])
-    warnings_out += [f"referenced file {m!r} was not found" for m in missing]
-    base = posixpath.basename(name)
-    return _assemble(scene, ext, fmt, base, limits, smoothing_angle, warnings_out)
+    deadline = Deadline(limits.max_load_seconds)
+    data, name, resolver = _read(source, filename, limits, resolver, deadline)
+    shown = posixpath.basename(name.replace("\\", "/"))
+    try:
+        ext = extension(name)
+        if ext == "zip" or data[:4] == b"PK\x03\x04":
+            data, name, resolver = unzip(data, name, limits, deadline)
+            shown = f"{shown}/{name}" if shown else name
+            ext = extension(name)
+        if ext not in FORMAT_NAMES or ext == "zip":
+            known = ", ".join(f".{e}" for e in FORMAT_NAMES)
+            raise UnsupportedFormatError(
+                f"{name!r}: unsupported mesh format {('.' + ext) if ext else '(no extension)'}"
+                f"; use one of {known}",
+                "file",
+            )
+        fmt = FORMAT_NAMES[ext]
+        if not data.strip():
+            raise MeshError(f"{fmt}: the file is empty", "file")
+        check_counts(data, ext, limits)
+        if ext in ("gltf", "glb"):
+            doc, binary = gltf_json(data, ext)
+            check_gltf(doc, fmt, limits, binary)
+        deadline.check()
+        with _in_words(data, ext, fmt, shown):
+            scene, notes = _trimesh_load(data, ext, fmt, resolver)
+            reads = getattr(resolver, "reads", None)
+            if reads is not None and reads.limit_error is not None:
+                raise reads.limit_error  # trimesh swallowed it (a texture reference)
+            if ext == "off":
+                _attach_off_face_colors(scene, data)
+            warnings_out = list(notes)
+            missing = getattr(resolver, "missing", [])
+            warnings_out += [f"referenced file {m!r} was not found" for m in missing]
+            if reads is not None:
+                warnings_out += [f"referenced file ignored: {u}" for u in reads.unreadable]
+            deadline.check()
+            base = posixpath.basename(name)
+            return _assemble(scene, ext, fmt, base, limits, smoothing_angle, warnings_out, deadline)
+    except ShadeTableError as exc:
+        raise _in_file(exc, shown) from exc
+
+
+@contextmanager
+def _in_words(data: bytes, ext: str, fmt: str, shown: str):
+    """Whatever trimesh or numpy raise past the checks, as a MeshError without their text."""
+    try:
+        yield
+    except ShadeTableError:
+        raise
+    except MemoryError as exc:
+        raise LimitError(f"{fmt}: the file needs more memory than is available", "file") from exc
+    except Exception as exc:  # trimesh raises anything: ValueError, TypeError, KeyError...
+        where = bad_face_index(data, ext)
+        if where is not None:
+            raise MeshError(f"{fmt}: {where}", "file") from exc
+        raise MeshError(f"{fmt}: could not read {shown or 'the file'} as {fmt}", "file") from exc
+
+
+def _in_file(exc: ShadeTableError, shown: str) -> ShadeTableError:
+    """``exc`` with the file's name after its format ("OBJ: cow.obj: face 3 ...")."""
+    if not shown or shown in exc.message:
+        return exc
+    fmt, sep, rest = exc.message.partition(": ")
+    if sep and fmt in FORMAT_NAMES.values():
+        message = f"{fmt}: {shown}: {rest}"
+    else:
+        message = f"{shown}: {exc.message}"
+    return type(exc)(message, exc.field)
 
 
 # -- input ----------------------------------------------------------------------------------
 
 
-def _extension(name: str) -> str:
-    base = posixpath.basename(name.replace("\\", "/")).lower()
-    return base.rsplit(".", 1)[1] if "." in base else ""
-
-
-def _read(source, filename, limits: MeshLimits, resolver):
+def _read(source, filename, limits: MeshLimits, resolver, deadline: Deadline):
+    reads = Reads(limits.max_bytes, deadline)
     if isinstance(source, (bytes, bytearray, memoryview)):
         data = bytes(source)
         name = filename or ""
@@ -127,7 +168,7 @@ def _read(source, filename, limits: MeshLimits, resolver):
         base = posixpath.dirname(name.replace("\\", "/"))
         if resolver is None or isinstance(resolver, Mapping):
             # bare bytes reference nothing: an empty resolver records what they asked for
-            resolver = ContainedResolver(resolver or {}, base, limits.max_bytes)
+            resolver = ContainedResolver(resolver or {}, base, reads=reads)
         return data, name, resolver
     if not isinstance(source, (str, Path)):
         raise MeshError(f"cannot load a mesh from {type(source).__name__}", "file")
@@ -143,60 +184,12 @@ def _read(source, filename, limits: MeshLimits, resolver):
         raise MeshError(f"cannot read {path.name}: {exc.strerror or exc}", "file") from exc
     if resolver is None and filename and posixpath.basename(filename) != path.name:
         # a stored upload (named by its hash): what lies beside it belongs to others
-        resolver = ContainedResolver({}, "", limits.max_bytes)
+        resolver = ContainedResolver({}, "", reads=reads)
     elif resolver is None:
-        resolver = directory_resolver(path.parent, limits.max_bytes)
+        resolver = directory_resolver(path.parent, reads)
     elif isinstance(resolver, Mapping):
-        resolver = ContainedResolver(resolver, "", limits.max_bytes)
+        resolver = ContainedResolver(resolver, "", reads=reads)
     return data, filename or path.name, resolver
-
-
-def _unzip(data: bytes, name: str, limits: MeshLimits):
-    try:
-        archive = zipfile.ZipFile(io.BytesIO(data))
-        infos = [
-            i
-            for i in archive.infolist()
-            if not i.is_dir()
-            and not i.filename.startswith("__MACOSX/")
-            and not posixpath.basename(i.filename).startswith(".")
-        ]
-    except (zipfile.BadZipFile, ValueError, OSError) as exc:
-        raise MeshError(f"zip: not a readable zip archive ({exc})", "file") from exc
-    total = sum(i.file_size for i in infos)
-    if total > limits.max_bytes:
-        raise LimitError(
-            f"zip: unpacks to {total:,} bytes, over the limit of {limits.max_bytes:,}", "file"
-        )
-    models = [i for i in infos if _extension(i.filename) in _MODEL_PRIORITY]
-    if not models:
-        raise MeshError(
-            f"zip: no mesh file inside (looked for {', '.join(_MODEL_PRIORITY)})", "file"
-        )
-    models.sort(
-        key=lambda i: (
-            _MODEL_PRIORITY.index(_extension(i.filename)),
-            i.filename.count("/"),
-            i.filename,
-        )
-    )
-    model = models[0]
-
-    def reader(info):
-        def read() -> bytes:
-            try:
-                return archive.read(info)
-            except (zipfile.BadZipFile, RuntimeError, ValueError, OSError) as exc:
-                raise MeshError(f"zip: cannot read {info.filename}: {exc}", "file") from exc
-
-        return read
-
-    files = {posixpath.normpath(i.filename): reader(i) for i in infos}
-    base = posixpath.dirname(posixpath.normpath(model.filename))
-    resolver = ContainedResolver(files, base, limits.max_bytes)
-    content = reader(model)()
-    resolver.read_bytes = len(content)
-    return content, model.filename, resolver
 
 
 # -- trimesh ----------------------------------------------------------------------------------
@@ -212,13 +205,9 @@ def _trimesh_load(data: bytes, ext: str, fmt: str, resolver):
             scene = trimesh.load(
                 io.BytesIO(data), file_type=ext, resolver=resolver, process=False, force="scene"
             )
-    except ShadeTableError:
+    except (ShadeTableError, MemoryError):
         raise
-    except MemoryError as exc:
-        raise LimitError(f"{fmt}: the file needs more memory than is available", "file") from exc
-    except IndexError as exc:
-        raise MeshError(f"{fmt}: an index in the file is out of range ({exc})", "file") from exc
-    except Exception as exc:  # trimesh raises anything: ValueError, TypeError, KeyError...
+    except Exception as exc:  # the caller puts the rest in words (``_in_words``)
         missing = getattr(resolver, "missing", [])
         if missing:
             raise MeshError(
@@ -226,8 +215,7 @@ def _trimesh_load(data: bytes, ext: str, fmt: str, resolver):
                 f"holding the model and its files{', or a .glb' if ext == 'gltf' else ''})",
                 "file",
             ) from exc
-        detail = str(exc).strip() or type(exc).__name__
-        raise MeshError(f"{fmt}: the file could not be read: {detail[:200]}", "file") from exc
+        raise
     for w in caught:
         if not issubclass(w.category, DeprecationWarning):
             text = f"trimesh: {w.message}"
@@ -246,7 +234,7 @@ class _Part:
     material: int
 
 
-def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes) -> Mesh:
+def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes, deadline=None) -> Mesh:
     import trimesh
 
     instances = []
@@ -283,10 +271,12 @@ def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes) -> Mesh:
         kinds = ", ".join(f"{v} {k}" for k, v in sorted(others.items()))
         notes.append(f"ignored geometry that is not triangles: {kinds}")
 
-    run = _Run(ext, fmt, limits, smoothing_angle, notes)
+    run = _Run(ext, fmt, limits, smoothing_angle, notes, Textures(fmt, limits, notes, deadline))
     counters = run.counters
     parts = []
     for geom, transform, geom_name in instances:
+        if deadline is not None:
+            deadline.check()
         part = _part(geom, transform, geom_name, run)
         if part is not None:
             parts.append(part)
@@ -335,6 +325,8 @@ class _Run:
     limits: MeshLimits
     smoothing_angle: float
     notes: list[str]
+    #: decodes each distinct image once; materials using one share its array
+    textures: Textures
     counters: dict[str, int] = field(
         default_factory=lambda: dict.fromkeys(
             ("degenerate", "computed", "bad_normals", "winding", "bad_uv"), 0
@@ -349,9 +341,7 @@ class _Run:
         key = id(material) if material is not None else 0
         if key not in self.material_ids:
             self.material_ids[key] = len(self.materials)
-            self.materials.append(
-                _material(material, len(self.materials), self.ext, self.limits, self.notes)
-            )
+            self.materials.append(_material(material, len(self.materials), self.textures))
         return self.material_ids[key]
 
 
@@ -370,9 +360,12 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         return None
     n = len(positions)
     if faces.min() < 0 or faces.max() >= n:
-        bad = int(faces.max()) if faces.max() >= n else int(faces.min())
+        row = int(np.flatnonzero(((faces < 0) | (faces >= n)).any(axis=1))[0])
+        bad = next(int(i) for i in faces[row] if not 0 <= i < n)
         raise MeshError(
-            f"{fmt}: face index {bad} is out of range: {geom_name!r} has {n:,} vertices", "file"
+            f"{fmt}: triangle {row:,} of {geom_name!r}: face index {bad} is out of range "
+            f"({geom_name!r} has {n:,} vertices)",
+            "file",
         )
     normals = _cached(geom, "vertex_normals")
     normals = None if normals is None else np.asarray(normals, dtype=np.float64)
@@ -537,7 +530,7 @@ def _colors(raw, ext) -> np.ndarray | None:
     return c
 
 
-def _material(material, index, ext, limits, notes) -> Material:
+def _material(material, index, textures: Textures) -> Material:
     if material is None:
         return Material("default", np.ones(4, dtype=np.float32), None)
     name = str(getattr(material, "name", None) or f"material_{index}")
@@ -561,7 +554,7 @@ def _material(material, index, ext, limits, notes) -> Material:
         elif tr is not None and len(tr):
             color[3] = np.clip(1.0 - tr[0], 0.0, 1.0)
         image = getattr(material, "image", None)
-    texture = _texture(image, name, limits, notes) if image is not None else None
+    texture = textures.get(image, name) if image is not None else None
     return Material(name, color.astype(np.float32), texture)
 
 
@@ -571,26 +564,6 @@ def _floats(value) -> np.ndarray | None:
     try:
         return np.asarray(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        return None
-
-
-def _texture(image, name, limits, notes) -> np.ndarray | None:
-    from PIL import Image
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
-            image.load()
-            size = max(image.size)
-            if size > limits.max_texture_size:
-                image = image.convert("RGBA")
-                image.thumbnail((limits.max_texture_size, limits.max_texture_size))
-                notes.append(
-                    f"texture of {name!r} was {size}px: scaled down to {limits.max_texture_size}px"
-                )
-            return np.asarray(image.convert("RGBA"), dtype=np.uint8)
-    except Exception as exc:  # truncated, unsupported or bomb: render without it
-        notes.append(f"texture of {name!r} could not be decoded ({exc}); ignored")
         return None
 
 
