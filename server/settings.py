@@ -57,6 +57,12 @@ class Settings(BaseSettings):
     def _expand(cls, value: Path) -> Path:
         return Path(value).expanduser()
 
+    def limits(self) -> dict[str, int | float]:
+        """Every limit this server applies (the ``max_*`` and ``*_timeout_s`` settings), for
+        /api/health: clients can size their requests before they send them."""
+        return {name: getattr(self, name) for name in type(self).model_fields
+                if name.startswith("max_") or name.endswith("_timeout_s")}
+
     def render_limits(self) -> RenderLimits:
         return RenderLimits(self.max_image, self.max_frame_samples, self.max_request_pixels,
                             self.max_request_samples)

@@ -19,12 +19,6 @@ def health(settings: SettingsDep, renderer: RendererDep, meshes: MeshServiceDep)
         "database": engine.dialect.name,
         "formats": sorted(FORMATS),
         "builtins": meshes.builtin_names(),
-        "limits": {
-            "max_upload_bytes": settings.max_upload_bytes,
-            "max_triangles": settings.max_triangles,
-            "max_image": settings.max_image,
-            "max_queue": settings.max_queue,
-            "render_timeout_s": settings.render_timeout_s,
-        },
+        "limits": settings.limits(),
         "writes_need_api_key": bool(settings.api_key),
     }

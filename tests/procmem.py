@@ -1,0 +1,50 @@
+"""Memory of a process tree from /proc (Linux): what the hostile-input tests measure a server by."""
+
+import contextlib
+from pathlib import Path
+
+
+def vm_kib(pid: int | str, field: str = "VmHWM") -> int:
+    """VmRSS or VmHWM (the peak since start or the last ``reset_peak``) in KiB."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    raise LookupError(f"{field} of process {pid}")
+
+
+def reset_peak(pid: int | str) -> None:
+    Path(f"/proc/{pid}/clear_refs").write_text("5")  # Linux: VmHWM := VmRSS
+
+
+def tree(pid: int) -> list[int]:
+    """``pid`` and its descendants (the server and its GL render process)."""
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        for task in Path(f"/proc/{p}/task").glob("*"):
+            with contextlib.suppress(OSError):
+                todo += [int(c) for c in (task / "children").read_text().split()]
+    return out
+
+
+class PeakGrowth:
+    """``with PeakGrowth(pid) as g: ...``; then ``g.kib``: how far above its resident size at
+    the start each process of the tree peaked, the largest of them."""
+
+    def __init__(self, pid: int):
+        self.pids = tree(pid)
+        self.kib = 0
+
+    def __enter__(self) -> "PeakGrowth":
+        for p in self.pids:
+            reset_peak(p)
+        self.start = {p: vm_kib(p, "VmRSS") for p in self.pids}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.kib = max(vm_kib(p, "VmHWM") - self.start[p] for p in self.pids if _alive(p))
+
+
+def _alive(pid: int) -> bool:
+    return Path(f"/proc/{pid}/status").exists()
