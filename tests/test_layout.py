@@ -32,8 +32,10 @@ def _imports(path: Path) -> set[str]:
 
 
 def test_renderer_knows_no_http_and_no_server():
+    # pydantic is allowed: the render request's data model (renderer/params.py) is declared in
+    # it, and nothing of HTTP comes with it.
     for path in (ROOT / "renderer").rglob("*.py"):
-        banned = _imports(path) & {"fastapi", "starlette", "pydantic", "uvicorn", "server"}
+        banned = _imports(path) & {"fastapi", "starlette", "uvicorn", "httpx", "server"}
         assert not banned, f"{path.relative_to(ROOT)} imports {sorted(banned)}"
 
 
