@@ -36,6 +36,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         engine = make_engine(settings.resolved_database_url)
         blobs = BlobStore(settings.data_dir / "blobs")
+        # Uploads a killed process left half-written; live servers' in-flight files are kept.
+        if stale := blobs.clean_temp():
+            log.info("removed %d temp file(s) left by stopped processes", len(stale))
         renderer = RenderService(settings)
         renderer.start()
         app.state.engine = engine

@@ -75,8 +75,13 @@ class RenderService:
             # A little slack over the worker's own deadline: it stops the late job and fails the
             # future itself; this only guards against a worker that stopped answering.
             result = await asyncio.wait_for(asyncio.wrap_future(future), timeout + 1.0)
+        except asyncio.CancelledError:
+            # The request gave up (its whole-request budget ran out): a render nobody will
+            # read must not keep the GL process from the next client.
+            self.worker.stop(future)
+            raise
         except TimeoutError:
-            future.cancel()
+            self.worker.stop(future)
             raise RenderTimeoutError(
                 f"the render took longer than {self.settings.render_timeout_s:g} s") from None
         # The worker reports milliseconds under bare names; the API names the unit.

@@ -6,8 +6,6 @@ squares at 512² with MSAA 4, whatever the GPU cache or G-buffer holds. Each squ
 a little from the last so no two faces are duplicates a loader could drop.
 """
 
-import struct
-
 import numpy as np
 
 
@@ -25,15 +23,13 @@ def squares(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return positions, faces.astype(np.uint32)
 
 
-def squares_stl(n: int, seed: int = 0) -> bytes:
-    """The same squares as a binary STL (50 bytes a triangle)."""
+def squares_obj(n: int, seed: int = 0) -> bytes:
+    """The same squares as a Wavefront OBJ (y up, like the built-ins, so the default camera
+    sees the squares face on)."""
     positions, faces = squares(n, seed)
-    tris = positions[faces]  # (2n, 3, 3)
-    rec = np.zeros(len(tris), dtype=[("normal", "<f4", 3), ("v", "<f4", (3, 3)),
-                                     ("attr", "<u2")])
-    rec["normal"] = (0.0, 0.0, 1.0)
-    rec["v"] = tris
-    return b"\0" * 80 + struct.pack("<I", len(tris)) + rec.tobytes()
+    lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in positions.tolist()]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces.tolist()]
+    return ("\n".join(lines) + "\n").encode()
 
 
 def squares_mesh(n: int, seed: int = 0):

@@ -224,6 +224,27 @@ def test_timeout_kills_the_render_and_queued_jobs_run_on_a_new_process(fresh_wor
     assert stats["timed_out"] == 1 and stats["restarts"] == 1 and stats["start_ms"] > 0
 
 
+def test_stop_gives_up_a_running_job_and_drops_a_queued_one(fresh_worker, renderer):
+    from renderer.gl.worker import RenderTimeoutError
+    from tests.slow_mesh import squares_mesh
+
+    expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
+    running = fresh_worker.render(squares_mesh(4000), None, A.sample(),
+                                  RenderParams.from_dict({"size": [512, 512]}))
+    queued = fresh_worker.render(builtins.cube(), None, A.sample(), SMALL)
+    time.sleep(0.5)
+    t0 = time.perf_counter()
+    fresh_worker.stop(queued)
+    fresh_worker.stop(running)
+    with pytest.raises(RenderTimeoutError, match="stopped: its request ran out of time"):
+        running.result(timeout=30)
+    assert time.perf_counter() - t0 < 1.0
+    assert queued.cancelled()
+    assert np.array_equal(
+        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
+    assert fresh_worker.stats["restarts"] == 1
+
+
 def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
     from renderer.gl.worker import RendererCrashedError
     from tests.slow_mesh import squares_mesh

@@ -12,7 +12,8 @@ after every job), so a mesh crosses the pipe only the first time; should the chi
 after all, it says so and the mesh is sent.
 
 A job past its deadline kills the process (GL calls can't be interrupted otherwise): the
-Future fails with ``RenderTimeoutError`` and a new process starts before the next job. Jobs
+Future fails with ``RenderTimeoutError`` and a new process starts before the next job. So does
+a job nobody waits for any more (``stop(future)``: the request's own time ran out). Jobs
 queued behind the killed one were never sent to it, so they simply run on the new process
 (each still bounded by its own deadline). A process that dies under a job (a driver crash, the
 OOM killer), or whose context fails its check after an error, is replaced the same way.
@@ -27,6 +28,7 @@ import threading
 import time
 from concurrent.futures import Future
 from dataclasses import dataclass
+from multiprocessing.connection import wait
 
 from renderer.errors import ShadeTableError
 from renderer.gl import child as child_main
@@ -134,6 +136,9 @@ class RenderWorker:
         self._closed = False
         self._lock = threading.Lock()
         self._child: _Child | None = None
+        self._stopping: set[Future] = set()
+        # ``stop`` wakes the dispatcher out of its wait on the render process through this.
+        self._wake_r, self._wake_w = os.pipe()
         self.info: dict = {}
         self.stats = {"rendered": 0, "failed": 0, "timed_out": 0, "rejected": 0,
                       "restarts": 0, "start_ms": 0.0}
@@ -173,6 +178,18 @@ class RenderWorker:
                                      "try again shortly", "queue") from None
         return fut
 
+    def stop(self, future: Future) -> None:
+        """Give up a job whose answer nobody waits for: a queued one is dropped; one being
+        drawn is stopped (its process killed and replaced) and fails with
+        ``RenderTimeoutError``. A finished job is left alone."""
+        if future.cancel() or future.done():
+            return
+        with self._lock:
+            if self._wake_w is None:  # closed
+                return
+            self._stopping.add(future)
+            os.write(self._wake_w, b"x")
+
     def close(self, timeout: float = 30.0) -> None:
         """Finish queued jobs, stop the render process."""
         with self._lock:
@@ -199,6 +216,7 @@ class RenderWorker:
             self._start_child()
         except BaseException as e:  # reported by the constructor
             self._startup_error = e
+            self._close_wake()
             self._ready.set()
             return
         self._ready.set()
@@ -208,12 +226,19 @@ class RenderWorker:
                 if job is _STOP:
                     break
                 self._one(job)
-                if self._child is None:
+                if self._child is None and not self._closed:
                     self._restart()
         finally:
             if self._child is not None:
                 self._child.stop(10.0)
                 self._child = None
+            self._close_wake()
+
+    def _close_wake(self) -> None:
+        with self._lock:
+            os.close(self._wake_r)
+            os.close(self._wake_w)
+            self._wake_w = None
 
     def _start_child(self) -> None:
         self._child = _Child(self._cache_bytes, self.start_timeout)
@@ -235,6 +260,13 @@ class RenderWorker:
             self._child = None
 
     def _one(self, job: _Job) -> None:
+        try:
+            self._one_job(job)
+        finally:
+            with self._lock:
+                self._stopping.discard(job.future)
+
+    def _one_job(self, job: _Job) -> None:
         if not job.future.set_running_or_notify_cancel():
             return
         start = time.perf_counter()
@@ -306,18 +338,28 @@ class RenderWorker:
 
     def _wait(self, child: _Child, job: _Job) -> tuple:
         deadline = job.deadline
-        remaining = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
-        try:
-            ready = child.conn.poll(remaining)
-            if ready:
-                return child.conn.recv()
-        except (EOFError, OSError):
-            self._drop_child()
-            code = child.process.exitcode
-            how = f"killed by signal {-code}" if code and code < 0 else f"exit code {code}"
-            raise RendererCrashedError(
-                f"the render process stopped while drawing ({how}); a new one is starting, "
-                "try again", None) from None
-        self._drop_child()
-        raise RenderTimeoutError(f"the render took longer than its {job.timeout:g} s limit "
-                                 "and was stopped", "timeout")
+        while True:
+            with self._lock:
+                stopped = job.future in self._stopping
+            if stopped:
+                self._drop_child()
+                raise RenderTimeoutError("the render was stopped: its request ran out of time",
+                                         "timeout")
+            remaining = None if deadline is None else deadline - time.perf_counter()
+            if remaining is not None and remaining <= 0:
+                self._drop_child()
+                raise RenderTimeoutError(f"the render took longer than its {job.timeout:g} s "
+                                         "limit and was stopped", "timeout")
+            try:
+                ready = wait([child.conn, self._wake_r], remaining)
+                if child.conn in ready:
+                    return child.conn.recv()
+            except (EOFError, OSError):
+                self._drop_child()
+                code = child.process.exitcode
+                how = f"killed by signal {-code}" if code and code < 0 else f"exit code {code}"
+                raise RendererCrashedError(
+                    f"the render process stopped while drawing ({how}); a new one is starting, "
+                    "try again", None) from None
+            if self._wake_r in ready:
+                os.read(self._wake_r, 64)

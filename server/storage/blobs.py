@@ -1,15 +1,61 @@
 """A content-addressed blob folder under the data directory.
 
-Layout: ``<root>/<kind>/<key[:2]>/<key><suffix>``. Writes go to a temporary file in the same
-folder, are fsynced and then ``os.replace``d into place, so a reader (or a second process) sees
-either nothing or the whole file, and a crash mid-write leaves at most a stray temp file.
+Layout: ``<root>/<kind>/<key[:2]>/<key><suffix>``. Writes go to a temporary file (an upload
+in ``<root>/tmp/``, a derived file next to its destination), are fsynced, ``os.replace``d into
+place, and the folder is fsynced, so once a write returns it survives a crash or power loss,
+and a reader (or a second process) sees either nothing or the whole file.
+
+Temp files are named ``.tmp-<host>-<pid>-…``: a process killed mid-write leaves one behind,
+and ``clean_temp`` (run at start-up) removes those whose process is gone, without touching
+the in-flight files of another live server sharing the folder. Files of another host are
+removed only once they are a day old.
 """
 
 import contextlib
 import os
+import re
+import socket
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
+
+TEMP_PREFIX = ".tmp-"
+FOREIGN_TEMP_AGE_S = 24 * 3600
+_HOST = re.sub(r"[^A-Za-z0-9]", "", socket.gethostname())[:32] or "host"
+_TEMP_NAME = re.compile(r"^\.tmp-([A-Za-z0-9]*)-(\d+)-")
+
+
+def _temp_prefix() -> str:
+    return f"{TEMP_PREFIX}{_HOST}-{os.getpid()}-"
+
+
+def fsync_dir(path: Path) -> None:
+    """Make a rename or a new entry in ``path`` durable (a no-op where folders can't be
+    opened, as on Windows)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_file(path: Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
 
 
 class BlobStore:
@@ -29,35 +75,67 @@ class BlobStore:
 
     def temp_file(self, suffix: str = ""):
         """A named temp file on the blob volume, so ``adopt`` is a rename, not a copy."""
-        return tempfile.NamedTemporaryFile(dir=self.tmp, suffix=suffix, delete=False)
+        return tempfile.NamedTemporaryFile(dir=self.tmp, prefix=_temp_prefix(), suffix=suffix,
+                                           delete=False)
 
     def adopt(self, tmp_path: Path, kind: str, key: str, suffix: str = "") -> Path:
-        """Move a finished temp file into place (atomic; an existing blob is kept)."""
+        """Move a finished temp file into place (atomic and durable; an existing blob is
+        kept)."""
         dest = self.path(kind, key, suffix)
-        dest.parent.mkdir(parents=True, exist_ok=True)
+        self._make_parent(dest)
         if dest.exists():
             Path(tmp_path).unlink(missing_ok=True)
         else:
+            _fsync_file(Path(tmp_path))
             os.replace(tmp_path, dest)
+            fsync_dir(dest.parent)
         return dest
 
     def write_with(self, kind: str, key: str, suffix: str, writer: Callable[[Path], None]) -> Path:
-        """Call ``writer(temp_path)`` then move the result into place atomically."""
+        """Call ``writer(temp_path)`` then move the result into place atomically and durably."""
         dest = self.path(kind, key, suffix)
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(dir=dest.parent, prefix=".tmp-", suffix=suffix)
+        self._make_parent(dest)
+        fd, name = tempfile.mkstemp(dir=dest.parent, prefix=_temp_prefix(), suffix=suffix)
         os.close(fd)
         tmp = Path(name)
         try:
             writer(tmp)
-            with open(tmp, "rb+") as f:
-                os.fsync(f.fileno())
+            _fsync_file(tmp)
             os.replace(tmp, dest)
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
+        fsync_dir(dest.parent)
         return dest
+
+    def _make_parent(self, dest: Path) -> None:
+        """Create ``<kind>/<xx>/`` if needed, durably: a new folder is an entry in its parent."""
+        for folder in (dest.parent.parent, dest.parent):
+            if not folder.is_dir():
+                folder.mkdir(parents=True, exist_ok=True)
+                fsync_dir(folder.parent)
 
     def delete(self, kind: str, key: str, suffix: str = "") -> None:
         with contextlib.suppress(FileNotFoundError):
             self.path(kind, key, suffix).unlink()
+
+    def clean_temp(self) -> list[Path]:
+        """Remove temp files left by killed processes -> the paths removed. Run at start-up."""
+        removed = []
+        now = time.time()
+        candidates = [p for p in self.tmp.iterdir() if p.is_file()]
+        candidates += list(self.root.glob(f"*/*/{TEMP_PREFIX}*"))
+        for p in candidates:
+            m = _TEMP_NAME.match(p.name)
+            if m and m.group(1) == _HOST:
+                stale = not _process_alive(int(m.group(2)))
+            else:  # another host's, or named before temp names carried their owner
+                try:
+                    stale = now - p.stat().st_mtime > FOREIGN_TEMP_AGE_S or not m
+                except FileNotFoundError:
+                    continue
+            if stale:
+                with contextlib.suppress(FileNotFoundError):
+                    p.unlink()
+                    removed.append(p)
+        return removed

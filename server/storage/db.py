@@ -4,6 +4,12 @@ SQLite (the default) runs in WAL mode with a busy timeout, so readers never bloc
 concurrent writers queue instead of failing with "database is locked". Every write the stores
 issue is a single statement, so no transaction ever has to upgrade a read lock to a write lock
 (the case a busy timeout cannot resolve). PostgreSQL gets the same statements through psycopg 3.
+
+Durability: a write is acknowledged only after its transaction commits, and a committed write
+survives a crash of the process and of the machine. SQLite runs with ``synchronous=FULL``: in
+WAL mode every commit fsyncs the WAL before returning (``NORMAL`` would survive a killed
+process but could lose the last commits to a power cut). PostgreSQL's default
+``synchronous_commit=on`` gives the same guarantee; the service does not change it.
 """
 
 from datetime import UTC, datetime
@@ -77,7 +83,7 @@ def make_engine(url: str) -> Engine:
         def _pragmas(dbapi_conn, _record):
             cur = dbapi_conn.cursor()
             cur.execute("PRAGMA journal_mode=WAL")
-            cur.execute("PRAGMA synchronous=NORMAL")
+            cur.execute("PRAGMA synchronous=FULL")
             cur.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
             cur.close()
     else:
