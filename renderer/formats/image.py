@@ -130,8 +130,9 @@ def read_png(data: bytes) -> Ramp:
         if w < MIN_WIDTH:
             raise FormatError(f"a ramp strip needs at least {MIN_WIDTH} texels across, got {w}",
                               "width")
-        image.load()
+        _load_first_row(image)
         title = image.text.get("Title", "") if hasattr(image, "text") else ""
+        image = image if image.size[1] == 1 else image.crop((0, 0, w, 1))
         if image.mode in ("I;16", "I;16B", "I;16L", "I"):
             row = np.asarray(image, dtype=np.float64)[0] / 65535.0
             table = np.stack([row, row, row, np.ones_like(row)], axis=1)
@@ -150,6 +151,24 @@ def read_png(data: bytes) -> Ramp:
         return ramp_from_table(table, quantum=quantum, name=" ".join(str(title).split())[:200])
     except RampError as exc:
         raise as_format_error(exc) from None
+
+
+def _load_first_row(image: Image.Image) -> None:
+    """Decode the strip's first row, the only one import reads, without the rest: a 65 KB
+    4096² strip decoded whole (then converted and widened to float) cost 0.7 GB.
+
+    A non-interlaced PNG is one zlib tile read top to bottom, so Pillow stops after the first
+    row when told the image is one row tall (and skips the rest of the data). An interlaced
+    one (rows in seven passes) is decoded whole, within the header's bounds (at most 4096²),
+    for the caller to crop before converting.
+    """
+    w, h = image.size
+    tile = image.tile
+    if (len(tile) == 1 and tile[0].codec_name == "zip" and not image.info.get("interlace")
+            and tuple(tile[0].extents) == (0, 0, w, h)):
+        image.tile = [tile[0]._replace(extents=(0, 0, w, 1))]
+        image._size = (w, 1)
+    image.load()
 
 
 FORMATS = {
