@@ -14,7 +14,7 @@ from typing import BinaryIO
 
 from renderer import builtins
 from renderer.errors import ConflictError, GoneError, MeshError, ShadeTableError
-from renderer.mesh import Mesh, MeshLimits, load
+from renderer.mesh import Mesh, load
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
 from server.storage.meshes import mesh_id_for
@@ -159,9 +159,7 @@ class MeshService:
     # -- uploads -----------------------------------------------------------------------------
 
     def _parse(self, path: Path, filename: str) -> Mesh:
-        limits = MeshLimits(max_bytes=self.settings.max_upload_bytes,
-                            max_triangles=self.settings.max_triangles)
-        return load(path, filename, limits=limits)
+        return load(path, filename, limits=self.settings.mesh_limits())
 
     def ingest(self, source: BinaryIO, filename: str) -> tuple[MeshInfo, bool]:
         """Store an uploaded file (a readable binary stream) -> (info, created).

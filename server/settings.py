@@ -13,6 +13,7 @@ from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from renderer.cost import RenderLimits
+from renderer.mesh import MeshLimits
 from renderer.params import MAX_SIZE
 
 MiB = 1024 * 1024
@@ -35,6 +36,19 @@ class Settings(BaseSettings):
     max_upload_bytes: int = Field(64 * MiB, ge=1)
     max_body_bytes: int = Field(4 * MiB, ge=1024, description="JSON request bodies")
     max_triangles: int = Field(5_000_000, ge=1)
+    max_vertices: int = Field(MeshLimits.max_vertices, ge=1, description=(
+        "vertices of an uploaded mesh, after splitting at creases and seams"))
+    max_accessor_bytes: int = Field(MeshLimits.max_accessor_bytes, ge=1, description=(
+        "glTF: bytes all accessors declare (count × element size), those without data "
+        "included, checked from the JSON before parsing"))
+    max_texture_size: int = Field(MeshLimits.max_texture_size, ge=1, description=(
+        "texture side kept; larger textures are scaled down (with a warning)"))
+    max_texture_pixels: int = Field(MeshLimits.max_texture_pixels, ge=1, description=(
+        "pixels of one texture as decoded, read from its header first"))
+    max_texture_bytes: int = Field(MeshLimits.max_texture_bytes, ge=0, description=(
+        "all distinct textures of one mesh, RGBA after scaling down"))
+    upload_timeout_s: float = Field(MeshLimits.max_load_seconds, gt=0, description=(
+        "processing one upload (unzip, parse, textures, normals), checked between steps"))
     max_image: int = Field(4096, ge=16, le=MAX_SIZE, description="largest render side, pixels")
     max_frame_samples: int = Field(RenderLimits.max_frame_samples, ge=1, description=(
         "G-buffer samples of one frame (width × height × MSAA × supersample²); 22 bytes each"))
@@ -62,6 +76,14 @@ class Settings(BaseSettings):
         /api/health: clients can size their requests before they send them."""
         return {name: getattr(self, name) for name in type(self).model_fields
                 if name.startswith("max_") or name.endswith("_timeout_s")}
+
+    def mesh_limits(self) -> MeshLimits:
+        return MeshLimits(max_bytes=self.max_upload_bytes, max_triangles=self.max_triangles,
+                          max_vertices=self.max_vertices, max_texture_size=self.max_texture_size,
+                          max_accessor_bytes=self.max_accessor_bytes,
+                          max_texture_pixels=self.max_texture_pixels,
+                          max_texture_bytes=self.max_texture_bytes,
+                          max_load_seconds=self.upload_timeout_s)
 
     def render_limits(self) -> RenderLimits:
         return RenderLimits(self.max_image, self.max_frame_samples, self.max_request_pixels,
