@@ -174,13 +174,16 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
             buffers["uv"] = buf(np.ascontiguousarray(mesh.uv, dtype=np.float32))
         if has_colors:
             buffers["color"] = buf(np.ascontiguousarray(mesh.colors, dtype=np.float32))
+        uploaded: dict[int, moderngl.Texture] = {}  # materials sharing an image share one
         for mat in mesh.materials:
             color = np.asarray(mat.base_color, dtype=np.float32).reshape(4)
             tex = None
             if mat.texture is not None and has_uv:
-                tex = _texture(ctx, np.asarray(mat.texture))
-                made.append(tex)
-                tex_bytes += int(tex.width * tex.height * 4 * 4 / 3)
+                tex = uploaded.get(id(mat.texture))
+                if tex is None:
+                    tex = uploaded[id(mat.texture)] = _texture(ctx, np.asarray(mat.texture))
+                    made.append(tex)
+                    tex_bytes += int(tex.width * tex.height * 4 * 4 / 3)
             materials.append(GpuMaterial(color, tex))
         if ctx.error == "GL_OUT_OF_MEMORY":
             nbytes = sum(b.size for b in buffers.values()) + tex_bytes
