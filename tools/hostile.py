@@ -1,0 +1,208 @@
+"""Hostile input against a real server: each attack once, measured, then an ordinary render.
+
+    .venv/bin/python tools/hostile.py [--markdown docs/HOSTILE.md]
+
+Starts its own server (SQLite, a temporary data folder, loopback only), sends every attack in
+ATTACKS once (bounded: no loops past the list), and for each records the status, the time to
+answer, how far the server and its render process peaked above their resident size, and
+whether the next client's 64² render still succeeds. Exits 1 if any attack got an answer it
+shouldn't (a 5xx, a status outside its expected set, over a second where refusal is the
+answer, more than PEAK_BUDGET_MIB of memory, or a broken next render). The test suite runs it
+(tests/test_hostile_script.py); docs/HOSTILE.md holds its latest table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from tests import hostile_meshes as hm  # noqa: E402 (the attack builders the tests use too)
+from tests.fixtures_server import LiveServer  # noqa: E402
+from tests.procmem import PeakGrowth  # noqa: E402
+
+PEAK_BUDGET_MIB = 300
+REFUSAL_SECONDS = 1.0
+CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", ROOT.parent / "shared" / "corpus"))
+SMALL = {"mesh": "cube", "size": [64, 64], "outline": False, "antialias": "none"}
+JSON = {"content-type": "application/json"}
+
+
+@dataclass
+class Attack:
+    name: str
+    send: Callable  # (httpx.Client) -> httpx.Response
+    expect: set[int]  # acceptable statuses
+    refusal: bool = True  # the answer must come within REFUSAL_SECONDS
+
+
+def _upload(builder, *args):
+    def send(c):
+        name, data = builder(*args)
+        return c.post("api/meshes", files={"file": (name, data)})
+
+    return send
+
+
+def _post(path, body):
+    return lambda c: c.post(path, content=body if isinstance(body, bytes) else
+                            json.dumps(body).encode(), headers=JSON)
+
+
+def _ramp_import(builder):
+    def send(c):
+        name, data = builder()
+        return c.post("api/ramps/import", files={"file": (name, data)})
+
+    return send
+
+
+ATTACKS = [
+    # renders whose cost is known from the request
+    Attack("render 4096² × MSAA 4 × supersample 2",
+           _post("api/render", {"mesh": "cube", "size": [4096, 4096],
+                                "antialias": {"msaa": 4, "supersample": 2}}), {413}),
+    Attack("render 2048² × supersample 4 × MSAA 16",
+           _post("api/render", {"mesh": "cube", "size": [2048, 2048],
+                                "antialias": {"msaa": 16, "supersample": 4}}), {413}),
+    Attack("sheet 8 × 8 at 4096²",
+           _post("api/render/sheet", {"mesh": "cube", "size": [4096, 4096],
+                                      "ramps": ["gooch"] * 8,
+                                      "views": [{"yaw": 10 * i} for i in range(8)]}), {413}),
+    Attack("turntable 48 frames at 4096²",
+           _post("api/render/turntable", {"mesh": "cube", "size": [4096, 4096],
+                                          "frames": 48}), {413}),
+    Attack("turntable 361 frames",
+           _post("api/render/turntable", {"mesh": "cube", "frames": 361}), {413}),
+    Attack("size 10^40", _post("api/render", b'{"mesh": "cube", "size": [1' + b"0" * 40 +
+                               b', 8]}'), {413}),
+    Attack("size NaN", _post("api/render", b'{"mesh": "cube", "size": [NaN, 8]}'), {422}),
+    Attack("unknown nested field",
+           _post("api/render", {"mesh": "cube", "outline": {"silhouette": {"widht": 2}}}),
+           {422}),
+    Attack("lone surrogate", _post("api/render", b'{"mesh": "\\ud800"}'), {400}),
+    Attack("body not an object", _post("api/render", b"[1, 2, 3]"), {422}),
+    # small uploads that a naive loader turns into gigabytes
+    Attack("GLB accessor without data, count 180M", _upload(hm.dataless_accessor), {413}),
+    Attack("GLB sparse accessor, count 180M", _upload(hm.sparse_accessor), {413}),
+    Attack("GLB index accessor without data, 300M", _upload(hm.dataless_indices), {413}),
+    Attack("GLB 40 materials sharing one 4096² PNG", _upload(hm.shared_texture),
+           {200, 201, 413}, refusal=False),
+    Attack("PNG texture 13376²", _upload(hm.huge_texture), {200, 201, 413}, refusal=False),
+    Attack("cyclic glTF node graph", _upload(hm.cyclic_nodes), {422}),
+    # Refused, or taken without the texture (and a warning): either way in bounded time.
+    Attack("zip member inflating to 1 GiB, header says 4 KB", _upload(hm.zip_bomb),
+           {200, 201, 413}),
+    Attack("PLY of 255-sided faces", _upload(hm.polygon_ply), {413}),
+    Attack("OFF of 255-sided faces", _upload(hm.polygon_off), {413}),
+    Attack("OBJ of 255-sided faces", _upload(hm.polygon_obj), {413}),
+    Attack("4096² PNG as a ramp", _ramp_import(hm.ramp_png), {200, 413, 422}),
+]
+
+
+def corpus_attacks() -> list[Attack]:
+    """Every file of the corpus's bad/ folder: refused with a 4xx."""
+    bad = CORPUS / "bad"
+    attacks = []
+    for path in sorted(bad.glob("*")) if bad.is_dir() else []:
+        def send(c, path=path):
+            return c.post("api/meshes", files={"file": (path.name, path.read_bytes())})
+        attacks.append(Attack(f"corpus bad/{path.name}", send, {413, 415, 422}))
+    return attacks
+
+
+@dataclass
+class Row:
+    attack: Attack
+    status: int
+    seconds: float
+    peak_mib: float
+    next_render_ok: bool
+    message: str
+
+    @property
+    def problems(self) -> list[str]:
+        out = []
+        if self.status not in self.attack.expect:
+            out.append(f"status {self.status}, expected {sorted(self.attack.expect)}")
+        if self.attack.refusal and self.seconds > REFUSAL_SECONDS:
+            out.append(f"took {self.seconds:.2f} s to refuse")
+        if self.peak_mib > PEAK_BUDGET_MIB:
+            out.append(f"server peaked {self.peak_mib:.0f} MiB higher")
+        if not self.next_render_ok:
+            out.append("the next render failed")
+        if any(p in self.message for p in ("Traceback", "axis ", "reshape", "has no attribute")):
+            out.append("the message leaks internals")
+        return out
+
+
+def run(server: LiveServer, attacks: list[Attack]) -> list[Row]:
+    rows = []
+    with server.client(timeout=120) as c:
+        for attack in attacks:
+            with PeakGrowth(server.proc.pid) as grew:
+                t0 = time.perf_counter()
+                r = attack.send(c)
+                seconds = time.perf_counter() - t0
+            try:
+                message = r.json()["error"]["message"]
+            except (ValueError, KeyError, TypeError):
+                message = ""
+            ok = c.post("api/render", json=SMALL).status_code == 200
+            rows.append(Row(attack, r.status_code, seconds, grew.kib / 1024, ok, message))
+    return rows
+
+
+def markdown(rows: list[Row]) -> str:
+    lines = ["| attack | status | time (s) | peak growth (MiB) | next render | answer |",
+             "|---|---:|---:|---:|---|---|"]
+    for r in rows:
+        verdict = "ok" if r.next_render_ok else "FAILED"
+        msg = r.message.replace("|", "\\|")
+        msg = msg if len(msg) <= 110 else msg[:109] + "…"
+        lines.append(f"| {r.attack.name} | {r.status} | {r.seconds:.2f} | {r.peak_mib:.0f} | "
+                     f"{verdict} | {msg} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--markdown", type=Path, help="write the table here")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix="shade-table-hostile-") as tmp:
+        # The default limits, but a 64 MiB upload cap as shipped (the test fixture lowers it).
+        server = LiveServer(Path(tmp), max_upload_bytes=64 * 1024 * 1024).start()
+        try:
+            rows = run(server, ATTACKS + corpus_attacks())
+            alive = server.alive()
+        finally:
+            server.stop()
+    table = markdown(rows)
+    print(table)
+    if args.markdown:
+        text = args.markdown.read_text() if args.markdown.exists() else ""
+        start, end = "<!-- hostile:begin -->", "<!-- hostile:end -->"
+        if start in text and end in text:
+            text = text[:text.index(start) + len(start)] + "\n" + table + text[text.index(end):]
+        else:
+            text = f"{text}\n{start}\n{table}{end}\n"
+        args.markdown.write_text(text)
+    failed = [(r.attack.name, r.problems) for r in rows if r.problems]
+    for name, problems in failed:
+        print(f"FAIL {name}: {'; '.join(problems)}", file=sys.stderr)
+    if not alive:
+        print("FAIL the server died", file=sys.stderr)
+    return 1 if failed or not alive else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
