@@ -52,11 +52,12 @@ def ply_face_lengths(geom) -> np.ndarray | None:
     return np.full(len(indices), indices.shape[1], dtype=np.int64)
 
 
-def off_face_colors(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
-    """(colours (k, 4) uint8, corners per polygon (k,)) of an OFF file, or None when no face
-    has a colour. A face's colour follows its indices: three or four integers (0-255) or floats
-    (0-1); a lone integer is a colormap index, which needs a colormap the file doesn't carry.
-    Faces without a colour are white (no tint). Lines are split as trimesh's reader splits them.
+def off_face_colors(data: bytes, triangles: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """(colours (k, 4) uint8, corners per polygon (k,)) of an OFF file trimesh read into
+    ``triangles`` triangles, or None when no face has a colour. A face's colour follows its
+    indices: three or four integers (0-255) or floats (0-1); a lone integer is a colormap index,
+    which needs a colormap the file doesn't carry. Faces without a colour are white (no tint).
+    Lines are split as trimesh's reader splits them.
     """
     from trimesh.util import comment_strip, decode_text
 
@@ -64,13 +65,20 @@ def off_face_colors(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     parts = re.split("(COFF|OFF)", text, maxsplit=1)
     if len(parts) != 3:
         return None
-    lines = [line.split() for line in str.splitlines(parts[2])]
-    lines = [line for line in lines if line]
+    lines = [line for line in str.splitlines(parts[2]) if line and not line.isspace()]
     try:
-        n_vertices, n_faces = (int(v) for v in lines[0][:2])
-        rows = lines[n_vertices + 1 : n_vertices + n_faces + 1]
-        lengths = np.array([int(row[0]) for row in rows], dtype=np.int64)
+        n_vertices, n_faces = (int(v) for v in lines[0].split()[:2])
     except (ValueError, IndexError):
+        return None
+    face_lines = lines[n_vertices + 1 : n_vertices + n_faces + 1]
+    # Without colours, a polygon of n corners is n + 1 numbers and n - 2 triangles: one split
+    # of the whole block says so, where splitting every line would cost a third of the load.
+    if len(" ".join(face_lines).split()) == len(face_lines) * 3 + triangles:
+        return None
+    rows = [line.split() for line in face_lines]
+    try:
+        lengths = np.array([int(row[0]) for row in rows], dtype=np.int64)
+    except ValueError:
         return None
     colors = np.full((len(rows), 4), 255, dtype=np.uint8)
     found = False

@@ -480,7 +480,7 @@ def _attach_off_face_colors(scene, data: bytes) -> None:
     import trimesh
 
     meshes = [g for g in scene.geometry.values() if isinstance(g, trimesh.Trimesh)]
-    found = off_face_colors(data) if len(meshes) == 1 else None
+    found = off_face_colors(data, len(meshes[0].faces)) if len(meshes) == 1 else None
     if found is not None:
         colors = per_triangle(*found, len(meshes[0].faces))
         if colors is not None:
