@@ -1,7 +1,6 @@
 """GPU mesh cache, ramp-only updates, the render worker (GL in a child process), GL that
 recovers from a render the driver can't allocate, and the batch renderer."""
 
-import multiprocessing
 import os
 import pickle
 import signal
@@ -251,7 +250,8 @@ def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
 
     expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
     # Killed while idle (the OOM killer, say): the next job runs on a new process.
-    os.kill(fresh_worker.pid, signal.SIGKILL)
+    first = fresh_worker.pid
+    os.kill(first, signal.SIGKILL)
     time.sleep(0.2)
     assert np.array_equal(
         fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
@@ -259,13 +259,16 @@ def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
     slow = fresh_worker.render(squares_mesh(4000), None, A.sample(),
                                RenderParams.from_dict({"size": [512, 512]}))
     time.sleep(0.5)
-    os.kill(fresh_worker.pid, signal.SIGKILL)
+    second = fresh_worker.pid
+    os.kill(second, signal.SIGKILL)
     with pytest.raises(RendererCrashedError, match="killed by signal 9"):
         slow.result(timeout=30)
     assert np.array_equal(
         fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
     assert fresh_worker.stats["restarts"] == 2
-    assert [p.name for p in multiprocessing.active_children()].count("shade-table-gl") <= 2
+    assert fresh_worker.pid not in (first, second)
+    for pid in (first, second):  # reaped, not left as zombies
+        assert not Path(f"/proc/{pid}").exists()
 
 
 # -- GL that recovers --------------------------------------------------------------------

@@ -56,7 +56,7 @@ def _vm_kib(pid: int, field: str) -> int:
 
 
 def _render_process(server_pid: int) -> int:
-    """The server's GL child (multiprocessing's spawn entry point; not its resource tracker)."""
+    """The server's GL child process."""
     found = []
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
@@ -64,7 +64,7 @@ def _render_process(server_pid: int) -> int:
             cmdline = (stat.parent / "cmdline").read_bytes()
         except (OSError, ValueError, IndexError):
             continue
-        if ppid == server_pid and b"spawn_main" in cmdline:
+        if ppid == server_pid and b"renderer.gl.child" in cmdline:
             found.append(int(stat.parent.name))
     assert len(found) == 1, f"expected one render process under {server_pid}, found {found}"
     return found[0]

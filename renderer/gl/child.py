@@ -1,7 +1,7 @@
 """The render process: it owns the EGL context, the CelRenderer and the GPU mesh cache.
 
-``RenderWorker`` starts it with multiprocessing's "spawn" (the server has threads, so no fork)
-and talks to it over one Pipe, one job at a time. GL work in its own process holds no lock the
+``RenderWorker`` starts it as a fresh interpreter (``run``; the server has threads, so no fork)
+and talks to it over one socket, one job at a time. GL work in its own process holds no lock the
 server needs (moderngl keeps the GIL through ``ctx.finish()`` and reads), and a render that
 can't be interrupted can still be stopped: the parent kills this process.
 
@@ -36,6 +36,16 @@ from renderer.gl.errors import RenderFailedError
 PROBE_KEY = "shade-table:probe"
 PROBE_SIZE = 16
 PROBE_COLOR = (255, 0, 0)  # a one-texel red table: every lit pixel of the probe is red
+
+
+def run(argv: list[str]) -> None:
+    """The entry point: ``run([socket fd, cache bytes, parent pid])``."""
+    fd, cache_bytes, parent_pid = (int(a) for a in argv)
+    # Ctrl-C in a terminal reaches the whole process group; the parent decides when to stop.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from multiprocessing.connection import Connection
+
+    main(Connection(fd), cache_bytes, parent_pid)
 
 
 def main(conn, cache_bytes: int, parent_pid: int) -> None:

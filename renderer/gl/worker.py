@@ -21,17 +21,20 @@ OOM killer), or whose context fails its check after an error, is replaced the sa
 This module does not import moderngl; only the child process does.
 """
 
-import multiprocessing
+import contextlib
+import json
 import os
 import queue
+import socket
+import subprocess
+import sys
 import threading
 import time
 from concurrent.futures import Future
 from dataclasses import dataclass
-from multiprocessing.connection import wait
+from multiprocessing.connection import Connection, wait
 
 from renderer.errors import ShadeTableError
-from renderer.gl import child as child_main
 from renderer.gl.errors import (
     GpuAllocationError,
     QueueFullError,
@@ -63,19 +66,31 @@ class _Job:
 
 
 _STOP = object()
+_BOOT = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
+         "from renderer.gl.child import run; run(sys.argv[2:])")
 
 
 class _Child:
-    """One render process and its end of the pipe."""
+    """One render process and our end of its socket.
+
+    Started as ``python -c`` on ``renderer.gl.child.run`` rather than through
+    multiprocessing's "spawn" (which would also re-run the parent's ``__main__`` in the child:
+    a script without a ``__name__`` guard would start workers recursively, and the server's
+    child would import uvicorn for nothing). The parent's ``sys.path`` goes along, as spawn
+    would send it. Not fork: the server has threads, and a forked EGL/llvmpipe state is not
+    safe to use."""
 
     def __init__(self, cache_bytes: int, start_timeout: float):
         t0 = time.perf_counter()
-        mp = multiprocessing.get_context("spawn")
-        self.conn, theirs = mp.Pipe()
-        self.process = mp.Process(target=child_main.main, name="shade-table-gl", daemon=True,
-                                  args=(theirs, cache_bytes, os.getpid()))
-        self.process.start()
-        theirs.close()
+        ours, theirs = socket.socketpair()
+        try:
+            self.process = subprocess.Popen(
+                [sys.executable, "-c", _BOOT, json.dumps(sys.path), str(theirs.fileno()),
+                 str(int(cache_bytes)), str(os.getpid())],
+                pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
+        finally:
+            theirs.close()
+        self.conn = Connection(ours.detach())
         self.keys: set[str] = set()
         try:
             if not self.conn.poll(start_timeout):
@@ -84,7 +99,8 @@ class _Child:
         except (EOFError, OSError):
             self.kill()
             raise RuntimeError("the render process exited while starting (exit code "
-                               f"{self.process.exitcode})") from None
+                               f"{self.process.returncode}); the server log has its error"
+                               ) from None
         except BaseException:
             self.kill()
             raise
@@ -94,18 +110,30 @@ class _Child:
         self.info: dict = payload
         self.start_ms = (time.perf_counter() - t0) * 1000.0
 
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    @property
+    def exitcode(self) -> int | None:
+        return self.process.poll()
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
     def kill(self) -> None:
         self.process.kill()
-        self.process.join(10)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            self.process.wait(10)
         self.conn.close()
 
     def stop(self, timeout: float) -> None:
         try:
             self.conn.send(("stop",))
-            self.process.join(timeout)
-        except OSError:
+            self.process.wait(timeout)
+        except (OSError, subprocess.TimeoutExpired):
             pass
-        if self.process.is_alive():
+        if self.alive():
             self.kill()
         else:
             self.conn.close()
@@ -160,7 +188,7 @@ class RenderWorker:
     def pid(self) -> int | None:
         """The render process's id (None between a kill and its replacement)."""
         child = self._child
-        return None if child is None else child.process.pid
+        return None if child is None else child.pid
 
     def render(self, mesh, key, table, params, timeout: float | None = None) -> Future:
         timeout = self.timeout if timeout is None else timeout
@@ -327,7 +355,7 @@ class RenderWorker:
         raise exc
 
     def _live_child(self) -> _Child:
-        if self._child is not None and not self._child.process.is_alive():
+        if self._child is not None and not self._child.alive():
             self._drop_child()
         if self._child is None:
             self._restart()
@@ -356,7 +384,7 @@ class RenderWorker:
                     return child.conn.recv()
             except (EOFError, OSError):
                 self._drop_child()
-                code = child.process.exitcode
+                code = child.exitcode
                 how = f"killed by signal {-code}" if code and code < 0 else f"exit code {code}"
                 raise RendererCrashedError(
                     f"the render process stopped while drawing ({how}); a new one is starting, "
