@@ -30,7 +30,8 @@ SMALL = {"mesh": "cube", "size": [64, 64]}
 # driver (its default refuses it before any work): llvmpipe refuses any texture over 1 GiB.
 HUGE = {"mesh": "cube", "size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}
 HUGE_BUDGET = {"max_frame_samples": 8192 * 8192 * 4, "max_request_samples": 8192 * 8192 * 4}
-SLOW = {"size": [512, 512], "antialias": {"msaa": 4}}  # with squares_obj(4000): 5-10 s
+SLOW = {"size": [512, 512], "antialias": {"msaa": 4}}
+SQUARES = 8000  # at SLOW: 7 s on a quiet 2-core llvmpipe, more on a busy one
 
 
 def _start(tmp_path_factory, name: str, **settings) -> LiveServer:
@@ -111,7 +112,7 @@ def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
 
 def test_health_answers_within_a_second_throughout_a_long_render(server):
     with server.client() as c:
-        mesh_id = _upload(c, "squares.obj", squares_obj(4000))
+        mesh_id = _upload(c, "squares.obj", squares_obj(SQUARES))
     latencies: list[float] = []
     failures: list[str] = []
     done = threading.Event()
@@ -154,7 +155,7 @@ def test_a_render_past_the_timeout_is_stopped_and_the_next_renders(tmp_path_fact
         with s.client() as c:
             before = _pixels(c.post("api/render", json=SMALL))
             first_child = _render_process(s.proc.pid)
-            mesh_id = _upload(c, "squares.obj", squares_obj(4000))
+            mesh_id = _upload(c, "squares.obj", squares_obj(SQUARES))
             t0 = time.perf_counter()
             r = c.post("api/render", json={"mesh": mesh_id, **SLOW})
             elapsed = time.perf_counter() - t0

@@ -66,10 +66,9 @@ def allocate(ctx: moderngl.Context, what: str, steps: list[Callable[[list], obje
     try:
         for step in steps:
             made.append(step(made))
-            err = ctx.error
-            if err != "GL_NO_ERROR":
-                raise GpuAllocationError(f"the GPU could not allocate {what} ({err}): ask for "
-                                         "a smaller size, supersample or msaa", "size")
+            if ctx.error != "GL_NO_ERROR":
+                raise GpuAllocationError(f"the GPU could not allocate {what}: ask for a "
+                                         "smaller size, supersample or msaa", "size")
     except moderngl.Error as e:  # an incomplete framebuffer: a part could not be stored
         release_all(made)
         raise GpuAllocationError(f"the GPU could not allocate {what}: ask for a smaller size, "
