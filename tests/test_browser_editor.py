@@ -163,6 +163,44 @@ def render_bodies(log):
     return [json.loads(b) for u, b in log["posts"] if urlsplit(u).path == "/api/render" and b]
 
 
+def import_doc(page, tmp_path, doc):
+    """Open a ramp document in the editor through the Import button's file field."""
+    path = tmp_path / "imported.json"
+    path.write_text(json.dumps(doc))
+    page.set_input_files("#import-file", str(path))
+    page.wait_for_function(
+        "name => window.shadeTable.store.get().ramp.name === name", arg=doc["name"]
+    )
+    wait_settled(page)
+
+
+def table_hex(doc):
+    """The document's shade table as the strip writes it ("#rrggbbaa" per texel)."""
+    return [
+        "#" + bytes(round(float(v) * 255) for v in t).hex() for t in Ramp.from_dict(doc).sample()
+    ]
+
+
+ACTIVE = """() => { let a = document.activeElement;
+    while (a?.shadowRoot?.activeElement) a = a.shadowRoot.activeElement;
+    return a ? (a.classList.contains('stop') ? 'stop' : a.className || a.id || a.tagName) : ''; }"""
+
+
+def tab_until(page, what, shift=False, limit=40, each=lambda: None):
+    """Press Tab (Shift+Tab) until the focused element is ``what`` (see ACTIVE), calling
+    ``each()`` after every press."""
+    for _ in range(limit):
+        page.keyboard.press("Shift+Tab" if shift else "Tab")
+        each()
+        if page.evaluate(ACTIVE) == what:
+            return
+    raise AssertionError(f"Tab never reached {what!r}")
+
+
+def selected_position(page):
+    return float(page.get_attribute("#editor >> .stop[aria-selected=true]", "aria-valuenow"))
+
+
 def save_as(page, name):
     """Save the ramp under edit as a new library entry named ``name``: its row and id."""
     page.fill("#ramp-name", name)
@@ -204,7 +242,8 @@ def test_editor_loads_without_errors(editor):
     assert strip_texels(editor) == ["#66667fff"] * 12 + ["#ffffffff"] * 20
     handles = editor.locator("#editor >> .stop")
     assert handles.first.get_attribute("role") == "slider"
-    assert handles.first.get_attribute("tabindex") == "0"
+    # one Tab stop for the handles: the selected (last) one
+    assert [handles.nth(i).get_attribute("tabindex") for i in range(2)] == ["-1", "0"]
     assert "Stop 1 of 2" in handles.first.get_attribute("aria-label")
     assert editor.get_attribute("#view", "data-seq")
 
@@ -296,10 +335,10 @@ def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
     handle.focus()
     editor.keyboard.press("ArrowRight")
     assert handle.get_attribute("aria-valuenow") == "0.40625"  # one texel at W = 32
-    editor.keyboard.press("Shift+ArrowRight")
-    assert float(handle.get_attribute("aria-valuenow")) == pytest.approx(0.50625)
+    editor.keyboard.press("Shift+ArrowRight")  # ten texels
+    assert float(handle.get_attribute("aria-valuenow")) == pytest.approx(0.71875)
     wait_settled(editor)
-    assert strip_texels(editor).count("#66667fff") == 16
+    assert strip_texels(editor).count("#66667fff") == 23
     editor.keyboard.press("Control+z")
     editor.keyboard.press("Control+z")
     assert handle.get_attribute("aria-valuenow") == "0.375"
@@ -313,6 +352,110 @@ def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
     # the remaining stop has focus, and the last stop can't be deleted
     editor.keyboard.press("Backspace")
     assert len(stops(editor)) == 1
+
+
+def test_keyboard_only_recolour_add_delete_undo_redo(editor, tmp_path):
+    grey = {
+        "name": "Greys",
+        "interpolation": "constant",
+        "color_space": "srgb",
+        "width": 16,
+        "stops": [
+            {"position": p, "color": c}
+            for p, c in [(0, "#000000"), (0.25, "#444444"), (0.5, "#888888"), (0.75, "#cccccc")]
+        ],
+    }
+    import_doc(editor, tmp_path, grey)
+    doc = json.loads(json.dumps(grey))
+
+    def table_is(stops):
+        doc["stops"] = [{"position": p, "color": c} for p, c in stops]
+        wait_settled(editor)
+        assert strip_texels(editor) == table_hex(doc)
+
+    editor.evaluate("document.activeElement?.blur()")
+    tab_until(editor, "stop")  # the handles are one Tab stop: the selected (last) one
+    assert selected_position(editor) == 0.75
+    editor.keyboard.press("[")
+    editor.keyboard.press("Alt+ArrowLeft")
+    assert selected_position(editor) == 0.25  # stop 2 of 4
+    # Tab on to the colour field: the selection stays on stop 2 the whole way
+    tab_until(editor, "hex", each=lambda: selected_position(editor) == 0.25 or pytest.fail())
+    editor.keyboard.type("#ff0000")
+    editor.keyboard.press("Enter")
+    table_is([(0, "#000000"), (0.25, "#ff0000"), (0.5, "#888888"), (0.75, "#cccccc")])
+    # back to the handles (Shift+Tab lands on stop 2), add one halfway to its neighbour
+    tab_until(editor, "stop", shift=True)
+    assert selected_position(editor) == 0.25
+    editor.keyboard.press("+")
+    assert len(stops(editor)) == 5 and selected_position(editor) == 0.375
+    table_is(
+        [(0, "#000000"), (0.25, "#ff0000"), (0.375, "#ff0000"), (0.5, "#888888"), (0.75, "#cccccc")]
+    )
+    # Enter reaches the new stop's colour; then delete the grey after it
+    editor.keyboard.press("Enter")
+    assert editor.evaluate(ACTIVE) == "hex"
+    editor.keyboard.type("#00ff00")
+    editor.keyboard.press("Enter")
+    tab_until(editor, "stop", shift=True)
+    editor.keyboard.press("]")
+    assert selected_position(editor) == 0.5
+    editor.keyboard.press("Delete")
+    after_delete = [(0, "#000000"), (0.25, "#ff0000"), (0.375, "#00ff00"), (0.75, "#cccccc")]
+    table_is(after_delete)
+    # undo brings the grey back, selected and focused; redo deletes it again
+    editor.keyboard.press("Control+z")
+    assert selected_position(editor) == 0.5 and editor.evaluate(ACTIVE) == "stop"
+    table_is(
+        [(0, "#000000"), (0.25, "#ff0000"), (0.375, "#00ff00"), (0.5, "#888888"), (0.75, "#cccccc")]
+    )
+    editor.keyboard.press("Control+Shift+z")
+    table_is(after_delete)
+    assert len(stops(editor)) == 4
+
+
+def test_a_held_arrow_is_one_undo_step(editor):
+    handle = editor.locator("#editor >> .stop").nth(1)
+    handle.focus()
+    editor.keyboard.down("ArrowRight")
+    for _ in range(4):  # auto-repeat
+        handle.dispatch_event("keydown", {"key": "ArrowRight", "repeat": True})
+    editor.keyboard.up("ArrowRight")
+    assert handle.get_attribute("aria-valuenow") == str(0.375 + 5 / 32)
+    editor.keyboard.press("Control+z")
+    assert handle.get_attribute("aria-valuenow") == "0.375"
+    assert editor.is_disabled("#undo")
+
+
+def test_a_stop_between_texel_centres_is_named_and_tooltips_give_the_band_start(
+    editor, tmp_path, session
+):
+    _, _, url = session
+    doc = {
+        "name": "Rim",
+        "interpolation": "constant",
+        "color_space": "srgb",
+        "width": 8,
+        "stops": [{"position": 0, "color": "#404040"}, {"position": 0.948, "color": "#ffffff"}],
+    }
+    import_doc(editor, tmp_path, doc)
+    white = editor.locator("#editor >> .stop").nth(1)
+    assert "unreached" in white.get_attribute("class")
+    assert "no texel at width 8" in white.get_attribute("aria-valuetext")
+    warning = editor.inner_text("#stops-warning")
+    assert "stop 2 (#ffffff at 0.948)" in warning.lower() and "width 8" in warning
+    assert "#ffffffff" not in strip_texels(editor)
+    # at width 20 the band starts at texel 19 (centre 0.975), not floor(0.948 × 20) = 18
+    editor.fill("#width", "20")
+    editor.press("#width", "Enter")
+    wait_settled(editor)
+    assert editor.inner_text("#stops-warning") == ""
+    texels = editor.request.post(url + "api/ramps/sample", data={**doc, "width": 20}).json()
+    first_white = next(i for i, t in enumerate(texels["texels"]) if t[:3] == [1, 1, 1])
+    assert first_white == 19
+    assert white.get_attribute("data-texel") == "19"
+    assert "texel 19" in white.get_attribute("aria-valuetext")
+    assert "(texel 19)" in white.get_attribute("title")
 
 
 def test_click_on_the_bar_adds_a_stop(editor):
@@ -734,7 +877,7 @@ def test_screenshots(editor, tmp_path):
     editor.click("#save")
     editor.locator("#library li", has_text="Dusk bands").wait_for()
     editor.wait_for_selector("#toast:not(.on)", state="attached", timeout=10_000)
-    editor.mouse.move(200, 214)  # hover the strip: the texel readout
+    editor.locator("#strip").hover(position={"x": 180, "y": 10})  # the texel readout
     editor.wait_for_function(
         "() => document.querySelector('#strip').shadowRoot.querySelector('.readout')"
         ".textContent.startsWith('texel ')"

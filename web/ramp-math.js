@@ -112,10 +112,10 @@ export function recolorStop(stops, id, color) {
 }
 
 /** The arrow-key step: one texel (so a constant band edge moves by exactly one texel), but
- * never finer than 0.01 on wide tables; Shift steps 0.1. */
+ * never finer than 0.01 on wide tables; Shift steps ten of them. */
 export function keyStep(width, large = false) {
-  if (large) return 0.1;
-  return Math.max(1 / width, 0.01);
+  const step = Math.max(1 / width, 0.01);
+  return large ? 10 * step : step;
 }
 
 /** The position for a key on a focused stop, or null if the key is not a slider key. */
@@ -129,9 +129,9 @@ export function positionForKey(key, position, width, shift = false) {
     case "ArrowDown":
       return clampPosition(position - step);
     case "PageUp":
-      return clampPosition(position + 0.1);
+      return clampPosition(position + keyStep(width, true));
     case "PageDown":
-      return clampPosition(position - 0.1);
+      return clampPosition(position - keyStep(width, true));
     case "Home":
       return 0;
     case "End":
@@ -139,6 +139,41 @@ export function positionForKey(key, position, width, shift = false) {
     default:
       return null;
   }
+}
+
+/** Where a new stop goes for the "add" key: halfway between the stop ``id`` and its right
+ * neighbour (its left one for the last stop; the middle of the free side for a lone stop). */
+export function midpointBeside(stops, id) {
+  const sorted = sortStops(stops);
+  const i = sorted.findIndex((s) => s.id === id);
+  if (i < 0) return null;
+  const here = sorted[i].position;
+  const other = sorted[i + 1]?.position ?? sorted[i - 1]?.position ?? (here < 0.5 ? 1 : 0);
+  return clampPosition((here + other) / 2);
+}
+
+/** The first texel whose centre (i + ½) / W a stop at ``position`` reaches (the sampler takes
+ * a stop from u >= its position on); ``width`` when no centre is at or after it. */
+export function firstTexelAt(position, width) {
+  let i = Math.max(0, Math.ceil(position * width - 0.5));
+  // Float noise at an exact centre: step to the true first centre at or after the position.
+  while (i > 0 && (i - 0.5) / width >= position) i--;
+  while (i < width && (i + 0.5) / width < position) i++;
+  return i;
+}
+
+/** Each stop's band in the table (in stop order): {id, start, end} texels [start, end),
+ * empty (start === end) where no texel centre falls between it and the next stop, so the
+ * table never shows it. Only constant ramps drop stops that way: interpolation still blends
+ * a stop between two centres into its neighbours. */
+export function stopBands(ramp) {
+  const stops = sortStops(ramp.stops);
+  const starts = stops.map((s, i) => (i === 0 ? 0 : firstTexelAt(s.position, ramp.width)));
+  return stops.map((s, i) => {
+    const start = starts[i];
+    const end = i + 1 < stops.length ? Math.max(start, starts[i + 1]) : ramp.width;
+    return { id: s.id, start, end, shown: ramp.interpolation !== "constant" || end > start };
+  });
 }
 
 /** Which texel a u in [0, 1] falls in at width W (u = 1 is the last texel). */

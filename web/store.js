@@ -1,8 +1,9 @@
 // The editor's one store: the ramp under edit (with undo/redo) and the view settings (mesh,
 // light, camera, outlines), which are not part of the undo history. No DOM.
 //
-// A drag is one undo step: ``begin()`` at pointer-down records where the gesture started,
-// every move ``set()``s with ``{history: "replace"}``-like coalescing, and ``end()`` closes it.
+// A drag or a held key is one undo step: ``begin()`` at its start records where the gesture
+// started, every move ``setRamp()``s without a step, and ``end()`` closes it. Each step keeps
+// the selection with the ramp, so undo and redo put the selection back where it was.
 
 import { sameDocument } from "./ramp-math.js";
 
@@ -12,15 +13,17 @@ export function createStore(initial) {
   let state = { ...initial };
   const past = [];
   const future = [];
-  let gesture = null; // the ramp at the start of an open gesture
+  let gesture = null; // the {ramp, selected} at the start of an open gesture
   const listeners = new Set();
 
   function emit(change) {
     for (const fn of listeners) fn(state, change);
   }
 
-  function pushHistory(ramp) {
-    past.push(ramp);
+  const snapshot = () => ({ ramp: state.ramp, selected: state.selected });
+
+  function pushHistory(entry) {
+    past.push(entry);
     if (past.length > HISTORY_LIMIT) past.shift();
     future.length = 0;
   }
@@ -39,7 +42,7 @@ export function createStore(initial) {
       const same = sameDocument(next, state.ramp);
       const ids = (r) => r.stops.map((s) => s.id).join();
       if (same && ids(next) === ids(state.ramp)) return;
-      if (record && !gesture && !same) pushHistory(state.ramp);
+      if (record && !gesture && !same) pushHistory(snapshot());
       state = { ...state, ramp: next };
       emit({ ramp: true, gesture: !!gesture });
     },
@@ -63,14 +66,14 @@ export function createStore(initial) {
     },
 
     begin() {
-      if (!gesture) gesture = state.ramp;
+      if (!gesture) gesture = snapshot();
     },
 
     end() {
       if (!gesture) return;
       const start = gesture;
       gesture = null;
-      if (!sameDocument(start, state.ramp)) pushHistory(start);
+      if (!sameDocument(start.ramp, state.ramp)) pushHistory(start);
       emit({ ramp: true, gestureEnd: true });
     },
 
@@ -84,17 +87,17 @@ export function createStore(initial) {
     undo() {
       if (gesture) this.end();
       if (!past.length) return false;
-      future.push(state.ramp);
-      state = { ...state, ramp: past.pop() };
-      emit({ ramp: true, history: true });
+      future.push(snapshot());
+      state = { ...state, ...past.pop() };
+      emit({ ramp: true, selection: true, history: true });
       return true;
     },
 
     redo() {
       if (!future.length) return false;
-      past.push(state.ramp);
-      state = { ...state, ramp: future.pop() };
-      emit({ ramp: true, history: true });
+      past.push(snapshot());
+      state = { ...state, ...future.pop() };
+      emit({ ramp: true, selection: true, history: true });
       return true;
     },
   };

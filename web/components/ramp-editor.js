@@ -2,16 +2,19 @@
 //
 // It is controlled: set ``ramp`` (the editor's ramp, see ramp-math.js) and ``selected`` (a stop
 // id); it never changes them itself but dispatches intents, which bubble out of the shadow root:
-//   stop-select {id}                 a stop was pressed or focused
-//   stop-add    {position, color}    the bar was clicked where no stop is
-//   stop-move   {id, position, phase: "start" | "move" | "end" | "key"}
-//   stop-remove {id}                 Delete / Backspace on a focused stop
-// Each stop is a focusable role="slider"; arrows move it by one texel (Shift: 0.1), Home/End
-// to the ends, PageUp/PageDown by 0.1.
+//   stop-select {id}                 a stop was pressed, or [ ] / Alt+arrows moved the selection
+//   stop-add    {position, color}    the bar was clicked where no stop is, or + / Insert
+//   stop-move   {id, position, phase: "start" | "move" | "end"}
+//   stop-remove {id}                 Delete / Backspace on the focused stop
+//   stop-fields {id}                 Enter: go to the selected stop's colour field
+// The stops are one Tab stop (roving focus: only the selected handle is tabbable). On it,
+// arrows move the stop by one texel (Shift: ten), Home/End to the ends; a key held down (or
+// pressed once) is one gesture, "start" on the first press, "end" on release or blur, so the
+// app makes it one undo step. Each handle's text names the texel where its band starts.
 
 import { formatHex } from "../color.js";
 import { pointerDrag } from "../pointer-drag.js";
-import { evaluate, positionForKey, texelIndex } from "../ramp-math.js";
+import { evaluate, midpointBeside, positionForKey, sortStops, stopBands } from "../ramp-math.js";
 import { Component, html } from "./base.js";
 
 const template = html(`
@@ -39,6 +42,10 @@ const template = html(`
   .stop:focus-visible .chip { box-shadow: 0 0 0 1.5px var(--ring, #8b9099),
                               0 0 0 4px var(--focus, rgba(232,180,90,.45)); }
   .stop.dragging { cursor: grabbing; }
+  /* A stop no texel centre reaches at this width: hollow, dashed, still draggable. */
+  .stop.unreached .chip { background: repeating-linear-gradient(135deg, var(--c) 0 3px,
+                          transparent 3px 6px); box-shadow: 0 0 0 1.5px var(--danger, #e5645a); }
+  .stop.unreached::before { border-bottom-color: var(--danger, #e5645a); }
 </style>
 <div class="frame">
   <div class="track" part="track"><canvas></canvas><canvas class="ticks"></canvas></div>
@@ -50,6 +57,7 @@ export class RampEditor extends Component {
   #selected = null;
   #handles = new Map(); // id -> element; reused across renders so focus survives a re-sort
   #drag = null;
+  #key = null; // the key held on a handle: {id, key}, one gesture until it is released
   #resize = null;
 
   constructor() {
@@ -113,7 +121,7 @@ export class RampEditor extends Component {
     if (el) return el;
     el = document.createElement("div");
     el.className = "stop";
-    el.tabIndex = 0;
+    el.tabIndex = -1;
     el.dataset.id = stop.id;
     el.setAttribute("role", "slider");
     el.setAttribute("aria-valuemin", "0");
@@ -125,7 +133,9 @@ export class RampEditor extends Component {
       move: (e, d) => this.#dragMove(e, d),
       end: (e, d) => this.#dragEnd(el, d),
     });
-    el.addEventListener("keydown", (e) => this.#key(e, el));
+    el.addEventListener("keydown", (e) => this.#keydown(e, el));
+    el.addEventListener("keyup", (e) => this.#keyup(e));
+    el.addEventListener("blur", () => this.#endKey());
     el.addEventListener("focus", () => {
       if (this.#selected !== el.dataset.id) this.emit("stop-select", { id: el.dataset.id });
     });
@@ -165,25 +175,69 @@ export class RampEditor extends Component {
     }
   }
 
-  #key(e, el) {
+  #keydown(e, el) {
     const id = el.dataset.id;
-    const stop = this.#ramp.stops.find((s) => s.id === id);
-    if (!stop) return;
+    const stops = sortStops(this.#ramp.stops);
+    const i = stops.findIndex((s) => s.id === id);
+    if (i < 0) return;
+    const stop = stops[i];
+    if (e.ctrlKey || e.metaKey) return; // leave undo/redo and save to the app
+    const step = (d) => {
+      e.preventDefault();
+      const next = stops[Math.min(stops.length - 1, Math.max(0, i + d))];
+      if (next.id !== id) this.emit("stop-select", { id: next.id });
+    };
+    if (e.key === "[" || (e.altKey && e.key === "ArrowLeft")) return step(-1);
+    if (e.key === "]" || (e.altKey && e.key === "ArrowRight")) return step(1);
+    if (e.altKey) return;
     if (e.key === "Delete" || e.key === "Backspace") {
       e.preventDefault();
+      this.#endKey();
       this.emit("stop-remove", { id });
       return;
     }
-    if (e.ctrlKey || e.metaKey || e.altKey) return; // leave undo/redo to the app
+    if (e.key === "+" || e.key === "=" || e.key === "Insert") {
+      e.preventDefault();
+      if (e.repeat) return;
+      const position = midpointBeside(stops, id);
+      const [r, g, b, a] = evaluate(this.#ramp, position);
+      this.emit("stop-add", { position, color: formatHex({ r, g, b, a }) });
+      return;
+    }
+    if (e.key === "Enter") {
+      e.preventDefault();
+      this.emit("stop-fields", { id });
+      return;
+    }
     const position = positionForKey(e.key, stop.position, this.#ramp.width, e.shiftKey);
     if (position === null) return;
     e.preventDefault();
-    this.emit("stop-move", { id, position, phase: "key" });
+    if (this.#key?.id !== id) {
+      this.#endKey();
+      this.#key = { id, key: e.key };
+      this.emit("stop-move", { id, position: stop.position, phase: "start" });
+    }
+    this.emit("stop-move", { id, position, phase: "move" });
+  }
+
+  #keyup(e) {
+    if (this.#key && (e.key === this.#key.key || e.key === "Shift")) this.#endKey();
+  }
+
+  #endKey() {
+    if (!this.#key) return;
+    const { id } = this.#key;
+    this.#key = null;
+    const stop = this.#ramp.stops.find((s) => s.id === id);
+    this.emit("stop-move", { id, position: stop ? stop.position : 0, phase: "end" });
   }
 
   #render() {
     const ramp = this.#ramp;
     if (!ramp) return;
+    // Roving focus: while a handle has the focus it follows the selection (keys, undo), also
+    // when the focused stop itself goes (an undone add, a delete).
+    const hadFocus = !!this.shadowRoot.activeElement?.classList?.contains("stop");
     const live = new Set(ramp.stops.map((s) => s.id));
     for (const [id, el] of this.#handles) {
       if (!live.has(id)) {
@@ -192,20 +246,30 @@ export class RampEditor extends Component {
       }
     }
     const n = ramp.stops.length;
+    const bands = new Map(stopBands(ramp).map((b) => [b.id, b]));
     ramp.stops.forEach((stop, i) => {
       const el = this.#handleFor(stop);
       el.style.left = `${stop.position * 100}%`;
       el.style.setProperty("--c", stop.color);
-      const texel = texelIndex(stop.position, ramp.width);
+      const band = bands.get(stop.id);
+      const where = band.shown
+        ? `texel ${band.start}${band.end - band.start > 1 ? `–${band.end - 1}` : ""}`
+        : `no texel at width ${ramp.width}`;
+      el.classList.toggle("unreached", !band.shown);
+      el.dataset.texel = band.shown ? String(band.start) : "";
       el.setAttribute("aria-valuenow", String(stop.position));
-      el.setAttribute("aria-valuetext", `${stop.position.toFixed(3)}, texel ${texel}, ${stop.color}`);
+      el.setAttribute("aria-valuetext", `${stop.position.toFixed(3)}, ${where}, ${stop.color}`);
       el.setAttribute("aria-label", `Stop ${i + 1} of ${n}, ${stop.color}`);
-      el.setAttribute("aria-selected", String(stop.id === this.#selected));
-      el.title = `${stop.color} at ${stop.position.toFixed(3)} (texel ${texel})`;
-      // Keep DOM order = position order, so Tab walks the stops left to right. Moving a
+      const selected = stop.id === this.#selected;
+      el.setAttribute("aria-selected", String(selected));
+      el.tabIndex = selected ? 0 : -1;
+      el.title = `${stop.color} at ${stop.position.toFixed(3)} (${where})`;
+      // Keep DOM order = position order, so the handles read left to right. Moving a
       // focused node would blur it, so only reorder when the order actually changed.
       if (this.lane.children[i] !== el) this.lane.insertBefore(el, this.lane.children[i] || null);
     });
+    const chosen = this.#handles.get(this.#selected);
+    if (hadFocus && chosen && this.shadowRoot.activeElement !== chosen) chosen.focus();
     this.#paint();
   }
 
@@ -223,15 +287,18 @@ export class RampEditor extends Component {
     }
     ctx.putImageData(img, 0, 0);
 
-    // Texel boundaries: where a band edge can fall at this width.
+    // Texel centres (where the table samples the ramp; a band edge moves only when a stop
+    // crosses one), with every eighth boundary for counting.
     const tw = this.track.clientWidth;
     this.ticks.width = Math.max(1, tw);
     this.ticks.height = 6;
     const t = this.ticks.getContext("2d");
     t.clearRect(0, 0, tw, 6);
-    if (ramp.width <= 128 && tw / ramp.width >= 3) {
-      t.fillStyle = "rgba(0,0,0,.55)";
-      for (let i = 1; i < ramp.width; i++) t.fillRect(Math.round((i / ramp.width) * tw), 0, 1, i % 8 ? 3 : 6);
+    if (tw / ramp.width >= 3) {
+      t.fillStyle = "rgba(0,0,0,.6)";
+      for (let i = 0; i < ramp.width; i++) t.fillRect(Math.round(((i + 0.5) / ramp.width) * tw) - 1, 2, 2, 4);
+      t.fillStyle = "rgba(0,0,0,.35)";
+      for (let i = 8; i < ramp.width; i += 8) t.fillRect(Math.round((i / ramp.width) * tw), 0, 1, 6);
     }
   }
 }

@@ -1,7 +1,7 @@
 // The ramp panel: stops, picker, fields and undo/redo (buttons, keys), separate as the only code that edits the ramp.
 
-import { clampPosition, fromDocument, insertStop, moveStop, parseWidth, recolorStop, removeStop }
-  from "../ramp-math.js";
+import { clampPosition, fromDocument, insertStop, moveStop, parseWidth, recolorStop, removeStop,
+  sortStops, stopBands } from "../ramp-math.js";
 import { $ } from "./dom.js";
 import { toast } from "./notify.js";
 
@@ -23,6 +23,17 @@ const isTextEntry = (node) =>
   node?.tagName === "TEXTAREA" ||
   (node?.tagName === "INPUT" && !["range", "checkbox", "color", "button", "file"].includes(node.type));
 
+/** Which stops the table drops at this width, in words ("" when none). */
+export function unreachedMessage(ramp) {
+  const sorted = sortStops(ramp.stops);
+  const lost = stopBands(ramp).map((b, i) => [b, i]).filter(([b]) => !b.shown);
+  if (!lost.length) return "";
+  const names = lost.map(([, i]) => `stop ${i + 1} (${sorted[i].color} at ${sorted[i].position.toFixed(3)})`);
+  const what = names.length > 1 ? `${names.slice(0, -1).join(", ")} and ${names.at(-1)} fall` : `${names[0]} falls`;
+  return `${what[0].toUpperCase()}${what.slice(1)} between two texel centres: no texel shows it ` +
+    `at width ${ramp.width}. Move it or widen the table.`;
+}
+
 export function install(store) {
   const el = {
     name: $("#ramp-name"),
@@ -36,6 +47,7 @@ export function install(store) {
     stopPosition: $("#stop-position"),
     stopDelete: $("#stop-delete"),
     picker: $("#picker"),
+    stopsWarning: $("#stops-warning"),
   };
 
   function selectedStop(state = store.get()) {
@@ -62,6 +74,7 @@ export function install(store) {
       if (document.activeElement !== el.stopPosition) el.stopPosition.value = stop.position.toFixed(4).replace(/0+$/, "").replace(/\.$/, ".0");
     }
     el.stopDelete.disabled = ramp.stops.length <= 1;
+    el.stopsWarning.textContent = unreachedMessage(ramp);
     el.undo.disabled = !store.canUndo();
     el.redo.disabled = !store.canRedo();
     document.title = `${ramp.name || "Untitled ramp"} · shade-table`;
@@ -86,6 +99,10 @@ export function install(store) {
     if (phase === "end") store.end();
   });
   el.editor.addEventListener("stop-remove", (e) => removeSelected(e.detail.id));
+  el.editor.addEventListener("stop-fields", () => {
+    el.picker.input.focus();
+    el.picker.input.select(); // typing replaces the colour, as after Tab
+  });
 
   function removeSelected(id = store.get().selected) {
     const { stops, id: next } = removeStop(store.get().ramp.stops, id);
