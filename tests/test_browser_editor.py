@@ -834,16 +834,25 @@ def test_camera_up_z_is_sent_and_kept(editor, session):
     assert render_bodies(log)[-1]["camera"]["up"] == "y"
 
 
-def test_layout_holds_at_1000px(editor):
-    editor.set_viewport_size({"width": 1000, "height": 720})
+def page_overflow(page):
+    """How far the page and each panel scroll sideways (0 = not at all)."""
+    return page.evaluate(
+        """() => [document.scrollingElement.scrollWidth - innerWidth,
+                  ...[...document.querySelectorAll('.panel')]
+                     .map(p => p.scrollWidth - p.clientWidth)]"""
+    )
+
+
+@pytest.mark.parametrize("width", [800, 1000])
+def test_nothing_scrolls_sideways_from_800px(editor, width):
+    editor.set_viewport_size({"width": width, "height": 720})
     try:
-        overflow = editor.evaluate(
-            """() => [document.documentElement.scrollWidth,
-                      ...[...document.querySelectorAll('.panel')]
-                         .map(p => p.scrollWidth - p.clientWidth)]"""
-        )
-        assert overflow[0] <= 1000
-        assert all(x <= 1 for x in overflow[1:]), overflow
+        wait_settled(editor)
+        assert all(x <= 0 for x in page_overflow(editor)), page_overflow(editor)
+        # every control of the top bar and the preview is on the page, not off to the right
+        for sel in ["#export", "#save", "#view", "#mesh", "#light-az"]:
+            box = editor.locator(sel).bounding_box()
+            assert box and box["x"] >= 0 and box["x"] + box["width"] <= width, sel
     finally:
         editor.set_viewport_size(VIEWPORT)
 
@@ -884,10 +893,13 @@ def test_screenshots(editor, tmp_path):
     )
     editor.screenshot(path=str(out / "editor.png"))
     _assert_preview_shows_the_ramp(out / "editor.png", editor, doc)
-    editor.set_viewport_size({"width": 1000, "height": 720})
     try:
-        wait_settled(editor)  # settled() measures the preview, so the resize counts
-        editor.screenshot(path=str(out / "editor-1000.png"))
+        for width, height in [(800, 900), (1280, 800), (1600, 900)]:
+            editor.set_viewport_size({"width": width, "height": height})
+            wait_settled(editor)  # settled() measures the preview, so the resize counts
+            shot = out / f"editor-{width}.png"
+            editor.screenshot(path=str(shot), full_page=True)
+            _assert_preview_shows_the_ramp(shot, editor, doc)
     finally:
         editor.set_viewport_size(VIEWPORT)
 

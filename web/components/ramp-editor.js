@@ -26,7 +26,7 @@ const template = html(`
            cursor: copy; box-shadow: inset 0 0 0 1px rgba(255,255,255,.08);
            background: repeating-conic-gradient(#3a3d42 0 25%, #2b2e33 0 50%) 0 0 / 12px 12px; }
   canvas { position: absolute; inset: 0; width: 100%; height: 100%; display: block; }
-  .ticks { position: absolute; left: 0; right: 0; bottom: 0; height: 6px; pointer-events: none;
+  .ticks { position: absolute; left: 0; right: 0; top: auto; bottom: 0; height: 6px; pointer-events: none;
            opacity: .55; }
   .lane { position: relative; height: 30px; cursor: copy; }
   .stop { position: absolute; top: 2px; width: var(--stop-size); height: 24px;
