@@ -7,6 +7,7 @@ and the hostile-input script build the files when they run.
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import struct
@@ -32,6 +33,7 @@ def glb(doc: dict, blob: bytes = b"") -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
 
 
+@functools.lru_cache(maxsize=8)
 def png(width: int, height: int, mode: str = "RGB") -> bytes:
     """A one-colour PNG written by hand (Pillow would allocate the whole image to write it):
     every row is filter 1 (Sub) with zero deltas, so 13376² deflates to well under a MB."""
@@ -197,14 +199,20 @@ def zip_bomb(
         z.writestr("m.mtl", mtl)
         z.writestr("tex.png", b"")  # a placeholder, replaced below
     raw = out.getvalue()
-    # rebuild tex.png's entry by hand: a deflate stream of zeros, sizes that lie
+    stream, crc = _zeros(inflated)
+    return "bomb.zip", _replace_member(raw, "tex.png", stream, crc, declared)
+
+
+@functools.lru_cache(maxsize=2)
+def _zeros(inflated: int) -> tuple[bytes, int]:
+    """(a raw deflate stream of ``inflated`` zero bytes, their CRC-32): built once a run."""
     comp = zlib.compressobj(9, zlib.DEFLATED, -15)
     zeros = bytes(MiB)
     stream = b"".join(comp.compress(zeros) for _ in range(inflated // MiB)) + comp.flush()
     crc = 0
     for _ in range(inflated // MiB):
         crc = zlib.crc32(zeros, crc)
-    return "bomb.zip", _replace_member(raw, "tex.png", stream, crc, declared)
+    return stream, crc
 
 
 def _replace_member(raw: bytes, name: str, stream: bytes, crc: int, declared: int) -> bytes:
@@ -264,38 +272,45 @@ def _replace_member(raw: bytes, name: str, stream: bytes, crc: int, declared: in
 
 
 def polygon_ply(sides: int = 255, faces: int = 20_000, binary: bool = True) -> tuple[str, bytes]:
-    """``faces`` faces of ``sides`` corners over ``sides`` vertices: each fans to sides − 2
-    triangles (20k × 253 = 5.06M, just over the default limit) from a small file."""
-    t = np.linspace(0, 2 * np.pi, sides, endpoint=False)
+    """``faces`` faces of ``sides`` corners: each fans to sides − 2 triangles (20k × 253 =
+    5.06M, just over the default limit) from 5 MB (binary, uchar indices) or 10 MB (ASCII,
+    one-digit indices over 10 vertices)."""
+    t = np.linspace(0, 2 * np.pi, 10, endpoint=False)
     verts = np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], axis=1).astype(np.float32)
     fmt = "binary_little_endian" if binary else "ascii"
     head = (
-        f"ply\nformat {fmt} 1.0\nelement vertex {sides}\nproperty float x\n"
+        f"ply\nformat {fmt} 1.0\nelement vertex {len(verts)}\nproperty float x\n"
         f"property float y\nproperty float z\nelement face {faces}\n"
-        f"property list uchar {'uchar' if binary else 'int'} vertex_indices\nend_header\n"
+        "property list uchar uchar vertex_indices\nend_header\n"
     ).encode()
     if binary:
-        row = struct.pack("<B", sides) + np.arange(sides, dtype=np.uint8).tobytes()
+        row = struct.pack("<B", sides) + (np.arange(sides) % 10).astype(np.uint8).tobytes()
         return "polygons.ply", head + verts.tobytes() + row * faces
-    vlines = "".join(f"{x:g} {y:g} {z:g}\n" for x, y, z in verts)
-    row = f"{sides} " + " ".join(map(str, range(sides))) + "\n"
-    return "polygons-ascii.ply", head + vlines.encode() + row.encode() * faces
+    return "polygons-ascii.ply", head + _vertex_lines(verts) + _face_line(sides, 0) * faces
+
+
+def _vertex_lines(verts: np.ndarray, prefix: str = "") -> bytes:
+    return "".join(f"{prefix}{x:g} {y:g} {z:g}\n" for x, y, z in verts).encode()
+
+
+def _face_line(sides: int, base: int, prefix: str = "") -> bytes:
+    """ "k i1 ... ik" (or "f i1 ... ik" with ``prefix``) over vertices base..base+9."""
+    indices = " ".join(str(base + i % 10) for i in range(sides))
+    return (f"{prefix} {indices}\n" if prefix else f"{sides} {indices}\n").encode()
 
 
 def polygon_off(sides: int = 255, faces: int = 20_000) -> tuple[str, bytes]:
-    _, ply = polygon_ply(sides, 1, binary=False)
-    verts = ply.split(b"end_header\n", 1)[1].split(b"\n")[:sides]
-    row = (f"{sides} " + " ".join(map(str, range(sides))) + "\n").encode()
+    t = np.linspace(0, 2 * np.pi, 10, endpoint=False)
+    verts = np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], axis=1)
     return "polygons.off", (
-        f"OFF\n{sides} {faces} 0\n".encode() + b"\n".join(verts) + b"\n" + row * faces
+        f"OFF\n10 {faces} 0\n".encode() + _vertex_lines(verts) + _face_line(sides, 0) * faces
     )
 
 
 def polygon_obj(sides: int = 255, faces: int = 20_000) -> tuple[str, bytes]:
-    _, ply = polygon_ply(sides, 1, binary=False)
-    verts = ply.split(b"end_header\n", 1)[1].split(b"\n")[:sides]
-    row = ("f " + " ".join(str(i + 1) for i in range(sides)) + "\n").encode()
-    return "polygons.obj", b"".join(b"v " + v + b"\n" for v in verts) + row * faces
+    t = np.linspace(0, 2 * np.pi, 10, endpoint=False)
+    verts = np.stack([np.cos(t), np.sin(t), np.zeros_like(t)], axis=1)
+    return "polygons.obj", _vertex_lines(verts, "v ") + _face_line(sides, 1, "f") * faces
 
 
 def ramp_png(size: int = 4096) -> tuple[str, bytes]:
@@ -310,9 +325,160 @@ ATTACKS = {
     "shared-texture": shared_texture,
     "huge-texture": huge_texture,
     "zip-bomb": zip_bomb,
+    "zip-bomb-60mb-header": lambda: zip_bomb(declared=60 * MiB),
     "polygon-ply": polygon_ply,
     "polygon-ply-ascii": lambda: polygon_ply(binary=False),
     "polygon-off": polygon_off,
     "polygon-obj": polygon_obj,
     "cyclic-nodes": cyclic_nodes,
 }
+
+
+def _gltf_variant(change) -> bytes:
+    """The one-triangle GLB with ``change(doc)`` applied to its JSON."""
+    blob, views, acc = _triangle_blob()
+    doc = _scene(
+        [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2}]}],
+        accessors=acc,
+        bufferViews=views,
+    )
+    change(doc)
+    return glb(doc, blob)
+
+
+def _prim(doc: dict) -> dict:
+    return doc["meshes"][0]["primitives"][0]
+
+
+_PLY_HEAD = (
+    b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+    b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+    b"0 0 0\n1 0 0\n0 1 0\n"
+)
+_TRIANGLE_OBJ = b"v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+
+#: small malformed files whose errors once leaked library text ("index -1000000000 is out of
+#: bounds for axis 0 with size 3", "cannot reshape array of size 2 into shape (4,4)",
+#: "'list' object has no attribute 'get'"): name -> (filename, bytes, what the message names)
+MALFORMED = {
+    "obj-negative-index": ("neg.obj", _TRIANGLE_OBJ + b"f -1000000000 1 2\n", "face 1 (line 4)"),
+    "obj-index-past-end": ("big.obj", _TRIANGLE_OBJ + b"f 1000000000 1 2\n", "face 1 (line 4)"),
+    "obj-not-numbers": ("text.obj", b"v a b c\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "as OBJ"),
+    "node-matrix-2": (
+        "m.glb",
+        _gltf_variant(lambda d: d["nodes"][0].update(matrix=[1, 2])),
+        "node 0: matrix must be 16 finite numbers",
+    ),
+    "node-translation": (
+        "t.glb",
+        _gltf_variant(lambda d: d["nodes"][0].update(translation=[1])),
+        "node 0: translation",
+    ),
+    "node-rotation": (
+        "r.glb",
+        _gltf_variant(lambda d: d["nodes"][0].update(rotation="x")),
+        "node 0: rotation",
+    ),
+    "accessor-is-a-list": (
+        "a.glb",
+        _gltf_variant(lambda d: d.update(accessors=[[1, 2]])),
+        "accessor 0 must be an object",
+    ),
+    "view-is-a-list": (
+        "v.glb",
+        _gltf_variant(lambda d: d.update(bufferViews=[[1]])),
+        "buffer view 0 must be an object",
+    ),
+    "attributes-list": (
+        "l.glb",
+        _gltf_variant(lambda d: _prim(d).update(attributes=[0])),
+        "mesh 0 primitive 0: attributes",
+    ),
+    "primitives-object": (
+        "p.glb",
+        _gltf_variant(lambda d: d["meshes"][0].update(primitives={})),
+        "mesh 0: 'primitives'",
+    ),
+    "scene-out-of-range": ("s.glb", _gltf_variant(lambda d: d.update(scene=5)), "'scene' is 5"),
+    "child-out-of-range": (
+        "c.glb",
+        _gltf_variant(lambda d: d["nodes"][0].update(children=[9])),
+        "node 0: child 0 is 9",
+    ),
+    "indices-out-of-range": (
+        "i.glb",
+        _gltf_variant(lambda d: _prim(d).update(indices=99)),
+        "indices is 99",
+    ),
+    "no-position": (
+        "n.glb",
+        _gltf_variant(lambda d: _prim(d)["attributes"].pop("POSITION")),
+        "no POSITION",
+    ),
+    "indices-not-triples": (
+        "3.glb",
+        _gltf_variant(lambda d: d["accessors"][2].update(count=2)),
+        "not a multiple of 3",
+    ),
+    "type-unknown": (
+        "t7.glb",
+        _gltf_variant(lambda d: d["accessors"][0].update(type="VEC7")),
+        "accessor 0: type",
+    ),
+    "material-out-of-range": (
+        "mo.glb",
+        _gltf_variant(lambda d: _prim(d).update(material=3)),
+        "material is 3",
+    ),
+    "colour-a-string": (
+        "bc.glb",
+        _gltf_variant(
+            lambda d: d.update(materials=[{"pbrMetallicRoughness": {"baseColorFactor": "red"}}])
+        ),
+        "material 0: baseColorFactor",
+    ),
+    "stride-too-small": (
+        "st.glb",
+        _gltf_variant(lambda d: d["bufferViews"][0].update(byteStride=1)),
+        "byteStride 1",
+    ),
+    "glb-cut-short": (
+        "cut.glb",
+        b"glTF\x02\x00\x00\x00\x20\x00\x00\x00\xff\xff\x00\x00JSON{}",
+        "truncated",
+    ),
+    "gltf-json-list": ("list.gltf", b"[1, 2]", "must be an object"),
+    "ply-negative-index": ("neg.ply", _PLY_HEAD + b"3 0 1 -1000000000\n", "triangle 0"),
+    "ply-not-numbers": ("text.ply", _PLY_HEAD + b"3 0 1 zz\n", "as PLY"),
+    "off-index-past-end": (
+        "big.off",
+        b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+        "face 0 (line 6)",
+    ),
+    "off-short-vertex": ("short.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1\n3 0 1 2\n", "as OFF"),
+    "zip-not-a-zip": ("junk.zip", b"PK\x03\x04" + bytes(100), "not a readable zip"),
+}
+
+#: phrases of Python, numpy, trimesh or Pillow that must never reach a user
+INTERNAL_PHRASES = (
+    "axis",
+    "reshape",
+    "object has no attribute",
+    "Traceback",
+    "list index",
+    "not aligned",
+    "could not convert",
+    "inhomogeneous",
+    "Error:",
+    "Error(",
+    "dtype",
+    "string indices",
+    "<_io.",
+    "0x7f",
+    "not subscriptable",
+    "unhashable",
+    "NoneType",
+    "Iteration limit",
+    "not associated with a value",
+    "out of bounds for",
+)

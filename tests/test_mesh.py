@@ -543,3 +543,231 @@ def test_obj_face_colours_are_per_face_materials():
         cx, cy, _ = mesh.positions[face].mean(axis=0)
         want = RED if cy < cx else GREEN
         assert np.array_equal(mesh.materials[material].base_color, want)
+
+
+# -- hostile-input bounds (issue 8): counts before trimesh, textures once ----------------------
+
+
+MIXED_POLYGONS = [(0, 1, 2), (0, 1, 2, 3), (0, 1, 4, 2, 3), (1, 4, 2, 3, 0, 1)]  # 1+2+3+4 = 10
+
+
+def _mixed_polygon_file(name: str) -> tuple[bytes, list]:
+    """A file of MIXED_POLYGONS over five vertices (OFF: the first two; trimesh can't
+    triangulate an OFF polygon of more than four corners)."""
+    polygons = MIXED_POLYGONS[:2] if name.endswith(".off") else MIXED_POLYGONS
+    verts = "0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0.5 0\n"
+    faces = [f"{len(f)} {' '.join(map(str, f))}" for f in polygons]
+    if name.endswith(".ply"):
+        head = (
+            "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+            f"property float z\nelement face {len(polygons)}\n"
+            "property list uchar int vertex_indices\nend_header\n"
+        )
+        text = head + verts + "".join(f"{f}\n" for f in faces)
+    elif name.endswith(".off"):
+        text = f"OFF\n# a comment line\n5 {len(polygons)} 0\n\n" + verts
+        text += "".join(f"  {f} # trailing\n" for f in faces)
+    else:
+        text = "".join(f"v {v}\n" for v in verts.splitlines())
+        text += "".join("f " + " ".join(f"{i + 1}//1" for i in f) + "\n" for f in polygons)
+    return text.encode(), polygons
+
+
+@pytest.mark.parametrize("name", ["mixed.ply", "mixed.off", "mixed.obj"])
+def test_polygon_fan_out_is_counted_exactly_before_parsing(name):
+    data, polygons = _mixed_polygon_file(name)
+    triangles = sum(len(f) - 2 for f in polygons)
+    assert load(data, name, limits=MeshLimits(max_triangles=triangles)).triangles <= triangles
+    with pytest.raises(LimitError) as info:
+        load(data, name, limits=MeshLimits(max_triangles=triangles - 1))
+    assert f"{name}: its {len(polygons)} faces fan out to {triangles} triangles" in str(info.value)
+
+
+def test_off_polygon_trimesh_cannot_read_is_named():
+    data = b"OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0.5 0\n3 0 1 2\n5 0 1 4 2 3\n"
+    with pytest.raises(MeshError, match=r"p\.off: face 1 \(line 9\) has 5 corners: an OFF"):
+        load(data, "p.off")
+
+
+@pytest.mark.parametrize("name", ["suzanne.obj", "quadknot.obj", "teapot.obj"])
+def test_polygon_fan_out_of_real_files_matches_trimesh(corpus, name):
+    data = (corpus / "ok" / name).read_bytes()
+    faces = len(trimesh.load(io.BytesIO(data), file_type="obj", process=False, force="mesh").faces)
+    load(data, name, limits=MeshLimits(max_triangles=faces))  # exactly at the limit: fine
+    with pytest.raises(LimitError, match=f"fan out to {faces:,} triangles"):
+        load(data, name, limits=MeshLimits(max_triangles=faces - 1))
+
+
+def test_binary_ply_fan_out_from_its_first_face():
+    # trimesh sizes every list of a binary element by its first row: 3 pentagons, 9 triangles
+    verts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0.5, 0]], "<f4")
+    head = (
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\n"
+        b"property float y\nproperty float z\nelement face 3\n"
+        b"property list uchar int vertex_indices\nend_header\n"
+    )
+    row = struct.pack("<B5i", 5, 0, 1, 4, 2, 3)
+    data = head + verts.tobytes() + row * 3
+    assert load(data, "p.ply", limits=MeshLimits(max_triangles=9)).triangles == 9
+    with pytest.raises(LimitError, match=r"its 3 faces fan out to 9 triangles"):
+        load(data, "p.ply", limits=MeshLimits(max_triangles=8))
+
+
+def _gltf_triangle(**extra) -> dict:
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    b64 = base64.b64encode(pos).decode()
+    return {
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": 36, "uri": f"data:application/octet-stream;base64,{b64}"}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        **extra,
+    }
+
+
+def test_gltf_counts_checked_from_the_json():
+    doc = _gltf_triangle()
+    assert load(json.dumps(doc).encode(), "t.gltf").triangles == 1
+    doc["accessors"].append({"componentType": 5126, "count": 1000, "type": "MAT4"})
+    with pytest.raises(LimitError, match=r"accessor 1 declares 1,000 MAT4 float elements"):
+        load(json.dumps(doc).encode(), "t.gltf", limits=MeshLimits(max_accessor_bytes=60_000))
+    with pytest.raises(LimitError, match=r"accessor 0 \(POSITION of mesh 0 primitive 0\) has 3"):
+        load(json.dumps(_gltf_triangle()).encode(), "t.gltf", limits=MeshLimits(max_vertices=2))
+    dataless = _gltf_triangle()
+    del dataless["accessors"][0]["bufferView"]
+    with pytest.raises(MeshError, match=r"accessor 0 \(POSITION of mesh 0 primitive 0\) has no"):
+        load(json.dumps(dataless).encode(), "t.gltf")
+
+
+def test_gltf_node_cycle_is_named():
+    doc = _gltf_triangle(nodes=[{"children": [1]}, {"mesh": 0, "children": [1]}])
+    with pytest.raises(MeshError, match=r"t\.gltf: node 1 is its own ancestor \(nodes 1 → 1\)"):
+        load(json.dumps(doc).encode(), "t.gltf")
+
+
+def _textured_glb(materials: int, image: bytes) -> bytes:
+    from tests.hostile_meshes import glb
+
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    uv = np.array([[0, 0], [1, 0], [0, 1]], np.float32).tobytes()
+    blob = pos + uv + image
+    doc = {
+        "asset": {"version": "2.0"},
+        "bufferViews": [
+            {"buffer": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 24},
+            {"buffer": 0, "byteOffset": 60, "byteLength": len(image)},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+        ],
+        "images": [{"bufferView": 2, "mimeType": "image/png"}],
+        "textures": [{"source": 0}],
+        "materials": [
+            {"name": f"m{i}", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}
+            for i in range(materials)
+        ],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": i}]}
+            for i in range(materials)
+        ],
+        "nodes": [{"mesh": i} for i in range(materials)],
+        "scenes": [{"nodes": list(range(materials))}],
+    }
+    return glb(doc, blob)
+
+
+def _image(size: tuple[int, int], fmt: str = "PNG") -> bytes:
+    from PIL import Image
+
+    out = io.BytesIO()
+    grid = np.indices((size[1], size[0])).sum(axis=0) % 256
+    Image.fromarray(np.stack([grid] * 3, axis=2).astype(np.uint8), "RGB").save(out, fmt)
+    return out.getvalue()
+
+
+def test_shared_texture_decoded_once_and_stored_once(tmp_path):
+    mesh = load(_textured_glb(5, _image((64, 32))), "five.glb")
+    assert len(mesh.materials) == 5 and len(mesh.textures()) == 1
+    assert all(m.texture is mesh.materials[0].texture for m in mesh.materials)
+    assert mesh.nbytes == sum(a.nbytes for a in mesh._arrays().values()) + 64 * 32 * 4
+    path = tmp_path / "five.npz"
+    mesh.save_npz(path)
+    with np.load(path) as data:
+        assert [k for k in data.files if k.startswith("texture_")] == ["texture_0"]
+        assert data["material_textures"].tolist() == [0] * 5
+    back = Mesh.load_npz(path)
+    assert all(m.texture is back.materials[0].texture for m in back.materials)
+    assert np.array_equal(back.materials[3].texture, mesh.materials[3].texture)
+    assert back.content_hash() == mesh.content_hash()
+
+
+def test_version_1_npz_still_loads(tmp_path):
+    mesh = load(_textured_glb(2, _image((8, 8))), "two.glb")
+    meta = {"version": 1, "name": mesh.name, "format": mesh.format, "warnings": [],
+            "materials": [m.name for m in mesh.materials]}  # fmt: skip
+    path = tmp_path / "v1.npz"
+    np.savez(
+        path,
+        **mesh._arrays(),
+        material_colors=np.stack([m.base_color for m in mesh.materials]),
+        texture_0=mesh.materials[0].texture,
+        meta=np.frombuffer(json.dumps(meta).encode(), np.uint8),
+    )
+    back = Mesh.load_npz(path)
+    assert np.array_equal(back.materials[0].texture, mesh.materials[0].texture)
+    assert back.materials[1].texture is None
+
+
+def test_texture_decoded_like_pillow_does(corpus):
+    from PIL import Image
+
+    mesh = load(corpus / "ok" / "Duck.glb")
+    raw = trimesh.load(corpus / "ok" / "Duck.glb", process=False, force="scene")
+    geom = next(iter(raw.geometry.values()))
+    want = np.asarray(geom.visual.material.baseColorTexture.convert("RGBA"))
+    assert isinstance(geom.visual.material.baseColorTexture, Image.Image)
+    assert np.array_equal(mesh.materials[0].texture, want)
+
+
+def test_texture_size_checked_from_the_header():
+    # 300×200 is 60,000 pixels: over a 50,000-pixel budget, refused before decoding
+    with pytest.raises(LimitError, match=r"material 'm0' is 300×200 \(60,000 pixels\)"):
+        load(_textured_glb(1, _image((300, 200))), "t.glb",
+             limits=MeshLimits(max_texture_pixels=50_000))  # fmt: skip
+    # a JPEG decodes reduced (draft) when scaling down: 1/4 of 800×400 fits the budget
+    mesh = load(_textured_glb(1, _image((800, 400), "JPEG")), "t.glb",
+                limits=MeshLimits(max_texture_size=200, max_texture_pixels=50_000))  # fmt: skip
+    assert mesh.materials[0].texture.shape == (100, 200, 4)
+    assert any("was 800px: scaled down to 200px" in w for w in mesh.warnings)
+    # what all of a mesh's distinct textures may keep
+    with pytest.raises(LimitError, match=r"over the limit of 10,000 bytes for one mesh"):
+        load(_textured_glb(1, _image((64, 64))), "t.glb",
+             limits=MeshLimits(max_texture_bytes=10_000))  # fmt: skip
+
+
+def test_referenced_file_read_once_however_often_named():
+    calls = []
+
+    def texture(cap):
+        calls.append(cap)
+        return _image((4, 4))
+
+    obj = b"mtllib t.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+    obj += b"".join(b"usemtl m%d\nf 1/1 2/2 3/3\n" % i for i in range(3))
+    mtl = b"".join(b"newmtl m%d\nKd 1 1 1\nmap_Kd tex.png\n" % i for i in range(3))
+    mesh = load(obj, "t.obj", resolver={"t.mtl": mtl, "tex.png": texture})
+    assert len(calls) == 1 and calls[0] < MeshLimits().max_bytes
+    assert len(mesh.textures()) == 1
+
+
+def test_trimesh_errors_never_reach_the_message():
+    # an unreadable number: trimesh's "could not be read to its end due to unmatched data"
+    with pytest.raises(MeshError) as info:
+        load(b"v a b c\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "words.obj")
+    assert info.value.message == "OBJ: could not read words.obj as OBJ"
+    assert isinstance(info.value.__cause__, Exception)  # the library's error, for logs

@@ -63,6 +63,7 @@ def _off(data: bytes) -> str | None:
         vertices, faces = (int(v) for v in rows[0][1].split()[:2])
     except ValueError:
         return None
+    sizes: dict[int, tuple[int, int]] = {}  # corners -> the first (face, line) with as many
     for face, (number, text) in enumerate(rows[1 + vertices : 1 + vertices + faces]):
         words = text.split()
         try:
@@ -76,4 +77,12 @@ def _off(data: bytes) -> str | None:
                     f"face {face} (line {number}): vertex index {index} is out of range "
                     f"(the file has {vertices:,} vertices, numbered from 0)"
                 )
+        sizes.setdefault(k, (face, number))
+    big = [k for k in sizes if k > 4]
+    if big and len(sizes) > 1:  # trimesh fans such polygons only when all faces match
+        face, number = sizes[big[0]]
+        return (
+            f"face {face} (line {number}) has {big[0]} corners: an OFF file that mixes faces "
+            "of more than 4 corners with others can't be read (triangulate them first)"
+        )
     return None

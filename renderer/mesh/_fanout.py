@@ -78,15 +78,16 @@ def _lines(chunk: np.ndarray, values: bool = True) -> _Lines:
     return _Lines(first, second, value, tokens)
 
 
-def obj_triangles(data: bytes) -> int:
-    """Triangles the ``f`` lines of an OBJ make: a line of k corners is k − 2."""
-    total = 0
+def obj_triangles(data: bytes) -> tuple[int, int]:
+    """(faces, triangles) of an OBJ's ``f`` lines: a line of k corners is k − 2 triangles."""
+    total = faces = 0
     for chunk in _chunks(data, 0):
         lines = _lines(chunk, values=False)
         face = (lines.first == ord("f")) & _WS[lines.second]
         corners = lines.tokens[face] - 1
+        faces += len(corners)
         total += int(np.maximum(corners - 2, 0).sum())
-    return total
+    return faces, total
 
 
 def counted_face_triangles(

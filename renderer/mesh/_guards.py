@@ -48,12 +48,21 @@ def check_counts(data: bytes, ext: str, limits) -> None:
     elif ext == "stl":
         _check_stl(data, limits)
     elif ext == "obj":
-        _over("triangles (its faces fanned out)", obj_triangles(data), limits.max_triangles, "OBJ")
+        _fanned("OBJ", *obj_triangles(data), limits)
 
 
 def _over(what: str, count: int, limit: int, fmt: str) -> None:
     if count > limit:
         raise LimitError(f"{fmt}: {count:,} {what} is over the limit of {limit:,}", "file")
+
+
+def _fanned(fmt: str, faces: int, triangles: int, limits) -> None:
+    if triangles > limits.max_triangles:
+        raise LimitError(
+            f"{fmt}: its {faces:,} faces fan out to {triangles:,} triangles (a k-sided face is "
+            f"k − 2), over the limit of {limits.max_triangles:,}",
+            "file",
+        )
 
 
 def _check_off(data: bytes, limits) -> None:
@@ -84,7 +93,7 @@ def _check_off(data: bytes, limits) -> None:
     # counts, nv vertices, then nf faces "k i1 ... ik"
     start = data.find(b"OFF") + 3
     triangles = counted_face_triangles(data, start, 1 + nv, nf, comments=True)
-    _over("triangles (its faces fanned out)", triangles, limits.max_triangles, "OFF")
+    _fanned("OFF", nf, triangles, limits)
 
 
 def _check_ply(data: bytes, limits) -> None:
@@ -129,7 +138,8 @@ def _check_ply(data: bytes, limits) -> None:
             if binary
             else _ply_ascii_triangles(data, start, elements)
         )
-        _over("triangles (its faces fanned out)", triangles, limits.max_triangles, "PLY")
+        faces = next(e.count for e in elements if e.name == "face")
+        _fanned("PLY", faces, triangles, limits)
 
 
 class _PlyElement:

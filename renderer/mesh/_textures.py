@@ -12,6 +12,7 @@ together may not exceed ``max_texture_bytes``.
 from __future__ import annotations
 
 import hashlib
+import io
 import warnings
 
 import numpy as np
@@ -36,11 +37,16 @@ class Textures:
         if id(image) in self._by_id:
             return self._by_id[id(image)]
         self._images.append(image)
-        digest = _digest(image)
+        encoded = _encoded(image)
+        digest = None
+        if encoded is not None:
+            h = hashlib.sha256(encoded)
+            h.update(f"\0{image.size}:{image.mode}".encode())
+            digest = h.hexdigest()
         if digest is not None and digest in self._by_digest:
             texture = self._by_digest[digest]
         else:
-            texture = self._decode(image, material)
+            texture = self._decode(_private(image, encoded), material)
             if digest is not None:
                 self._by_digest[digest] = texture
         self._by_id[id(image)] = texture
@@ -54,8 +60,8 @@ class Textures:
         limits = self.limits
         try:
             w, h = image.size
-            side = limits.max_texture_size
-            if max(w, h) > side and image.format == "JPEG":
+            side, original = limits.max_texture_size, max(w, h)
+            if original > side and image.format == "JPEG":
                 # a JPEG decodes at 1/2, 1/4 or 1/8 for almost nothing: never the full size
                 image.draft("RGB", (max(w * side // max(w, h), 1), max(h * side // max(w, h), 1)))
                 w, h = image.size
@@ -81,10 +87,11 @@ class Textures:
                     image = image.convert("RGBA")  # resizing a palette would pick, not blend
                 if scale < 1.0:
                     image.thumbnail((side, side))
-                    self.notes.append(
-                        f"texture of {material!r} was {max(w, h)}px: scaled down to {side}px"
-                    )
-                texture = np.asarray(image.convert("RGBA"), dtype=np.uint8)
+                texture = _rgba(image)
+            if original > side:
+                self.notes.append(
+                    f"texture of {material!r} was {original}px: scaled down to {side}px"
+                )
         except ShadeTableError:
             raise
         except MemoryError as exc:
@@ -102,15 +109,35 @@ class Textures:
         return texture
 
 
-def _digest(image) -> str | None:
-    """sha256 of the encoded bytes behind a lazily opened image (None once it is decoded)."""
-    fp = getattr(image, "fp", None)
-    getvalue = getattr(fp, "getvalue", None)
-    if getvalue is None:
-        return None
-    h = hashlib.sha256(getvalue())
-    h.update(f"\0{image.size}:{image.mode}".encode())
-    return h.hexdigest()
+def _rgba(image, band: int = 256) -> np.ndarray:
+    """(h, w, 4) uint8, converted a band of rows at a time: ``np.asarray(image.convert(...))``
+    holds the decoded image, its RGBA copy and two copies of its bytes at once (4× the
+    texture); this holds the decoded image, the array and one band."""
+    w, h = image.size
+    out = np.empty((h, w, 4), dtype=np.uint8)
+    for y in range(0, h, band):
+        rows = image.crop((0, y, w, min(y + band, h))).convert("RGBA")
+        out[y : y + rows.size[1]] = np.frombuffer(rows.tobytes(), np.uint8).reshape(-1, w, 4)
+    return out
+
+
+def _encoded(image) -> bytes | None:
+    """The encoded bytes behind a lazily opened image (None once it is decoded)."""
+    getvalue = getattr(getattr(image, "fp", None), "getvalue", None)
+    return None if getvalue is None else getvalue()
+
+
+def _private(image, encoded: bytes | None):
+    """A fresh lazy copy to decode, so the pixels don't stay in trimesh's material (alive
+    until the load ends) beside the array made from them."""
+    if encoded is None:
+        return image
+    from PIL import Image
+
+    try:
+        return Image.open(io.BytesIO(encoded))
+    except Exception:  # trimesh opened it; if a second open fails, decode trimesh's own
+        return image
 
 
 def _reason(exc: Exception) -> str:

@@ -205,7 +205,7 @@ class Mesh:
         h = hashlib.sha256(b"shade-table mesh v1\0")
         for key, arr in self._arrays().items():
             h.update(f"{key}:{arr.dtype.str}:{arr.shape}\0".encode())
-            h.update(np.ascontiguousarray(arr).tobytes())
+            h.update(memoryview(np.ascontiguousarray(arr)).cast("B"))  # no copy
         textures = self.textures()
         hashed: set[int] = set()
         for mat, ref in zip(self.materials, self._texture_refs(), strict=True):
@@ -216,7 +216,7 @@ class Mesh:
             elif ref >= 0:
                 hashed.add(ref)
                 h.update(f"texture:{mat.texture.shape}\0".encode())
-                h.update(textures[ref].tobytes())
+                h.update(memoryview(np.ascontiguousarray(textures[ref])).cast("B"))
         return h.hexdigest()
 
     # -- cache files -------------------------------------------------------------------------
