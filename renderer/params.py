@@ -262,6 +262,44 @@ class Rim(_Model):
         return linear_rgb(self.color)
 
 
+# --- styles: the look each sample of the surface gets from the ramp -------------------------
+# Every style keeps the outlines, the surface colour and both lookups (clamped, half-Lambert);
+# each reads the ramp texel at u. renderer/styles.py turns them into composite uniforms.
+
+
+class CelStyle(_Model):
+    """Lander's look: the ramp's colour × surface × light, in hard bands."""
+
+    kind: Literal["cel"] = "cel"
+
+
+Angle = Annotated[Number, Field(ge=-360, le=360, description="degrees, counter-clockwise "
+                                  "on screen")]
+
+
+class HalftoneStyle(_Model):
+    """Screen-space dots, one per cell, whose area is the ramp's ink: 1 − the texel's grey
+    (sRGB luminance), so dark bands get big dots. Lines, surface colour and the lookup stay."""
+
+    kind: Literal["halftone"]
+    cell: Number = Field(8.0, ge=2, le=256, description="dot spacing, output pixels")
+    angle: Angle = Field(45.0)
+    ink: Hex = Field("#000000", description="dot colour, sRGB (× the surface colour)")
+    paper: Hex = Field("#ffffff", description="colour between the dots, sRGB (× the surface "
+                       "colour)")
+
+
+#: the render's look; the discriminator ``kind`` picks the style
+Style = Annotated[CelStyle | HalftoneStyle, Field(discriminator="kind")]
+STYLE_KINDS = frozenset(typing.get_args(m.model_fields["kind"].annotation)[0]
+                        for m in typing.get_args(typing.get_args(Style)[0]))
+
+
+def _style_shorthand(value: object) -> object:
+    """``"halftone"`` -> ``{"kind": "halftone"}`` (what the CLI's ``--style`` gives)."""
+    return {"kind": value} if isinstance(value, str) else value
+
+
 def _size_shorthand(value: object) -> object:
     if isinstance(value, int) and not isinstance(value, bool):
         return [value, value]
@@ -312,6 +350,10 @@ class RenderParams(_Model):
         None, description="a hard rim-light band (true for the defaults)")
     quality: Quality = Field("full", description="draft: no antialiasing, for frames during a "
                              "drag; full: as requested")
+    style: Annotated[Style, BeforeValidator(_style_shorthand)] = Field(
+        CelStyle(), description='the look, each reading the ramp: {"kind": "cel"} (bands), '
+        '"halftone", "hatching", "textured" or "matcap"; a string is the kind with its '
+        "defaults")
 
     @model_validator(mode="after")
     def _supersampled_side(self) -> RenderParams:
@@ -364,6 +406,9 @@ class RenderParams(_Model):
 #: fields only the composite pass reads (renderer/shaders/composite.frag)
 COMPOSITE_ONLY: dict[str, Any] = {
     "background": True, "soften": True,
+    # The style's options are the composite's; what the geometry pass writes for a style (its
+    # extra G-buffer channel) is added to the key by the pipeline (renderer/styles.py AUX).
+    "style": True,
     "light": {"color"}, "specular": {"color"}, "rim": {"color"},
     "outline": {kind: {"color"} for kind in ("silhouette", "crease", "material", "boundary")},
 }
@@ -589,7 +634,8 @@ def field_path(loc: tuple[str | int, ...]) -> str | None:
 
 
 def _is_branch_tag(part: str) -> bool:
-    return "[" in part or part[:1].isupper() or part in ("str", "int", "float", "bool", "none")
+    return ("[" in part or part[:1].isupper() or part in ("str", "int", "float", "bool", "none")
+            or part in STYLE_KINDS)  # a discriminated union's tag
 
 
 def describe(error: Mapping) -> ShadeTableError:

@@ -121,10 +121,10 @@ def _untyped(schema, node, path, seen):
     """Every property below ``node`` with no type, enum, reference or union."""
     node = _resolve(schema, node)
     found = []
-    for alt in node.get("anyOf", []):
+    for alt in node.get("anyOf", []) + node.get("oneOf", []):
         found += _untyped(schema, alt, path, seen)
     for name, prop in node.get("properties", {}).items():
-        if not any(k in prop for k in ("type", "enum", "$ref", "anyOf", "const")):
+        if not any(k in prop for k in ("type", "enum", "$ref", "anyOf", "oneOf", "const")):
             found.append(f"{path}.{name}")
         key = json.dumps(prop, sort_keys=True)
         if key not in seen:

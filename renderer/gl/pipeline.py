@@ -29,6 +29,7 @@ from importlib import resources
 import moderngl
 import numpy as np
 
+from renderer import styles
 from renderer.color import srgb_to_linear
 from renderer.gl.cache import DEFAULT_MAX_BYTES, GpuMesh, MeshCache
 from renderer.gl.errors import GpuAllocationError
@@ -40,7 +41,7 @@ from renderer.gl.gbuffer import (
     describe,
     max_samples,
 )
-from renderer.gl.result import RenderResult
+from renderer.gl.result import RenderResult, Timings
 from renderer.params import RenderParams, linear_rgb
 from renderer.scene import Frame, frame
 
@@ -95,7 +96,7 @@ class CelRenderer:
                                     fragment_shader=src("flat.frag")),
             "hull": ctx.program(vertex_shader=src("hull.vert"), fragment_shader=src("flat.frag")),
         }
-        self._composite: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._composite: dict[tuple[int, int], tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._table: moderngl.Texture | None = None
         self._table_data: bytes | None = None
         self.table_writes = 0
@@ -139,15 +140,17 @@ class CelRenderer:
             self._targets.move_to_end(size)
         return t
 
-    def _composite_program(self, samples: int) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        """The composite shader for a sample count (a compile-time loop bound)."""
-        entry = self._composite.get(samples)
+    def _composite_program(self, samples: int, style: int = 0
+                           ) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The composite shader for a sample count (a compile-time loop bound) and a style
+        (``renderer.styles.CODES``: cel compiles none of the others' code)."""
+        entry = self._composite.get((samples, style))
         if entry is None:
-            frag = _shader_source("composite.frag",
-                                  {"MSAA": int(samples > 1), "SAMPLES": max(samples, 1)})
+            frag = _shader_source("composite.frag", {"MSAA": int(samples > 1),
+                                                     "SAMPLES": max(samples, 1), "STYLE": style})
             prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
                                     fragment_shader=frag)
-            entry = self._composite[samples] = (prog, self.ctx.vertex_array(prog, []))
+            entry = self._composite[samples, style] = (prog, self.ctx.vertex_array(prog, []))
         return entry
 
     def _vao(self, gm: GpuMesh, name: str) -> moderngl.VertexArray:
@@ -225,14 +228,14 @@ class CelRenderer:
             raise
         t4 = time.perf_counter()
         ms = 1000.0
-        timings = {
-            "upload": (t1 - t0) * ms if uploaded else 0.0,
-            "geometry": 0.0 if hit else (t2 - t1) * ms,
-            "composite": (t3 - t2) * ms,
-            "draw": (t3 - t1) * ms,
-            "readback": (t4 - t3) * ms,
-            "total": (t4 - t0) * ms,
-        }
+        timings = Timings(
+            upload_ms=(t1 - t0) * ms if uploaded else 0.0,
+            geometry_ms=0.0 if hit else (t2 - t1) * ms,
+            composite_ms=(t3 - t2) * ms,
+            readback_ms=(t4 - t3) * ms,
+            render_ms=(t4 - t0) * ms,
+        )
+        timings.total_ms = timings.render_ms
         info = {"cache_hit": not uploaded, "gbuffer_hit": hit, "msaa": samples,
                 "supersample": ss, "triangles": gm.triangles, "vertices": gm.vertices}
         return RenderResult(image, timings, info)
@@ -259,7 +262,7 @@ class CelRenderer:
                         ) -> None:
         """Pass 4: shade table × G-buffer, resolve, background, sRGB encode."""
         ctx = self.ctx
-        prog, vao = self._composite_program(gb.samples)
+        prog, vao = self._composite_program(gb.samples, styles.code(params.style))
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
@@ -288,6 +291,8 @@ class CelRenderer:
         bg = (0.0, 0.0, 0.0) if transparent else tuple(
             float(c) for c in linear_rgb(params.background))
         s(prog, "u_background", bg)
+        for name, value in styles.uniforms(params.style).items():
+            s(prog, name, value)
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:

@@ -7,7 +7,8 @@
 // filter in linear light), the composite over the background (or un-premultiplied, straight
 // alpha for PNG with a transparent background) and the sRGB encode, into an RGBA8 target.
 // A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
-// MSAA (1 or 0) and SAMPLES are defined by the renderer when it compiles this shader.
+// MSAA (1 or 0), SAMPLES and STYLE (renderer/styles.py CODES; 0 is cel) are defined by the
+// renderer when it compiles this shader; the other styles' looks are in styles.glsl.
 
 #if MSAA
 uniform sampler2DMS u_gsurface;
@@ -32,13 +33,13 @@ uniform vec3 u_background;    // linear
 
 out vec4 f_color;
 
-vec3 texel(int i) {
-    return texelFetch(u_ramp, ivec2(clamp(i, 0, u_ramp_width - 1), 0), 0).rgb;
+vec4 texel(int i) {
+    return texelFetch(u_ramp, ivec2(clamp(i, 0, u_ramp_width - 1), 0), 0);
 }
 
 // Texel floor(u W), exactly a GL_NEAREST clamp-to-edge 1D lookup (docs/DESIGN.md section 2); with
 // soften, the two texels either side of the nearest texel boundary blended over u_soften px.
-vec3 ramp(float u, float fw) {
+vec4 ramp(float u, float fw) {
     float t = u * float(u_ramp_width);
     if (u_soften <= 0.0) {
         return texel(int(floor(t)));
@@ -56,6 +57,10 @@ vec3 encode_srgb(vec3 c) {
     return mix(lo, hi, step(vec3(0.0031308), c));
 }
 
+#if STYLE != 0
+#include "styles.glsl"
+#endif
+
 void main() {
     ivec2 o = ivec2(gl_FragCoord.xy) * u_factor;
     vec4 acc = vec4(0.0);
@@ -72,8 +77,12 @@ void main() {
                 float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
                 float u = g.a - 1.0 - 2.0 * k;
                 float fw = u_soften > 0.0 ? FETCH(u_gfwidth, p, s).r : 0.0;
-                vec3 c = ramp(u, fw) * g.rgb * u_light_color + mod(k, 2.0) * u_spec
-                         + floor(k * 0.5) * u_rim;
+#if STYLE == 0
+                vec3 look = ramp(u, fw).rgb * g.rgb;
+#else
+                vec3 look = style_look(ramp(u, fw), g.rgb, u, p, s);
+#endif
+                vec3 c = look * u_light_color + mod(k, 2.0) * u_spec + floor(k * 0.5) * u_rim;
                 acc += vec4(c, 1.0);
             }
         }

@@ -1,0 +1,83 @@
+"""What each render style asks of the GL pipeline: its composite shader variant, its uniforms,
+its texture and the extra G-buffer channel (if any) its geometry pass writes.
+
+The styles themselves are declared in ``renderer.params`` (``style``, a union on ``kind``);
+the shading is in ``renderer/shaders/styles.glsl``. Every style reads the ramp texel at u: the
+colour (cel, matcap), its luminance as an amount of ink (halftone, hatching) or its alpha as
+the share of a shadow texture (textured).
+"""
+
+from functools import lru_cache
+
+import numpy as np
+
+from renderer.params import linear_rgb
+
+#: the composite shader's STYLE define for each kind
+CODES = {"cel": 0, "halftone": 1, "hatching": 2, "textured": 3, "matcap": 4}
+#: what the geometry pass writes into the G-buffer's extra channel (``gbuffer.glsl`` g_aux)
+AUX_NONE, AUX_UV, AUX_NORMAL = 0, 1, 2
+#: the halftone's spot-function threshold for each ink amount k / (N - 1)
+THRESHOLDS = 33
+
+
+def code(style) -> int:
+    return CODES[style.kind]
+
+
+def aux(style, has_uv: bool) -> int:
+    """The extra G-buffer channel a style reads: texture coordinates for strokes that stick to
+    the surface, the view-space normal for a matcap, or none."""
+    if style.kind == "matcap":
+        return AUX_NORMAL
+    if getattr(style, "space", "screen") == "texture" and has_uv:
+        return AUX_UV
+    return AUX_NONE
+
+
+def _rotation(degrees: float) -> tuple[float, float, float, float]:
+    a = np.radians(degrees)
+    c, s = float(np.cos(a)), float(np.sin(a))
+    return (c, s, -s, c)  # column-major mat2: rotates screen coordinates by -angle
+
+
+def _rgb(hex_color: str) -> tuple[float, float, float]:
+    return tuple(float(c) for c in linear_rgb(hex_color))
+
+
+def uniforms(style) -> dict[str, object]:
+    """The composite uniforms of a style (sizes in output pixels; the shader scales by the
+    supersampling factor itself)."""
+    kind = style.kind
+    if kind == "cel":
+        return {}
+    out: dict[str, object] = {}
+    if hasattr(style, "ink"):
+        out["u_ink"] = _rgb(style.ink)
+    if hasattr(style, "paper"):
+        out["u_paper"] = _rgb(style.paper)
+    if hasattr(style, "angle"):
+        out["u_rotation"] = _rotation(style.angle)
+    if kind == "halftone":
+        out["u_cell"] = float(style.cell)
+        out["u_thresholds"] = tuple(float(t) for t in halftone_thresholds())
+    return out
+
+
+def spot(fx: np.ndarray, fy: np.ndarray) -> np.ndarray:
+    """The halftone spot function over one cell (f in [-½, ½]²): 0 at the centre, 1 at the
+    corners. A round dot that grows into a checkerboard at half ink, then into paper dots.
+    ``styles.glsl`` computes the same."""
+    return 0.5 - 0.25 * (np.cos(2 * np.pi * fx) + np.cos(2 * np.pi * fy))
+
+
+@lru_cache(maxsize=1)
+def halftone_thresholds() -> np.ndarray:
+    """(THRESHOLDS,) spot thresholds t_k with area{spot < t_k} = k / (THRESHOLDS - 1): the
+    shader inks where spot < t(ink), so a cell's ink share is the ramp's ink amount (dark ->
+    big dots), not the spot function's own non-linear growth."""
+    n = 512
+    f = (np.arange(n) + 0.5) / n - 0.5
+    values = np.sort(spot(f[None, :], f[:, None]).ravel())
+    k = np.linspace(0.0, 1.0, THRESHOLDS)
+    return np.quantile(values, k).astype(np.float32)

@@ -1,0 +1,159 @@
+"""Render styles (issue 10): each reads the ramp; cel stays Lander's look, pixel for pixel.
+
+The sphere scenes are orthographic, lit from +x in view space, with a four-band grey ramp, so
+u = n.x and band k covers u in [k/4, (k+1)/4): each band is a vertical strip of the disk whose
+pixels are found analytically (tests/test_gl_pipeline.ortho_normals).
+"""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from renderer import builtins, styles
+from renderer.color import srgb_to_linear
+from renderer.params import ParamsError, RenderParams
+from renderer.ramp import Ramp
+from tests.test_gl_pipeline import ortho_normals
+
+pytestmark = pytest.mark.gl
+
+#: band k's grey (sRGB); every band is inked, the darkest most
+GREYS = (0.2, 0.4, 0.6, 0.8)
+FOUR_GREYS = Ramp.create([(k / 4, (g, g, g)) for k, g in enumerate(GREYS)], "constant")
+NO_LINES = {"silhouette": None, "crease": None, "material": None}
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return builtins.sphere(256, 128)
+
+
+def sphere_body(style, size=320, **extra):
+    return {
+        "size": [size, size],
+        "camera": {"projection": "orthographic"},
+        "light": {"direction": [1, 0, 0]},
+        "base_color": "#ffffff",
+        "outline": NO_LINES,
+        "background": "#ffffff",
+        "style": style,
+    } | extra
+
+
+def bands(body, mesh, margin_px=2.0):
+    """Band index per pixel (-1 outside the disk or within margin_px of a band edge)."""
+    n, r, fr = ortho_normals(RenderParams.from_dict(body), mesh)
+    u = np.maximum(n @ fr.light_dir.astype(np.float64), 0)
+    k = np.minimum((u * 4).astype(int), 3)
+    # Distance to the nearest band edge in pixels: u = n.x is linear in screen x.
+    radius_px = 1.0 / abs(n[0, 1, 0] - n[0, 0, 0])
+    frac = u * 4 - np.floor(u * 4)
+    near_edge = np.minimum(frac, 1 - frac) / 4 * radius_px < margin_px
+    inside = r < 0.97
+    k[~inside | (near_edge & (u > 0))] = -1
+    return k
+
+
+def ink_share(image, ink=(0, 0, 0), paper=(1, 1, 1)):
+    """Per pixel, how much of it is ink: 0 paper .. 1 ink, from the linear-light mix."""
+    lin = srgb_to_linear(image[..., :3] / 255.0)
+    ink_l, paper_l = srgb_to_linear(np.asarray(ink)), srgb_to_linear(np.asarray(paper))
+    return ((paper_l - lin) / (paper_l - ink_l)).mean(-1)
+
+
+# --- the field -----------------------------------------------------------------------------
+
+
+def test_style_defaults_to_cel_and_takes_a_kind_name():
+    assert RenderParams.from_dict({}).to_dict()["style"] == {"kind": "cel"}
+    ht = RenderParams.from_dict({"style": "halftone"}).style
+    assert (ht.kind, ht.cell, ht.angle) == ("halftone", 8.0, 45.0)
+
+
+@pytest.mark.parametrize(
+    "style, field, words",
+    [
+        ({"kind": "watercolour"}, "style", "'watercolour'"),
+        ({"kind": "halftone", "cell": 1}, "style.cell", "at least 2"),
+        ({"kind": "halftone", "dots": 3}, "style.dots", "unknown field 'dots'"),
+        ({"kind": "cel", "cell": 8}, "style.cell", "unknown field 'cell'"),
+        ({"cell": 8}, "style", "kind"),
+    ],
+)
+def test_a_bad_style_is_refused_naming_its_field(style, field, words):
+    with pytest.raises(ParamsError) as e:
+        RenderParams.from_dict({"style": style})
+    assert e.value.field == field
+    assert words in e.value.message
+
+
+def test_style_options_are_composite_only():
+    a = RenderParams.from_dict({"style": "halftone"})
+    b = RenderParams.from_dict({"style": {"kind": "halftone", "cell": 12, "ink": "#203040"}})
+    assert a.geometry_key() == b.geometry_key() == RenderParams.from_dict({}).geometry_key()
+
+
+def test_cel_style_is_todays_render_byte_for_byte(render, renderer, sphere):
+    body = sphere_body({"kind": "cel"})
+    without = {k: v for k, v in body.items() if k != "style"}
+    assert np.array_equal(
+        render(sphere, FOUR_GREYS, **body).image, render(sphere, FOUR_GREYS, **without).image
+    )
+
+
+def test_changing_the_style_runs_only_the_composite(render, renderer, sphere):
+    render(sphere, FOUR_GREYS, key="styles-sphere", **sphere_body("cel"))
+    passes = renderer.geometry_passes
+    for style in ({"kind": "halftone"}, {"kind": "halftone", "cell": 5, "angle": 0}):
+        res = render(None, FOUR_GREYS, key="styles-sphere", **sphere_body(style))
+        assert res.info["gbuffer_hit"]
+    assert renderer.geometry_passes == passes
+
+
+# --- halftone ------------------------------------------------------------------------------
+
+
+def test_halftone_mean_ink_per_band_is_the_ramps_ink(render, sphere):
+    body = sphere_body({"kind": "halftone", "cell": 8, "angle": 45})
+    res = render(sphere, FOUR_GREYS, **body)
+    k = bands(body, sphere)
+    ink = ink_share(res.image)
+    means = [float(ink[k == b].mean()) for b in range(4)]
+    assert means == sorted(means, reverse=True), f"ink falls as N·L rises: {means}"
+    for b, g in enumerate(GREYS):
+        assert abs(means[b] - (1 - g)) < 0.05, f"band {b}: ink {means[b]:.3f}, ramp {1 - g}"
+    # Only ink and paper (and antialiased dot edges): it is a halftone, not a grey.
+    solid = (ink[k >= 0] < 0.02) | (ink[k >= 0] > 0.98)
+    assert solid.mean() > 0.6
+
+
+@pytest.mark.parametrize("grey", [0.9, 0.8, 0.7, 0.6])
+def test_halftone_dot_area_follows_the_ramp(render, grey):
+    # A flat-lit plane (a cube face seen straight on) with a one-colour ramp: every cell is
+    # one dot whose area is (1 − grey) of the cell.
+    cell = 16
+    body = {
+        "size": [256, 256],
+        "camera": {"projection": "orthographic", "yaw": 0, "pitch": 0, "zoom": 2.5},
+        "light": {"direction": [0, 0, 1]},
+        "base_color": "#ffffff",
+        "outline": NO_LINES,
+        "antialias": 1,
+        "style": {"kind": "halftone", "cell": cell, "angle": 0},
+    }
+    res = render(builtins.cube(), Ramp.create([(0.0, (grey,) * 3)]), **body)
+    ink = ink_share(res.image[32:-32, 32:-32])
+    labels, count = ndimage.label(ink > 0.5)
+    areas = ndimage.sum_labels(np.ones_like(ink), labels, range(1, count + 1))
+    whole = areas[areas > 0.5 * np.median(areas)]
+    assert count >= 25
+    assert abs(np.median(whole) / cell**2 - (1 - grey)) < 0.03
+
+
+def test_halftone_thresholds_make_ink_share_linear():
+    t = styles.halftone_thresholds()
+    n = 400
+    f = (np.arange(n) + 0.5) / n - 0.5
+    spot = styles.spot(f[None, :], f[:, None])
+    for k in (4, 8, 16, 24, 30):
+        assert abs((spot < t[k]).mean() - k / 32) < 0.005
