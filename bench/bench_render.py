@@ -136,7 +136,7 @@ def main():
                 res = r.render(mesh, key, ramps[(i + 1) % 2], params)
                 times.append((time.perf_counter() - t) * 1000)
                 assert res.info["cache_hit"] and res.info["gbuffer_hit"]
-                comp.append(res.timings["composite"])
+                comp.append(res.timings.composite_ms)
             colour = []
             for i in range(args.repeats):
                 bg = RenderParams.from_dict({"size": [size, size],
@@ -161,11 +161,11 @@ def main():
                 res = r.render(mesh, key, ramps[i % 2], moved)
                 redraw.append((time.perf_counter() - t) * 1000)
                 assert res.info["cache_hit"] and not res.info["gbuffer_hit"]
-                geo.append(res.timings["geometry"])
-                rcomp.append(res.timings["composite"])
+                geo.append(res.timings.geometry_ms)
+                rcomp.append(res.timings.composite_ms)
             row = results[f"{mname}/{size}"] = {
                 "triangles": len(mesh.indices), "first": first_ms,
-                "upload": first.timings["upload"], "ramp": statistics.median(times),
+                "upload": first.timings.upload_ms, "ramp": statistics.median(times),
                 "ramp_composite": statistics.median(comp),
                 "colour": statistics.median(colour), "draft": statistics.median(draft),
                 "redraw": statistics.median(redraw), "redraw_geometry": statistics.median(geo),

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from renderer.errors import ShadeTableError
+from renderer.gl.result import Timings
 from renderer.params import RenderParams
 from renderer.ramp import Ramp
 
@@ -22,7 +23,7 @@ class BatchItem:
     error: str | None = None
     code: str | None = None
     triangles: int = 0
-    timings: dict = field(default_factory=dict)
+    timings: Timings | None = None
     warnings: list[str] = field(default_factory=list)
 
     @property

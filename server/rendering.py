@@ -10,7 +10,6 @@ the last start cost (``start_ms``).
 
 import asyncio
 import logging
-import time
 
 from renderer.errors import BusyError
 from renderer.gl.worker import RenderTimeoutError, RenderWorker, WorkerClosedError
@@ -62,10 +61,9 @@ class RenderService:
                 "stats": dict(self.worker.stats)}
 
     async def render(self, mesh, key: str, table, params):
-        """-> RenderResult; adds ``queue_ms`` / ``total_ms`` to its timings."""
+        """-> RenderResult, its timings filled in by the render process and the worker."""
         if self.worker is None:
             raise RendererUnavailable(f"rendering is unavailable on this server: {self.error}")
-        t0 = time.perf_counter()
         timeout = self.settings.render_timeout_s
         try:
             future = self.worker.render(mesh, key, table, params, timeout=timeout)
@@ -84,9 +82,4 @@ class RenderService:
             self.worker.stop(future)
             raise RenderTimeoutError(
                 f"the render took longer than {self.settings.render_timeout_s:g} s") from None
-        # The worker reports milliseconds under bare names; the API names the unit.
-        timings = {(k if k.endswith("_ms") else f"{k}_ms"): round(float(v), 3)
-                   for k, v in result.timings.items()}
-        timings["await_ms"] = round((time.perf_counter() - t0) * 1000.0, 3)
-        timings.setdefault("total_ms", timings["await_ms"])
-        return result, timings
+        return result

@@ -71,8 +71,26 @@ def test_json_render_matches_sample(client):
     sample = client.post("api/ramps/sample", json=TWO_TONE).json()
     assert body["ramp"]["texels"] == sample["texels"] and body["ramp"]["width"] == 32
     assert body["mesh"]["triangles"] > 0 and body["size"] == [64, 48]
-    assert {"total_ms", "draw_ms"} <= set(body["timings"])
+    timings = body["timings"]
+    assert set(timings) == {"upload_ms", "geometry_ms", "composite_ms", "readback_ms",
+                            "render_ms", "ipc_ms", "queue_ms", "total_ms", "encode_ms",
+                            "request_ms"}
+    assert timings["geometry_ms"] > 0 and timings["composite_ms"] > 0
+    # The same names, less the unit, in the standard Server-Timing header.
+    phases = dict(p.split(";dur=") for p in r.headers["server-timing"].split(", "))
+    assert set(phases) == {k.removesuffix("_ms") for k in timings}
+    assert float(phases["total"]) == pytest.approx(timings["total_ms"], abs=0.06)
     assert _pixels(base64.b64decode(body["image"])).shape == (48, 64, 4)
+
+
+def test_a_colour_only_change_shows_no_geometry_pass(client):
+    body = {"mesh": "knot", "ramp": TWO_TONE, "size": [64, 48], "background": "#102030"}
+    json_ = {"Accept": "application/json"}
+    assert client.post("api/render", json=body, headers=json_).status_code == 200
+    again = client.post("api/render", json={**body, "background": "#ffffff",
+                                            "outline": {"silhouette": {"color": "#ff0000"}}},
+                        headers=json_).json()["timings"]
+    assert again["geometry_ms"] == 0.0 and again["composite_ms"] > 0
 
 
 def test_ramp_id_and_preset(client):

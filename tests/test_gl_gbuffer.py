@@ -59,10 +59,10 @@ def test_ramp_only_change_equals_a_full_render(renderer, name):
         fast = renderer.render(mesh, key, _table(ramp), params)
         assert fast.info["gbuffer_hit"] is True
         assert renderer.geometry_passes == passes, "no geometry drawn"
-        assert fast.timings["geometry"] == 0.0 and fast.timings["composite"] > 0.0
+        assert fast.timings.geometry_ms == 0.0 and fast.timings.composite_ms > 0.0
         renderer.gbuffers.clear()  # a fresh, full render with the same ramp
         full = renderer.render(mesh, key, _table(ramp), params)
-        assert full.info["gbuffer_hit"] is False and full.timings["geometry"] > 0.0
+        assert full.info["gbuffer_hit"] is False and full.timings.geometry_ms > 0.0
         passes = renderer.geometry_passes
         _assert_same(fast.image, full.image)
         assert not np.array_equal(fast.image, first.image), "the ramp did change the picture"
@@ -137,7 +137,7 @@ def _render_after_base(renderer, base, change):
 @pytest.mark.parametrize("change", sorted(CHANGES))
 def test_any_other_change_redraws_the_geometry(renderer, change):
     mesh, other, res, passes = _render_after_base(renderer, {"size": [96, 96]}, CHANGES[change])
-    assert res.info["gbuffer_hit"] is False and res.timings["geometry"] > 0.0
+    assert res.info["gbuffer_hit"] is False and res.timings.geometry_ms > 0.0
     assert renderer.geometry_passes == passes + 1
     # ... and it is right: the same as a render with an empty G-buffer cache.
     renderer.gbuffers.clear()
@@ -149,7 +149,7 @@ def test_any_other_change_redraws_the_geometry(renderer, change):
 def test_a_colour_soften_or_background_change_runs_only_the_composite(renderer, change):
     base = {"size": [96, 96], **BANDS_ON}
     mesh, other, res, passes = _render_after_base(renderer, base, COMPOSITE_CHANGES[change])
-    assert res.info["gbuffer_hit"] is True and res.timings["geometry"] == 0.0
+    assert res.info["gbuffer_hit"] is True and res.timings.geometry_ms == 0.0
     assert renderer.geometry_passes == passes
     # ... and the picture changed, and is the one a cold cache draws.
     before = renderer.render(mesh, "gbuffer-test/torus", _table(B),

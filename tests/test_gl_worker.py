@@ -36,7 +36,7 @@ def test_ramp_change_rewrites_only_the_table(renderer):
     assert gm2 is gm and not uploaded
     assert gm2.buffers["position"].glo == vbo and gm2.buffers["triangles"].glo == ibo
     assert renderer.table_writes == writes + 1
-    assert second.info["cache_hit"] and second.timings["upload"] == 0
+    assert second.info["cache_hit"] and second.timings.upload_ms == 0
     assert not np.array_equal(first.image, second.image)
     # The same table again is not even re-written.
     renderer.render(mesh, key, B.sample(), SMALL)
@@ -81,19 +81,18 @@ def test_worker_renders_and_reports(worker):
     assert worker.info["max_samples"] >= 1
     res = worker.render(builtins.cube(), None, A.sample(), SMALL).result(timeout=60)
     assert res.image.shape == (96, 96, 4) and res.image.dtype == np.uint8
-    assert set(res.timings) >= {"queue", "upload", "draw", "readback", "total"}
-    assert res.timings["total"] >= res.timings["draw"]
+    t = res.timings
+    assert t.total_ms >= t.render_ms >= t.geometry_ms + t.composite_ms > 0
+    assert t.queue_ms >= 0 and t.ipc_ms >= 0 and t.readback_ms > 0
 
 
 def test_worker_ramp_drag_takes_the_gbuffer_fast_path(worker):
     mesh = builtins.torus()
     first = worker.render(mesh, "drag", A.sample(), SMALL).result(timeout=60)
-    assert first.info["gbuffer_hit"] is False and first.timings["geometry"] > 0
+    assert first.info["gbuffer_hit"] is False and first.timings.geometry_ms > 0
     res = worker.render(mesh, "drag", B.sample(), SMALL).result(timeout=60)
     assert res.info["gbuffer_hit"] is True
-    assert res.timings["geometry"] == 0.0 and res.timings["composite"] > 0.0
-    assert set(res.timings) >= {"queue", "upload", "geometry", "composite", "draw", "readback",
-                                "total"}
+    assert res.timings.geometry_ms == 0.0 and res.timings.composite_ms > 0.0
     moved = worker.render(mesh, "drag", B.sample(),
                           RenderParams.from_dict({"size": [96, 96], "camera": {"yaw": 50}}))
     assert moved.result(timeout=60).info["gbuffer_hit"] is False
@@ -193,7 +192,7 @@ def test_a_cached_mesh_does_not_cross_the_pipe_again(worker):
     again = worker.render(_Unpicklable(), "sent-once", B.sample(), SMALL).result(timeout=60)
     assert first.info["cache_hit"] is False and again.info["cache_hit"] is True
     assert again.image.shape == (96, 96, 4)
-    assert {"ipc", "queue", "total"} <= set(again.timings)
+    assert again.timings.upload_ms == 0.0 and again.timings.total_ms > 0
 
 
 def test_a_mesh_the_process_lacks_is_sent_after_its_miss(worker):

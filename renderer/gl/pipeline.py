@@ -197,13 +197,16 @@ class CelRenderer:
         samples = min(params.msaa, self.max_samples)
         # (mesh, what the geometry passes read) names the G-buffer's contents; the table and
         # the composite-only fields (colours, soften, background) are not part of it.
-        gkey = (gm.key, params.geometry_key())
-        gb, hit = self.gbuffers.get(gkey, size, samples)
+        # The style's options are composite-only; what it has the geometry pass write into
+        # the G-buffer's aux channel (texture coordinates, normals) is part of the key.
+        aux = styles.aux(params.style, "uv" in gm.buffers)
+        gkey = (gm.key, params.geometry_key(), aux)
+        gb, hit = self.gbuffers.get(gkey, size, samples, aux != styles.AUX_NONE)
         hit = hit and not uploaded
         # A G-buffer whose job failed anywhere is dropped: its contents are not to be trusted.
         try:
             if not hit:
-                self._draw_geometry(gm, params, gb, ss)
+                self._draw_geometry(gm, params, gb, ss, aux)
                 self.geometry_passes += 1
                 ctx.finish()
             t2 = time.perf_counter()
@@ -240,7 +243,8 @@ class CelRenderer:
                 "supersample": ss, "triangles": gm.triangles, "vertices": gm.vertices}
         return RenderResult(image, timings, info)
 
-    def _draw_geometry(self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int) -> None:
+    def _draw_geometry(self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int,
+                       aux: int = styles.AUX_NONE) -> None:
         """Passes 1-3 into the G-buffer."""
         ctx = self.ctx
         size = gb.size
@@ -252,7 +256,7 @@ class CelRenderer:
         ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
         ctx.depth_func = "<="
         try:
-            self._draw_cel(gm, params, fr)
+            self._draw_cel(gm, params, fr, aux)
             self._draw_lines(gm, params, fr, size, ss)
             self._draw_silhouette(gm, params, fr, size, ss)
         finally:
@@ -303,10 +307,12 @@ class CelRenderer:
         if name in prog:
             prog[name] = value
 
-    def _draw_cel(self, gm: GpuMesh, params: RenderParams, fr: Frame) -> None:
+    def _draw_cel(self, gm: GpuMesh, params: RenderParams, fr: Frame,
+                  aux: int = styles.AUX_NONE) -> None:
         prog = self.programs["cel"]
         self._common(prog, fr)
         s = self._set
+        s(prog, "u_aux", aux)
         s(prog, "u_light", tuple(float(c) for c in fr.light_dir))
         s(prog, "u_mapping", 1 if params.mapping == "half_lambert" else 0)
         s(prog, "u_vertex_shading", 1 if params.shading == "vertex" else 0)

@@ -311,10 +311,9 @@ class RenderWorker:
             job.future.set_exception(e)
             return
         end = time.perf_counter()
-        timings = dict(timings)
-        timings["ipc"] = max((end - start) * 1000.0 - timings.get("total", 0.0), 0.0)
-        timings["queue"] = (start - job.submitted) * 1000.0
-        timings["total"] = (end - job.submitted) * 1000.0
+        timings.ipc_ms = max((end - start) * 1000.0 - timings.render_ms, 0.0)
+        timings.queue_ms = (start - job.submitted) * 1000.0
+        timings.total_ms = (end - job.submitted) * 1000.0
         self.stats["rendered"] += 1
         job.future.set_result(RenderResult(image, timings, info))
 

@@ -19,6 +19,7 @@ from pydantic import BaseModel, Field
 from renderer import compose, cost, presets
 from renderer.errors import LimitError, NotFoundError
 from renderer.gl.errors import RenderTimeoutError
+from renderer.gl.result import RenderResult, Timings
 from renderer.params import (
     RampDocument,
     RenderParams,
@@ -94,32 +95,36 @@ class RenderContext:
         cost.check(params, self.settings.render_limits(), frames, what)
 
     async def render(self, mesh_id: str, jobs: list[tuple[Ramp, RenderParams]]):
-        """Render each (ramp, params) of one mesh -> (mesh, results, worker total ms), all of
-        it within the render timeout: a sheet or turntable gets one budget, not one a frame."""
+        """Render each (ramp, params) of one mesh -> (mesh, results), all of it within the
+        render timeout: a sheet or turntable gets one budget, not one a frame."""
         timeout = self.settings.render_timeout_s
-        results, total_ms = [], 0.0
+        results = []
         try:
             async with asyncio.timeout(timeout):
                 mesh = await run_in_threadpool(self.meshes.mesh, mesh_id)
                 key = await run_in_threadpool(self.meshes.content_key, mesh_id, mesh)
                 for ramp, params in jobs:
-                    result, timings = await self.renderer.render(mesh, key, sample(ramp),
-                                                                 params)
-                    total_ms += timings.get("total_ms", 0.0)
-                    results.append((result, timings))
+                    results.append(await self.renderer.render(mesh, key, sample(ramp), params))
         except TimeoutError:
             raise RenderTimeoutError(
                 f"the request took longer than this server's render timeout of {timeout:g} s "
                 f"({len(results)} of {len(jobs)} images done)") from None
-        return mesh, results, total_ms
+        return mesh, results
 
-    def headers(self, render_ms: float) -> dict[str, str]:
-        """Where the time went, for every render response; renders are never cached."""
-        return {"X-Render-Ms": f"{render_ms:.1f}", "X-Request-Ms": f"{_ms(self.t0):.1f}",
+    def headers(self, results: list[RenderResult], encode_ms: float) -> dict[str, str]:
+        """Where the time went, for every render response (the sum over a sheet's or a
+        turntable's frames); renders are never cached."""
+        total = Timings(**{f: sum(getattr(r.timings, f) for r in results)
+                           for f in Timings.__dataclass_fields__})
+        request_ms = _ms(self.t0)
+        return {"X-Render-Ms": f"{total.total_ms:.1f}", "X-Request-Ms": f"{request_ms:.1f}",
+                "Server-Timing": total.server_timing(encode_ms=encode_ms,
+                                                     request_ms=request_ms),
                 "Cache-Control": "no-store"}
 
-    def response(self, data: bytes, media_type: str, render_ms: float) -> Response:
-        return Response(data, media_type=media_type, headers=self.headers(render_ms))
+    def response(self, data: bytes, media_type: str, results: list[RenderResult],
+                 encode_ms: float) -> Response:
+        return Response(data, media_type=media_type, headers=self.headers(results, encode_ms))
 
 
 Context = Annotated[RenderContext, Depends()]
@@ -150,12 +155,10 @@ async def render(
     params = body.params()
     ctx.check(params)
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
-    mesh, [(result, timings)], _ = await ctx.render(body.mesh, [(ramp, params)])
+    mesh, [result] = await ctx.render(body.mesh, [(ramp, params)])
     t1 = time.perf_counter()
     data = await run_in_threadpool(compose.encode, result.image, body.format)
-    timings["encode_ms"] = _ms(t1)
-    timings["request_ms"] = _ms(ctx.t0)
-    render_ms = timings.get("total_ms", 0.0)
+    encode_ms = _ms(t1)
     media_type = compose.IMAGE_FORMATS[body.format]
     if _wants_json(accept):
         return JSONResponse({
@@ -166,9 +169,10 @@ async def render(
             "ramp": sampled(ramp),
             "mesh": {"id": body.mesh, **mesh.stats()},
             "params": params.to_dict(),
-            "timings": timings,
-        }, headers=ctx.headers(render_ms))
-    return ctx.response(data, media_type, render_ms)
+            "timings": {**result.timings.as_dict(), "encode_ms": encode_ms,
+                        "request_ms": _ms(ctx.t0)},
+        }, headers=ctx.headers([result], encode_ms))
+    return ctx.response(data, media_type, [result], encode_ms)
 
 
 @router.post("/sheet", summary="Ramps (rows) × views (columns) in one labelled grid",
@@ -186,17 +190,18 @@ async def render_sheet(
     for params in views:
         ctx.check(params, cells, "sheet")
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
-    _, results, render_ms = await ctx.render(
+    _, results = await ctx.render(
         body.mesh, [(ramp, params) for ramp in ramps for params in views])
-    images = [result.image for result, _ in results]
+    images = [result.image for result in results]
     grid = [images[i:i + len(views)] for i in range(0, len(images), len(views))]
     row_labels = col_labels = None
     if body.labels:
         row_labels = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
         col_labels = [v.label() for v in body.views] if body.views else ["default view"]
+    t1 = time.perf_counter()
     image = await run_in_threadpool(compose.contact_sheet, grid, row_labels, col_labels)
     data = await run_in_threadpool(compose.encode, image, body.format)
-    return ctx.response(data, compose.IMAGE_FORMATS[body.format], render_ms)
+    return ctx.response(data, compose.IMAGE_FORMATS[body.format], results, _ms(t1))
 
 
 @router.post("/turntable", summary="An animated orbit (WebP or GIF)", response_class=Response,
@@ -213,7 +218,8 @@ async def render_turntable(
     frames = body.frame_params()
     ctx.check(frames[0], len(frames), "turntable")
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
-    _, results, render_ms = await ctx.render(body.mesh, [(ramp, p) for p in frames])
-    data = await run_in_threadpool(compose.animate, [r.image for r, _ in results], body.format,
+    _, results = await ctx.render(body.mesh, [(ramp, p) for p in frames])
+    t1 = time.perf_counter()
+    data = await run_in_threadpool(compose.animate, [r.image for r in results], body.format,
                                    float(body.fps))
-    return ctx.response(data, compose.ANIMATION_FORMATS[body.format], render_ms)
+    return ctx.response(data, compose.ANIMATION_FORMATS[body.format], results, _ms(t1))
