@@ -808,6 +808,99 @@ def test_copy_texture_url_without_a_clipboard_selects_the_field(editor):
     assert png_pixels(r.body()) == saved_texels(editor, ramp_id)
 
 
+def test_share_link_opens_the_ramp_read_only_and_save_a_copy_forks_it(editor, chromium):
+    # someone else's ramp: saved over the API, so this browser holds no token for it
+    doc = {
+        "name": f"Theirs {time.time_ns()}",
+        "interpolation": "constant",
+        "color_space": "srgb",
+        "width": 16,
+        "stops": [{"position": 0, "color": "#102030"}, {"position": 0.5, "color": "#c08040"}],
+    }
+    created = editor.request.post(editor.url + "api/ramps", data=doc).json()
+    context = chromium.new_context(viewport=VIEWPORT)  # a fresh profile
+    context.set_default_timeout(TIMEOUT_MS)
+    try:
+        page = context.new_page()
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(editor.url + f"?ramp={created['id']}")
+        page.wait_for_selector("html[data-ready]")
+        wait_settled(page)
+        assert stops(page) == [[0, "#102030"], [0.5, "#c08040"]]
+        assert page.input_value("#ramp-name") == doc["name"]
+        assert strip_texels(page) == table_hex(doc)
+        assert "read-only" in page.inner_text("#shared-banner")
+        assert page.evaluate("document.querySelector('#ramp-edit').inert")
+        assert "ramp=" not in page.url  # a reload keeps the session, not the link
+        # Save on a ramp that isn't ours asks for a copy's name; the original's is refused
+        page.click("#save")
+        page.locator("#copy-dialog").wait_for()
+        page.fill("#copy-name", doc["name"])
+        page.click("#copy-ok")
+        assert "name of its own" in page.inner_text("#copy-error")
+        page.fill("#copy-name", "Mine now")
+        with page.expect_response(
+            lambda r: r.request.method == "POST" and urlsplit(r.url).path == "/api/ramps"
+        ) as resp:
+            page.click("#copy-ok")
+        copy = resp.value.json()
+        assert resp.value.status == 201 and copy["id"] != created["id"]
+        assert copy["name"] == "Mine now" and copy["ramp"]["stops"] == created["ramp"]["stops"]
+        page.locator("#shared-banner").wait_for(state="hidden")
+        assert not page.evaluate("document.querySelector('#ramp-edit').inert")
+        assert page.evaluate("window.shadeTable.store.get().libraryId") == copy["id"]
+        # the original is untouched
+        original = editor.request.get(editor.url + f"api/ramps/{created['id']}").json()
+        assert original["name"] == doc["name"]
+        assert errors == []
+    finally:
+        context.close()
+
+
+def test_library_row_copies_the_share_link(editor):
+    entry, ramp_id = save_as(editor, f"Shared {time.time_ns()}")
+    entry.locator(".link").click()
+    assert entry.locator(".share-link").input_value() == f"{editor.url}?ramp={ramp_id}"
+
+
+def test_new_unsaved_mark_and_save_updates_in_place(editor, session):
+    _, log, _ = session
+    assert editor.locator("#unsaved").is_visible()  # the default ramp was never saved
+    _, ramp_id = save_as(editor, f"Marked {time.time_ns()}")
+    editor.locator("#unsaved").wait_for(state="hidden")
+    assert not editor.title().startswith("●")
+    handle = editor.locator("#editor >> .stop").nth(1)
+    handle.focus()
+    editor.keyboard.press("ArrowRight")
+    assert editor.locator("#unsaved").is_visible() and editor.title().startswith("●")
+    log["requests"].clear()
+    editor.click("#save")
+    editor.locator("#unsaved").wait_for(state="hidden")
+    assert [m for m, _ in api_requests(log, f"ramps/{ramp_id}")] == ["PUT"]
+    editor.click("#new")
+    assert editor.evaluate("window.shadeTable.store.get().libraryId") is None
+    assert editor.input_value("#ramp-name") == "" and len(stops(editor)) == 2
+    assert editor.locator("#unsaved").is_visible()
+
+
+def test_library_search_sends_q(editor, session):
+    _, log, _ = session
+    tag = f"needle{time.time_ns()}"
+    save_as(editor, f"Haystack {tag}")
+    log["requests"].clear()
+    editor.fill("#library-search", tag)
+    editor.wait_for_function(
+        "n => document.querySelectorAll('#library li[data-id]').length === n", arg=1
+    )
+    asked = [urlsplit(u).query for _, u in api_requests(log, "ramps")]
+    assert f"q={tag}" in asked
+    assert tag in editor.inner_text("#library")
+    editor.fill("#library-search", tag + "-none")
+    editor.wait_for_selector("#library li.empty")
+    assert "No saved ramp" in editor.inner_text("#library")
+
+
 def test_camera_up_z_is_sent_and_kept(editor, session):
     _, log, _ = session
     before = editor.get_attribute("#view >> img", "src")

@@ -87,7 +87,7 @@ export const api = {
     return request("api/ramps/import", { ...o, method: "POST", body: form }).then(json);
   },
 
-  library: (o) => request("api/ramps", o).then(json),
+  library: (q = "", o) => request(q ? `api/ramps?q=${encodeURIComponent(q)}` : "api/ramps", o).then(json),
   getRamp: (id, o) => request(`api/ramps/${encodeURIComponent(id)}`, o).then(json),
   createRamp: (doc, o = {}) => request("api/ramps", { ...o, method: "POST", json: doc }).then(json),
   updateRamp: (id, token, doc, o = {}) =>
@@ -127,6 +127,13 @@ export const api = {
  * png, png16, tres, shd, ...): GET /api/ramps/{id}/texture.{ext}, for pipelines. */
 export function textureUrl(id, ext = "png") {
   return apiUrl(`api/ramps/${encodeURIComponent(id)}/texture.${encodeURIComponent(ext)}`);
+}
+
+/** The editor's link to a saved ramp (``/?ramp=<id>``), for sending to someone. */
+export function shareUrl(id) {
+  const url = new URL("./", document.baseURI);
+  url.search = `?ramp=${encodeURIComponent(id)}`;
+  return url.href;
 }
 
 /** The filename of a Content-Disposition header (RFC 6266: filename* wins), or null. */

@@ -35,6 +35,7 @@ const saved = library.install(store, { persist: session.persist });
 
 store.subscribe((state, change) => {
   if (change.ramp || change.selection || change.other) ramp.render(state);
+  if (change.ramp || change.other) saved.render(state);
   if (change.view) {
     controls.render(state);
     meshList.render(state);
@@ -50,7 +51,9 @@ store.subscribe((state, change) => {
 
 // ---------------------------------------------------------------- start
 
+await saved.openFromUrl();
 ramp.render(store.get());
+saved.render(store.get());
 controls.render(store.get());
 meshList.render(store.get());
 table.schedule();

@@ -1,6 +1,6 @@
 // Builds one saved ramp's library row (chip, share URL, two-press delete), separate so the library logic stays free of DOM building.
 
-import { textureUrl } from "../api.js";
+import { shareUrl, textureUrl } from "../api.js";
 import { formatHex } from "../color.js";
 import { evaluate, fromDocument } from "../ramp-math.js";
 import { toast } from "./notify.js";
@@ -52,6 +52,10 @@ export function libraryRow(item, { current, editable, formats, onOpen, onDeleteA
       <input class="url" readonly aria-label="Texture URL" spellcheck="false">
       <button type="button" class="copy">Copy</button>
       <button type="button" class="close" aria-label="Close" title="Close (Esc)">✕</button>
+      <span class="muted">editor</span>
+      <input class="share-link" readonly aria-label="Share link" spellcheck="false"
+        title="Opens the editor on this ramp (read-only until saved as a copy)">
+      <button type="button" class="copy-link">Copy</button>
     </div>`;
   li.querySelector(".chip").style.background = item.doc ? gradientCss(item.doc) : "#333";
   li.querySelector(".title").textContent = item.name;
@@ -72,6 +76,9 @@ export function libraryRow(item, { current, editable, formats, onOpen, onDeleteA
   fmt.value = "png";
   const sync = () => (url.value = textureUrl(item.id, fmt.value));
   sync();
+  const page = share.querySelector(".share-link");
+  page.value = shareUrl(item.id);
+  share.querySelector(".copy-link").addEventListener("click", () => copyUrl(page, "share link"));
   const closeShare = () => {
     share.hidden = true;
     link.setAttribute("aria-expanded", "false");
@@ -91,13 +98,13 @@ export function libraryRow(item, { current, editable, formats, onOpen, onDeleteA
   return li;
 }
 
-/** Copy a texture URL field's value; without a clipboard, select the field for Ctrl+C. */
-async function copyUrl(field) {
+/** Copy a URL field's value; without a clipboard, select the field for Ctrl+C. */
+async function copyUrl(field, what = null) {
   const ext = field.value.slice(field.value.lastIndexOf(".") + 1);
   try {
     if (!navigator.clipboard?.writeText) throw new Error("no clipboard");
     await navigator.clipboard.writeText(field.value);
-    toast(`Copied the texture URL (.${ext})`);
+    toast(what ? `Copied the ${what}` : `Copied the texture URL (.${ext})`);
   } catch {
     field.focus();
     field.select();

@@ -7,7 +7,7 @@ import { restoreView } from "./view-state.js";
 const SESSION_KEY = "shade-table.session";
 const TOKENS_KEY = "shade-table.tokens";
 
-const DEFAULT_RAMP = {
+export const DEFAULT_RAMP = {
   name: "Lander two-tone",
   stops: [{ position: 0, color: "#66667f" }, { position: 0.375, color: "#ffffff" }],
   interpolation: "constant",
@@ -42,7 +42,8 @@ export function initialState() {
     ramp = fromDocument(DEFAULT_RAMP);
   }
   return { ramp, selected: ramp.stops[ramp.stops.length - 1].id, view: restoreView(saved?.view),
-           libraryId: saved?.libraryId ?? null };
+           libraryId: saved?.libraryId ?? null, savedKey: saved?.savedKey ?? null,
+           readOnly: !!saved?.readOnly };
 }
 
 /** Library id → edit token, for the ramps this browser saved. */
@@ -52,7 +53,8 @@ export const saveTokens = (tokens) => writeJSON(TOKENS_KEY, tokens);
 export function install(store) {
   function persist() {
     const s = store.get();
-    writeJSON(SESSION_KEY, { ramp: toDocument(s.ramp), view: s.view, libraryId: s.libraryId });
+    writeJSON(SESSION_KEY, { ramp: toDocument(s.ramp), view: s.view, libraryId: s.libraryId,
+                             savedKey: s.savedKey, readOnly: s.readOnly });
   }
   return { persist, persistSoon: debounce(persist, 300) };
 }

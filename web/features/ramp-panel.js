@@ -5,11 +5,12 @@ import { clampPosition, fromDocument, insertStop, moveStop, parseWidth, recolorS
 import { $ } from "./dom.js";
 import { toast } from "./notify.js";
 
-/** Replace the ramp under edit with a document (preset, import, library): one undo step. */
-export function applyDocument(store, doc, { libraryId = null } = {}) {
+/** Replace the ramp under edit with a document (preset, import, library): one undo step
+ * (none with ``record: false``, for the ramp a share link opens). */
+export function applyDocument(store, doc, { libraryId = null, record = true } = {}) {
   const ramp = fromDocument(doc);
-  store.set({ libraryId });
-  store.setRamp(ramp);
+  store.set({ libraryId, savedKey: null, readOnly: false });
+  store.setRamp(ramp, { record });
   store.select(ramp.stops[ramp.stops.length - 1].id);
 }
 
@@ -77,7 +78,6 @@ export function install(store) {
     el.stopsWarning.textContent = unreachedMessage(ramp);
     el.undo.disabled = !store.canUndo();
     el.redo.disabled = !store.canRedo();
-    document.title = `${ramp.name || "Untitled ramp"} · shade-table`;
   }
 
   function setStops(stops, selected) {
