@@ -289,8 +289,35 @@ class HalftoneStyle(_Model):
                        "colour)")
 
 
+class HatchingStyle(_Model):
+    """Pen and ink from a tonal art map (renderer/tam.py): the ramp texel's ink (1 − its sRGB
+    grey) picks one of ``tones`` nested hatch textures, blending the two either side; white
+    is bare paper. Strokes lie in screen space, or in texture space on a mesh with UVs so
+    they stay on the surface as it turns (a mesh without UVs is hatched in screen space)."""
+
+    kind: Literal["hatching"]
+    tones: Whole = Field(6, ge=2, le=9, description="hatch textures, light to dark")
+    seed: Whole = Field(1, ge=0, le=2**31 - 1, description="the random strokes' seed")
+    stroke_width: Number = Field(1.5, ge=0.5, le=16, description="pixels (texture space: "
+                                 "map texels)")
+    spacing: Number = Field(4.0, ge=1, le=64, description="between stroke centres in the "
+                            "darkest tone, pixels (texture space: map texels)")
+    angle: Angle = Field(45.0)
+    cross_from: Annotated[Whole, Field(ge=1, le=9)] | None = Field(
+        4, description="the tone (1 = lightest) from which strokes cross; null: never")
+    blend: bool = Field(True, strict=True, description="blend the two nearest tones; false: "
+                        "the nearest tone alone")
+    space: Literal["screen", "texture"] = Field("screen", description="screen: strokes fixed "
+                                                "to the image; texture: to the surface (UVs)")
+    scale: Number = Field(4.0, ge=0.01, le=1000, description="texture space: map repeats "
+                          "per UV unit")
+    ink: Hex = Field("#000000", description="stroke colour, sRGB (× the surface colour)")
+    paper: Hex = Field("#ffffff", description="colour between strokes, sRGB (× the surface "
+                       "colour)")
+
+
 #: the render's look; the discriminator ``kind`` picks the style
-Style = Annotated[CelStyle | HalftoneStyle, Field(discriminator="kind")]
+Style = Annotated[CelStyle | HalftoneStyle | HatchingStyle, Field(discriminator="kind")]
 STYLE_KINDS = frozenset(typing.get_args(m.model_fields["kind"].annotation)[0]
                         for m in typing.get_args(typing.get_args(Style)[0]))
 

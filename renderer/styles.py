@@ -11,12 +11,15 @@ from functools import lru_cache
 
 import numpy as np
 
+from renderer import tam
 from renderer.params import linear_rgb
 
 #: the composite shader's STYLE define for each kind
 CODES = {"cel": 0, "halftone": 1, "hatching": 2, "textured": 3, "matcap": 4}
 #: what the geometry pass writes into the G-buffer's extra channel (``gbuffer.glsl`` g_aux)
 AUX_NONE, AUX_UV, AUX_NORMAL = 0, 1, 2
+#: texels a side of the hatching style's tonal art map (one texel an output pixel on screen)
+TAM_SIZE = 256
 #: the halftone's spot-function threshold for each ink amount k / (N - 1)
 THRESHOLDS = 33
 
@@ -61,7 +64,28 @@ def uniforms(style) -> dict[str, object]:
     if kind == "halftone":
         out["u_cell"] = float(style.cell)
         out["u_thresholds"] = tuple(float(t) for t in halftone_thresholds())
+    if kind == "hatching":
+        out["u_tones"] = style.tones
+        out["u_blend"] = int(style.blend)
+        out["u_tam_size"] = float(TAM_SIZE)
+        out["u_tam_scale"] = float(style.scale)
     return out
+
+
+def tonal_art_map(style) -> tam.TonalArtMap:
+    """The hatching style's map (generated once per set of options, then cached)."""
+    return tam.generate(
+        style.tones, TAM_SIZE, style.stroke_width, style.spacing, style.cross_from, style.seed
+    )
+
+
+def texture(style, table) -> tuple[tuple, np.ndarray] | None:
+    """(key, data) of the texture a style samples, or None: the tonal art map as
+    (tones, size, size) ink for hatching."""
+    if style.kind == "hatching":
+        key = ("tam", style.tones, style.stroke_width, style.spacing, style.cross_from, style.seed)
+        return key, tonal_art_map(style).tones
+    return None
 
 
 def spot(fx: np.ndarray, fy: np.ndarray) -> np.ndarray:

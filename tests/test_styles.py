@@ -157,3 +157,87 @@ def test_halftone_thresholds_make_ink_share_linear():
     spot = styles.spot(f[None, :], f[:, None])
     for k in (4, 8, 16, 24, 30):
         assert abs((spot < t[k]).mean() - k / 32) < 0.005
+
+
+# --- hatching ------------------------------------------------------------------------------
+
+
+def test_hatching_ink_per_band_is_its_tones_coverage(render, sphere):
+    # Five tones: the bands' ink 0.8, 0.6, 0.4, 0.2 pick tones 4, 3, 2 and 1 exactly.
+    style = {"kind": "hatching", "tones": 5, "cross_from": 4}
+    body = sphere_body(style)
+    res = render(sphere, FOUR_GREYS, **body)
+    cov = styles.tonal_art_map(RenderParams.from_dict(body).style).coverage
+    k = bands(body, sphere)
+    ink = ink_share(res.image)
+    means = [float(ink[k == b].mean()) for b in range(4)]
+    assert means == sorted(means, reverse=True), f"ink falls as N·L rises: {means}"
+    for b, g in enumerate(GREYS):
+        want = float(cov[round((1 - g) * 5) - 1])
+        assert abs(means[b] - want) < 0.05, f"band {b}: ink {means[b]:.3f}, tone {want:.3f}"
+
+
+def test_hatching_blends_the_two_nearest_tones(render, sphere):
+    style = {"kind": "hatching", "tones": 4}
+    body = sphere_body(style)
+    res = render(sphere, FOUR_GREYS, **body)
+    cov = np.r_[0.0, styles.tonal_art_map(RenderParams.from_dict(body).style).coverage]
+    k = bands(body, sphere)
+    ink = ink_share(res.image)
+    for b, g in enumerate(GREYS):
+        x = (1 - g) * 4
+        want = np.interp(x, np.arange(5), cov)
+        assert abs(float(ink[k == b].mean()) - want) < 0.05
+
+
+def _turned(render, mesh, style, yaw):
+    body = {
+        "size": [256, 256],
+        "camera": {"projection": "orthographic", "yaw": yaw, "pitch": 0},
+        "light": {"direction": [0, 0, 1]},
+        "base_color": "#ffffff",
+        "outline": NO_LINES,
+        "style": style,
+    }
+    return body, render(mesh, Ramp.create([(0.0, (0.45,) * 3)]), **body)
+
+
+def _stick(render, mesh, style):
+    """How well frame A's ink, carried along with the surface, matches frame B's: the
+    correlation over the middle of the disk, for two frames 6° apart of a turntable."""
+    from renderer.scene import frame, project
+
+    body_a, a = _turned(render, mesh, style, 0.0)
+    body_b, b = _turned(render, mesh, style, 6.0)
+    center, radius = mesh.bounding_sphere()
+    n, r, fa = ortho_normals(RenderParams.from_dict(body_a), mesh)
+    fb = frame(RenderParams.from_dict(body_b), center, radius)
+    view_a = fa.view.astype(np.float64)
+    c_view = view_a @ np.r_[center, 1.0]
+    inner = r < 0.6
+    p_view = c_view[:3] + radius * n[inner]
+    world = (np.linalg.inv(view_a) @ np.c_[p_view, np.ones(len(p_view))].T).T[:, :3]
+    xy = np.floor(project(fb, world, (256, 256))).astype(int)
+    ink_a, ink_b = ink_share(a.image), ink_share(b.image)
+    carried = float(np.corrcoef(ink_a[inner], ink_b[xy[:, 1], xy[:, 0]])[0, 1])
+    in_place = float(np.corrcoef(ink_a[inner], ink_b[inner])[0, 1])
+    return carried, in_place
+
+
+def test_texture_space_strokes_move_with_the_surface(render, sphere):
+    carried, in_place = _stick(render, sphere, {"kind": "hatching", "space": "texture", "scale": 2})
+    assert carried > 0.6, f"strokes follow the surface (correlation {carried:.2f})"
+    assert carried > in_place + 0.3, (carried, in_place)
+    carried, in_place = _stick(render, sphere, {"kind": "hatching", "space": "screen"})
+    assert in_place > 0.95, f"screen-space strokes stay put (correlation {in_place:.2f})"
+
+
+def test_texture_space_on_a_mesh_without_uvs_hatches_in_screen_space(render):
+    import dataclasses
+
+    mesh = dataclasses.replace(builtins.sphere(64, 32), uv=None)
+    style = {"kind": "hatching", "space": "texture"}
+    body = sphere_body(style, size=128)
+    got = render(mesh, FOUR_GREYS, **body).image
+    want = render(mesh, FOUR_GREYS, **sphere_body(style | {"space": "screen"}, size=128)).image
+    assert np.array_equal(got, want)

@@ -28,6 +28,7 @@ from renderer.gl.errors import GpuAllocationError
 DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
 BYTES_PER_SAMPLE = 16 + 2 + 4  # surface RGBA32F + fwidth R16F + depth
+AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/styles.py aux)
 MiB = 1024 * 1024
 
 
@@ -43,6 +44,11 @@ def max_samples(ctx: moderngl.Context) -> int:
     info = ctx.info
     counts = [int(info.get(k, 0)) for k in ("GL_MAX_SAMPLES", "GL_MAX_COLOR_TEXTURE_SAMPLES")]
     return max(min((c for c in counts if c > 0), default=1), 1)
+
+
+def nbytes(size: tuple[int, int], samples: int, aux: bool = False) -> int:
+    per_sample = BYTES_PER_SAMPLE + (AUX_BYTES_PER_SAMPLE if aux else 0)
+    return size[0] * size[1] * max(samples, 1) * per_sample
 
 
 def describe(size: tuple[int, int], samples: int, nbytes: int) -> str:
@@ -81,37 +87,42 @@ def allocate(ctx: moderngl.Context, what: str, steps: list[Callable[[list], obje
 
 def release_all(objects) -> None:
     for o in reversed(list(objects)):
-        o.release()
+        if o is not None:  # a part this target goes without
+            o.release()
 
 
 class GBuffer:
     """The per-sample inputs of one frame. ``samples`` is 1 without MSAA (plain textures)."""
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int,
-                 max_side: int = 0):
+                 max_side: int = 0, aux: bool = False):
         self.size = size
         self.samples = samples
+        self.has_aux = aux
         ms = samples if samples > 1 else 0
-        self.nbytes = size[0] * size[1] * max(samples, 1) * BYTES_PER_SAMPLE
+        self.nbytes = nbytes(size, samples, aux)
         # The surface first: it is the largest, so a refusal comes before the rest is made.
-        self.surface, self.fwidth, self.depth, self.fbo = allocate(
+        self.surface, self.fwidth, self.depth, self.aux, self.fbo = allocate(
             ctx, "a " + describe(size, samples, self.nbytes), [
                 lambda _: ctx.texture(size, 4, dtype="f4", samples=ms),
                 lambda _: ctx.texture(size, 1, dtype="f2", samples=ms),
                 lambda _: ctx.depth_renderbuffer(size, samples=ms),
-                lambda made: ctx.framebuffer(made[:2], made[2]),
+                lambda _: ctx.texture(size, 2, dtype="f4", samples=ms) if aux else None,
+                lambda made: ctx.framebuffer([t for t in made[:2] + made[3:] if t], made[2]),
             ], max_side, size)
         if not ms:
-            for t in (self.surface, self.fwidth):
-                t.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            for t in (self.surface, self.fwidth, self.aux):
+                if t is not None:
+                    t.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     @property
     def shape(self) -> tuple:
-        return self.size, self.samples
+        return self.size, self.samples, self.has_aux
 
     def release(self) -> None:
-        for o in (self.fbo, self.surface, self.fwidth, self.depth):
-            o.release()
+        for o in (self.fbo, self.surface, self.fwidth, self.depth, self.aux):
+            if o is not None:
+                o.release()
 
 
 class GBufferCache:
@@ -141,33 +152,34 @@ class GBufferCache:
     def nbytes(self) -> int:
         return sum(g.nbytes for g in self._entries.values())
 
-    def get(self, key: tuple, size: tuple[int, int], samples: int) -> tuple[GBuffer, bool]:
+    def get(self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False
+            ) -> tuple[GBuffer, bool]:
         g = self._entries.get(key)
-        if g is not None and g.shape == (size, samples):
+        if g is not None and g.shape == (size, samples, aux):
             self._entries.move_to_end(key)
             self.hits += 1
             return g, True
         self.misses += 1
         if g is not None:  # same key, other shape: cannot happen with the params in the key
             self._release(self._entries.pop(key))
-        need = size[0] * size[1] * max(samples, 1) * BYTES_PER_SAMPLE
+        need = nbytes(size, samples, aux)
         spare = None
         while self._entries and (len(self._entries) >= self.max_entries
                                  or self.nbytes + need > self.max_bytes):
             _, old = self._entries.popitem(last=False)
-            if spare is None and old.shape == (size, samples):
+            if spare is None and old.shape == (size, samples, aux):
                 spare = old
             else:
                 self._release(old)
         if spare is None:
             try:
-                spare = GBuffer(self.ctx, size, samples, self.max_side)
+                spare = GBuffer(self.ctx, size, samples, self.max_side, aux)
             except GpuAllocationError:
                 if not self._entries:
                     raise
                 # What the kept G-buffers hold may be the memory that is missing.
                 self.clear()
-                spare = GBuffer(self.ctx, size, samples, self.max_side)
+                spare = GBuffer(self.ctx, size, samples, self.max_side, aux)
             self.allocations += 1
         self._entries[key] = spare
         return spare, False

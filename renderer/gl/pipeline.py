@@ -102,6 +102,7 @@ class CelRenderer:
         self.table_writes = 0
         self._white = ctx.texture((1, 1), 4, bytes([255, 255, 255, 255]))
         self._targets: OrderedDict[tuple, _Output] = OrderedDict()
+        self._style_tex: tuple[tuple, moderngl.Texture | moderngl.TextureArray] | None = None
 
     # -- resources -----------------------------------------------------------------------
 
@@ -128,6 +129,33 @@ class CelRenderer:
             self._table.write(data)
         self._table_data = data
         self.table_writes += 1
+
+    def _style_texture(self, style):
+        """The texture a style samples (the tonal art map, the matcap), uploaded when its
+        options change; one is kept."""
+        spec = styles.texture(style, self._table_data)
+        if spec is None:
+            return None
+        key, data = spec
+        if self._style_tex is not None and self._style_tex[0] == key:
+            return self._style_tex[1]
+        if self._style_tex is not None:
+            self._style_tex[1].release()
+            self._style_tex = None
+        data = np.ascontiguousarray(data, dtype=np.float32)
+        if data.ndim == 3 and data.shape[2] != 4:  # (layers, h, w) ink: a texture array
+            layers, h, w = data.shape
+            tex = self.ctx.texture_array((w, h, layers), 1, data.tobytes(), dtype="f4")
+            tex.repeat_x = tex.repeat_y = True
+            tex.build_mipmaps()
+            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        else:  # (h, w, 4) colour
+            h, w = data.shape[:2]
+            tex = self.ctx.texture((w, h), 4, data.tobytes(), dtype="f4")
+            tex.repeat_x = tex.repeat_y = False
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self._style_tex = (key, tex)
+        return tex
 
     def _output(self, size: tuple[int, int]) -> "_Output":
         t = self._targets.get(size)
@@ -212,7 +240,7 @@ class CelRenderer:
             t2 = time.perf_counter()
 
             out = self._output(out_size)
-            self._draw_composite(gb, out, params, ss)
+            self._draw_composite(gb, out, params, ss, aux)
             ctx.finish()
             t3 = time.perf_counter()
 
@@ -262,8 +290,8 @@ class CelRenderer:
         finally:
             ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
 
-    def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int
-                        ) -> None:
+    def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int,
+                        aux: int = styles.AUX_NONE) -> None:
         """Pass 4: shade table × G-buffer, resolve, background, sRGB encode."""
         ctx = self.ctx
         prog, vao = self._composite_program(gb.samples, styles.code(params.style))
@@ -297,6 +325,15 @@ class CelRenderer:
         s(prog, "u_background", bg)
         for name, value in styles.uniforms(params.style).items():
             s(prog, name, value)
+        s(prog, "u_tam_space", int(aux == styles.AUX_UV))
+        tex = self._style_texture(params.style)
+        if tex is not None:
+            tex.use(3)
+            s(prog, "u_tam", 3)
+            s(prog, "u_matcap", 3)
+        if gb.aux is not None:
+            gb.aux.use(4)
+            s(prog, "u_gaux", 4)
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:
@@ -416,6 +453,9 @@ class CelRenderer:
         if self._table is not None:
             self._table.release()
         self._white.release()
+        if self._style_tex is not None:
+            self._style_tex[1].release()
+            self._style_tex = None
         for prog, vao in self._composite.values():
             vao.release()
             prog.release()

@@ -13,6 +13,7 @@ uniform sampler2D u_texture;  // sRGB8_ALPHA8: sampling decodes to linear
 uniform int u_use_vcolor;
 
 uniform int u_ortho;
+uniform int u_aux;            // renderer/styles.py: 0 none, 1 texture coordinates, 2 normal
 
 uniform int u_spec_on;
 uniform float u_spec_threshold;
@@ -62,4 +63,5 @@ void main() {
     }
     g_surface = vec4(surface, gbuffer_code(u, spec, rim));
     g_fwidth = fw;
+    g_aux = u_aux == 1 ? v_uv : (u_aux == 2 ? n.xy : vec2(0.0));
 }
