@@ -74,6 +74,13 @@ export const api = {
   render: (body, o = {}) =>
     request("api/render", { ...o, method: "POST", json: body, accept: "application/json" }).then(json),
 
+  /** A contact sheet (POST /api/render/sheet) as an image Blob. */
+  sheet: (body, o = {}) =>
+    request("api/render/sheet", { ...o, method: "POST", json: body }).then((r) => r.blob()),
+  /** A turntable (POST /api/render/turntable) as a WebP or GIF Blob. */
+  turntable: (body, o = {}) =>
+    request("api/render/turntable", { ...o, method: "POST", json: body }).then((r) => r.blob()),
+
   async exportRamp(doc, format, o = {}) {
     const r = await request(`api/ramps/export?format=${encodeURIComponent(format)}`, {
       ...o, method: "POST", json: doc,

@@ -5,6 +5,7 @@ import "./components/mesh-picker.js";
 import "./components/ramp-editor.js";
 import "./components/render-view.js";
 import "./components/texel-strip.js";
+import * as compare from "./features/compare.js";
 import * as files from "./features/files.js";
 import * as library from "./features/library.js";
 import * as meshes from "./features/meshes.js";
@@ -31,6 +32,7 @@ const controls = viewControls.install(store);
 const meshList = meshes.install(store);
 const presetMenu = presets.install(store);
 files.install(store, { uploadMesh: meshList.upload });
+compare.install(store, { presets: presetMenu });
 const saved = library.install(store, { persist: session.persist });
 
 store.subscribe((state, change) => {

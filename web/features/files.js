@@ -3,16 +3,13 @@
 import { api } from "../api.js";
 import { toDocument } from "../ramp-math.js";
 import { $ } from "./dom.js";
+import { downloadBlob, slug } from "./download.js";
 import { showFieldError, toast } from "./notify.js";
 import { applyDocument } from "./ramp-panel.js";
 
 const RAMP_EXTS = ["shd", "ggr", "tres", "png", "json"];
 const MESH_EXTS = ["obj", "gltf", "glb", "stl", "ply", "off", "zip"];
 const EXPORT_EXT = { png16: "png", three: "png" };
-
-function slug(name) {
-  return (name || "ramp").toLowerCase().replace(/[^a-z0-9]+/g, "-").replace(/^-|-$/g, "") || "ramp";
-}
 
 const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes("Files");
 
@@ -50,13 +47,7 @@ export function install(store, { uploadMesh }) {
     el.exportBtn.disabled = true;
     try {
       const { blob, filename } = await api.exportRamp(doc, format);
-      const a = document.createElement("a");
-      a.href = URL.createObjectURL(blob);
-      a.download = filename || `${slug(doc.name)}.${EXPORT_EXT[format] || format}`;
-      document.body.append(a);
-      a.click();
-      a.remove();
-      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+      downloadBlob(blob, filename || `${slug(doc.name)}.${EXPORT_EXT[format] || format}`);
     } catch (err) {
       if (!showFieldError(err)) toast(`Export failed: ${err.message}`, { error: true, ms: 6000 });
     } finally {

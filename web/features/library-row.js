@@ -16,7 +16,8 @@ export function escapeHtml(s) {
   return String(s).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
 }
 
-function gradientCss(doc) {
+/** A ramp document as a CSS gradient, for the chips and swatches. */
+export function gradientCss(doc) {
   try {
     const ramp = fromDocument(doc);
     const n = 24;
