@@ -316,8 +316,32 @@ class HatchingStyle(_Model):
                        "colour)")
 
 
+class TexturedStyle(_Model):
+    """Lander's ToonTex: the ramp's alpha blends the surface colour with a shadow texture (a
+    built-in pattern in ink, screen space): alpha 1 is plain cel, alpha 0 the whole pattern.
+    Two-column ``.shd`` tables (grey, alpha) render as he meant."""
+
+    kind: Literal["textured"]
+    pattern: Literal["hatch", "crosshatch", "dots", "paper"] = Field(
+        "hatch", description="the shadow texture")
+    period: Number = Field(6.0, ge=2, le=128, description="pattern repeat, output pixels")
+    angle: Angle = Field(45.0)
+    ink: Hex = Field("#000000", description="the pattern's colour, sRGB")
+
+
+class MatcapStyle(_Model):
+    """Shading through the ramp's sphere map (the ``matcap`` export) instead of the 1D table:
+    the map is made for the render's light direction taken as view space, and looked up at
+    the view-space normal (uv = n.xy · 0.5 + 0.5), so the light turns with the camera."""
+
+    kind: Literal["matcap"]
+    size: Annotated[Whole, Field(ge=16, le=4096)] = Field(512, description="the map's pixels "
+                                                          "a side")
+
+
 #: the render's look; the discriminator ``kind`` picks the style
-Style = Annotated[CelStyle | HalftoneStyle | HatchingStyle, Field(discriminator="kind")]
+Style = Annotated[CelStyle | HalftoneStyle | HatchingStyle | TexturedStyle | MatcapStyle,
+                  Field(discriminator="kind")]
 STYLE_KINDS = frozenset(typing.get_args(m.model_fields["kind"].annotation)[0]
                         for m in typing.get_args(typing.get_args(Style)[0]))
 

@@ -12,12 +12,16 @@ from functools import lru_cache
 import numpy as np
 
 from renderer import tam
+from renderer.color import srgb_to_linear
+from renderer.formats import matcap as matcap_format
 from renderer.params import linear_rgb
 
 #: the composite shader's STYLE define for each kind
 CODES = {"cel": 0, "halftone": 1, "hatching": 2, "textured": 3, "matcap": 4}
 #: what the geometry pass writes into the G-buffer's extra channel (``gbuffer.glsl`` g_aux)
 AUX_NONE, AUX_UV, AUX_NORMAL = 0, 1, 2
+#: the textured style's built-in shadow textures, by their index in styles.glsl
+PATTERNS = ("hatch", "crosshatch", "dots", "paper")
 #: texels a side of the hatching style's tonal art map (one texel an output pixel on screen)
 TAM_SIZE = 256
 #: the halftone's spot-function threshold for each ink amount k / (N - 1)
@@ -64,6 +68,9 @@ def uniforms(style) -> dict[str, object]:
     if kind == "halftone":
         out["u_cell"] = float(style.cell)
         out["u_thresholds"] = tuple(float(t) for t in halftone_thresholds())
+    if kind == "textured":
+        out["u_pattern"] = PATTERNS.index(style.pattern)
+        out["u_period"] = float(style.period)
     if kind == "hatching":
         out["u_tones"] = style.tones
         out["u_blend"] = int(style.blend)
@@ -79,9 +86,18 @@ def tonal_art_map(style) -> tam.TonalArtMap:
     )
 
 
-def texture(style, table) -> tuple[tuple, np.ndarray] | None:
-    """(key, data) of the texture a style samples, or None: the tonal art map as
-    (tones, size, size) ink for hatching."""
+def texture(params, table: np.ndarray) -> tuple[tuple, np.ndarray] | None:
+    """(key, data) of the texture a render's style samples, or None: the tonal art map as
+    (tones, size, size) ink for hatching; the sphere map of ``table`` (W, 4 sRGB) as
+    (size, size, 4) linear texels, bottom row first (GL's v up), for matcap."""
+    style = params.style
+    if style.kind == "matcap":
+        light = matcap_format.parse_light(params.light.direction)
+        key = ("matcap", style.size, tuple(light), params.mapping, table.tobytes())
+        image = matcap_format.matcap(table, style.size, light, params.mapping)
+        lin = np.array(image, dtype=np.float32)
+        lin[..., :3] = srgb_to_linear(np.clip(lin[..., :3], 0.0, 1.0))
+        return key, lin[::-1]
     if style.kind == "hatching":
         key = ("tam", style.tones, style.stroke_width, style.spacing, style.cross_from, style.seed)
         return key, tonal_art_map(style).tones

@@ -241,3 +241,104 @@ def test_texture_space_on_a_mesh_without_uvs_hatches_in_screen_space(render):
     got = render(mesh, FOUR_GREYS, **body).image
     want = render(mesh, FOUR_GREYS, **sphere_body(style | {"space": "screen"}, size=128)).image
     assert np.array_equal(got, want)
+
+
+# --- textured ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("pattern", ["hatch", "crosshatch", "dots", "paper"])
+def test_textured_shows_the_shadow_texture_exactly_where_alpha_is_below_one(
+    render, sphere, corpus, pattern
+):
+    from renderer import formats
+
+    path = corpus / "lander" / "two-column.shd"
+    ramp = formats.read(path.read_bytes(), filename=path.name)
+    table = ramp.sample()
+    assert (table[:, 3] < 1).any() and (table[:, 3] == 1).any()
+    body = sphere_body({"kind": "textured", "pattern": pattern}, antialias=1)
+    textured = render(sphere, table, **body).image.astype(int)
+    cel = render(sphere, table, **sphere_body("cel", antialias=1)).image.astype(int)
+    n, r, fr = ortho_normals(RenderParams.from_dict(body), sphere)
+    u = np.maximum(n @ fr.light_dir.astype(np.float64), 0)
+    texel = np.minimum((u * len(table)).astype(int), len(table) - 1)
+    shaded = table[texel, 3] < 1
+    # One pixel's slack at the alpha edge (a band edge of the table).
+    grown = ndimage.binary_dilation(shaded, iterations=1)
+    inner = r < 0.97
+    differs = np.abs(textured - cel).max(-1) > 0
+    assert not (differs & inner & ~grown).any(), "alpha 1: the cel render, to the bit"
+    share = differs[inner & shaded].mean()
+    assert share > 0.1, f"alpha < 1: the pattern shows ({share:.0%} of pixels differ)"
+
+
+# --- matcap --------------------------------------------------------------------------------
+
+
+def _lookup(png: bytes, normals: np.ndarray) -> np.ndarray:
+    """The test's own matcap reader, as three.js does it: uv = n.xy / 2 + 1/2, v up, nearest."""
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGBA")).astype(int)
+    size = img.shape[0]
+    uv = normals[..., :2] * 0.5 + 0.5
+    col = np.clip((uv[..., 0] * size).astype(int), 0, size - 1)
+    row = np.clip(((1 - uv[..., 1]) * size).astype(int), 0, size - 1)
+    return img[row, col]
+
+
+@pytest.mark.parametrize("light", ["1,0,0", "0.3,0.5,0.81", "-1,1,0.5"])
+def test_matcap_export_is_the_ramp_at_n_dot_l(light):
+    from renderer import formats
+
+    png = formats.write(FOUR_GREYS, "matcap", size="256", light=light)
+    # A sphere's normals: points of a 512² ortho disk.
+    c = (np.arange(512) + 0.5) / 512 * 2 - 1
+    x, y = np.meshgrid(c, -c)
+    inside = x * x + y * y < 1
+    n = np.stack([x, y, np.sqrt(np.clip(1 - x * x - y * y, 0, None))], -1)[inside]
+    got = _lookup(png, n)
+    lv = np.array([float(v) for v in light.split(",")])
+    u = np.maximum(n @ (lv / np.linalg.norm(lv)), 0)
+    want = np.round(FOUR_GREYS.sample()[np.minimum((u * 32).astype(int), 31)] * 255)
+    match = (np.abs(got - want).max(-1) <= 1).mean()
+    assert match >= 0.98, f"{match:.2%} of the disk"
+
+
+def test_matcap_export_refuses_a_bad_light_naming_it():
+    from renderer import formats
+    from renderer.errors import FormatError
+
+    for bad in ("1,0", "0,0,0", "a,b,c"):
+        with pytest.raises(FormatError) as e:
+            formats.write(FOUR_GREYS, "matcap", light=bad)
+        assert e.value.field == "light"
+
+
+def _band_index(image):
+    levels = np.round(np.asarray(GREYS) * 255)
+    d = np.abs(image[..., :1].astype(int) - levels[None, None, :])
+    return d.argmin(-1)
+
+
+@pytest.mark.parametrize("projection", ["orthographic", "perspective"])
+def test_matcap_style_band_edges_match_cel_within_a_pixel(render, sphere, projection):
+    body = sphere_body(
+        {"kind": "matcap"},
+        antialias=1,
+        light={"direction": [0.6, 0.5, 0.62]},
+        camera={"projection": projection},
+    )
+    cel = _band_index(render(sphere, FOUR_GREYS, **(body | {"style": "cel"})).image)
+    mc = _band_index(render(sphere, FOUR_GREYS, **body).image)
+    _, r, _ = ortho_normals(
+        RenderParams.from_dict(body | {"camera": {"projection": "orthographic"}}), sphere
+    )
+    inner = r < 0.95 if projection == "orthographic" else np.ones_like(r, bool)
+    lo = ndimage.grey_erosion(cel, size=3)
+    hi = ndimage.grey_dilation(cel, size=3)
+    off = inner & ((mc < lo) | (mc > hi))
+    assert not off.any(), f"{off.sum()} pixels more than 1 px from a cel band edge"
+    assert (mc == cel)[inner].mean() > 0.98

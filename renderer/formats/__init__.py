@@ -13,7 +13,7 @@ from dataclasses import replace
 from pathlib import PurePath, PureWindowsPath
 
 from renderer.errors import FormatError, UnsupportedFormatError
-from renderer.formats import code, document, ggr, godot, image, raw, shd
+from renderer.formats import code, document, ggr, godot, image, matcap, raw, shd
 from renderer.formats.base import Format, int_option
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
 
@@ -28,11 +28,13 @@ FORMATS: dict[str, Format] = {
     **ggr.FORMATS,
     **godot.FORMATS,
     **code.FORMATS,
+    **matcap.FORMATS,
 }
 
 # File name endings, longest first wins: "toon.three.png" is a three.js map, "toon.png" a strip.
 _SUFFIXES = {
     ".three.png": "three",
+    ".matcap.png": "matcap",
     ".png16.png": "png16",
     ".16.png": "png16",
     ".json": "json",

@@ -103,6 +103,7 @@ class CelRenderer:
         self._white = ctx.texture((1, 1), 4, bytes([255, 255, 255, 255]))
         self._targets: OrderedDict[tuple, _Output] = OrderedDict()
         self._style_tex: tuple[tuple, moderngl.Texture | moderngl.TextureArray] | None = None
+        self._table_srgb = np.ones((1, 4))
 
     # -- resources -----------------------------------------------------------------------
 
@@ -112,6 +113,7 @@ class CelRenderer:
         t = np.asarray(table, dtype=np.float64)
         if t.ndim != 2 or t.shape[1] not in (3, 4) or len(t) < 1:
             raise ValueError(f"table must be (W, 3|4), got {t.shape}")
+        self._table_srgb = np.c_[t[:, :3], t[:, 3] if t.shape[1] == 4 else np.ones(len(t))]
         lin = np.ones((len(t), 4), dtype=np.float32)
         lin[:, :3] = srgb_to_linear(np.clip(t[:, :3], 0.0, 1.0))
         if t.shape[1] == 4:
@@ -130,10 +132,10 @@ class CelRenderer:
         self._table_data = data
         self.table_writes += 1
 
-    def _style_texture(self, style):
+    def _style_texture(self, params: RenderParams):
         """The texture a style samples (the tonal art map, the matcap), uploaded when its
         options change; one is kept."""
-        spec = styles.texture(style, self._table_data)
+        spec = styles.texture(params, self._table_srgb)
         if spec is None:
             return None
         key, data = spec
@@ -326,7 +328,7 @@ class CelRenderer:
         for name, value in styles.uniforms(params.style).items():
             s(prog, name, value)
         s(prog, "u_tam_space", int(aux == styles.AUX_UV))
-        tex = self._style_texture(params.style)
+        tex = self._style_texture(params)
         if tex is not None:
             tex.use(3)
             s(prog, "u_tam", 3)
