@@ -51,6 +51,15 @@ SCENES = {
         "shading": "vertex", "mapping": "half_lambert", "size": [200, 160],
         "antialias": {"msaa": 1, "supersample": 2},
         "light": {"direction": [1, 1, 0.2], "space": "world"}}),
+    # The styles of issue 10, each reading the BANDS ramp (same tolerance).
+    "style_halftone_torus": ("torus", BANDS, {"style": {"kind": "halftone", "cell": 6}}),
+    "style_hatching_knot": ("knot", BANDS, {"style": {"kind": "hatching", "tones": 6}}),
+    "style_hatching_uv_sphere": ("sphere", BANDS, {
+        "style": {"kind": "hatching", "space": "texture", "scale": 3, "angle": 0}}),
+    "style_textured_torus": ("torus", _doc((0.0, "#8080a0ff"), (0.0, "#8080a000"),
+                                           (0.4, "#ffffffff")),
+                             {"style": {"kind": "textured", "pattern": "crosshatch"}}),
+    "style_matcap_torus": ("torus", BANDS, {"style": "matcap"}),
 }
 
 
