@@ -41,6 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 SPHERES = {"1k": (32, 17), "10k": (100, 51), "100k": (320, 161), "300k": (548, 275)}
+#: the sizes the HTTP benchmark (bench_http.py) uses; 2 × segments × (rings − 1) triangles
+SPHERES_HTTP = {"20k": (142, 71), "330k": (575, 288), "1M": (1000, 501)}
 SIZES = (256, 512, 1024)
 CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", ROOT.parent / "shared" / "corpus"))
 
@@ -48,7 +50,7 @@ CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", ROOT.parent / "shared" / "cor
 def sphere(name):
     from renderer import builtins
 
-    seg, rings = SPHERES[name]
+    seg, rings = (SPHERES | SPHERES_HTTP)[name]
     return builtins.sphere(seg, rings)
 
 
@@ -183,13 +185,53 @@ def main():
             results[k]["pyr"] = v["median"]
             results[k]["pyr_first"] = v["first"]
     methods = silhouette_costs(ctx, args.repeats, quick=args.quick)
+    style_rows = style_costs(ctx, args.repeats)
     report = {"machine": machine(info) | {"loadavg_before": load_before,
                                           "loadavg_after": os.getloadavg()},
-              "results": results, "pyrender_error": why, "silhouettes": methods}
+              "results": results, "pyrender_error": why, "silhouettes": methods,
+              "styles": style_rows}
     print(json.dumps(report, indent=1))
     if args.json:
         args.json.write_text(json.dumps(report, indent=1))
     print_table(report)
+
+
+#: one of each style (issue 10), as a render's ``style`` field
+STYLES = {"cel": "cel", "halftone": "halftone", "hatching": "hatching",
+          "hatching (texture space)": {"kind": "hatching", "space": "texture"},
+          "textured": "textured", "matcap": "matcap"}
+
+
+def style_costs(ctx, repeats):
+    """Each style's composite (ramp-only render: the G-buffer reused) against cel, on the
+    10k sphere at 512² with MSAA 4, and the first render of a style (texture upload)."""
+    from renderer.gl.pipeline import CelRenderer
+    from renderer.params import RenderParams
+    from renderer.ramp import Ramp
+
+    tables = [Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
+              Ramp.create([(0, (0.5, 0.2, 0.2)), (0.5, (1, 0.9, 0.7))]).sample()]
+    mesh = sphere("10k")
+    r = CelRenderer(ctx)
+    out = {}
+    for name, style in STYLES.items():
+        params = RenderParams.from_dict({"size": [512, 512], "style": style})
+        t = time.perf_counter()
+        r.render(mesh, "bench-styles", tables[0], params)
+        first = (time.perf_counter() - t) * 1000
+        comp = []
+        for i in range(repeats):
+            res = r.render(mesh, "bench-styles", tables[(i + 1) % 2], params)
+            assert res.info["gbuffer_hit"]
+            comp.append(res.timings.composite_ms)
+        out[name] = {"first": first, "composite": statistics.median(comp)}
+    base = out["cel"]["composite"]
+    for name, row in out.items():
+        row["vs_cel"] = row["composite"] / base
+        print(f"style {name:>25}: composite {row['composite']:7.1f} ms "
+              f"({row['vs_cel']:.2f}× cel), first render {row['first']:7.1f} ms", flush=True)
+    r.release()
+    return out
 
 
 def silhouette_costs(ctx, repeats, quick=False):
