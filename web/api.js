@@ -81,10 +81,11 @@ export const api = {
   turntable: (body, o = {}) =>
     request("api/render/turntable", { ...o, method: "POST", json: body }).then((r) => r.blob()),
 
-  async exportRamp(doc, format, o = {}) {
-    const r = await request(`api/ramps/export?format=${encodeURIComponent(format)}`, {
-      ...o, method: "POST", json: doc,
-    });
+  formats: (o) => request("api/formats", o).then(json),
+
+  /** POST a ramp document to an export path (``api/ramps/export?format=…&option=…``). */
+  async exportPath(path, doc, o = {}) {
+    const r = await request(path, { ...o, method: "POST", json: doc });
     return { blob: await r.blob(), filename: filenameFrom(r.headers.get("Content-Disposition")) };
   },
 

@@ -6,6 +6,7 @@ import "./components/ramp-editor.js";
 import "./components/render-view.js";
 import "./components/texel-strip.js";
 import * as compare from "./features/compare.js";
+import * as exportPanel from "./features/export-panel.js";
 import * as files from "./features/files.js";
 import * as library from "./features/library.js";
 import * as meshes from "./features/meshes.js";
@@ -33,6 +34,7 @@ const meshList = meshes.install(store);
 const presetMenu = presets.install(store);
 files.install(store, { uploadMesh: meshList.upload });
 compare.install(store, { presets: presetMenu });
+const exporter = exportPanel.install(store);
 const saved = library.install(store, { persist: session.persist });
 
 store.subscribe((state, change) => {
@@ -59,7 +61,7 @@ saved.render(store.get());
 controls.render(store.get());
 meshList.render(store.get());
 table.schedule();
-Promise.all([meshList.load(), presetMenu.load(), saved.load()]).then(() => {
+Promise.all([meshList.load(), presetMenu.load(), saved.load(), exporter.load()]).then(() => {
   image.schedule();
   document.documentElement.dataset.ready = "true";
 });

@@ -1,15 +1,12 @@
-// Ramp files in and out (import, export, drop anywhere), separate because it is the only code that handles user files.
+// Ramp files in (import, drop anywhere), separate because it is the only code that reads user files.
 
 import { api } from "../api.js";
-import { toDocument } from "../ramp-math.js";
 import { $ } from "./dom.js";
-import { downloadBlob, slug } from "./download.js";
-import { showFieldError, toast } from "./notify.js";
+import { toast } from "./notify.js";
 import { applyDocument } from "./ramp-panel.js";
 
 const RAMP_EXTS = ["shd", "ggr", "tres", "png", "json"];
 const MESH_EXTS = ["obj", "gltf", "glb", "stl", "ply", "off", "zip"];
-const EXPORT_EXT = { png16: "png", three: "png" };
 
 const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes("Files");
 
@@ -17,8 +14,6 @@ export function install(store, { uploadMesh }) {
   const el = {
     importBtn: $("#import"),
     importFile: $("#import-file"),
-    exportFormat: $("#export-format"),
-    exportBtn: $("#export"),
     drop: $("#drop"),
   };
 
@@ -39,20 +34,6 @@ export function install(store, { uploadMesh }) {
     const file = el.importFile.files[0];
     el.importFile.value = "";
     if (file) importFile(file);
-  });
-
-  el.exportBtn.addEventListener("click", async () => {
-    const format = el.exportFormat.value;
-    const doc = toDocument(store.get().ramp);
-    el.exportBtn.disabled = true;
-    try {
-      const { blob, filename } = await api.exportRamp(doc, format);
-      downloadBlob(blob, filename || `${slug(doc.name)}.${EXPORT_EXT[format] || format}`);
-    } catch (err) {
-      if (!showFieldError(err)) toast(`Export failed: ${err.message}`, { error: true, ms: 6000 });
-    } finally {
-      el.exportBtn.disabled = false;
-    }
   });
 
   // Drop a file anywhere: ramps import, meshes upload.
