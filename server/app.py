@@ -1,4 +1,4 @@
-"""The app factory. Nothing long-lived is created at import time: the database, the blob folder
+"""The app factory. Nothing long-lived is created at import time: the database, the blob store
 and the GL render worker open in ``lifespan`` and close with it."""
 
 import logging
@@ -6,14 +6,23 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
+from sqlalchemy.engine import Engine
 
 from server import __version__, errors
+from server.drain import RenderAdmission, drain_on_sigterm
 from server.limits import BodyLimitMiddleware
-from server.meshes import MeshService
+from server.meshes import ARRAYS, MeshService
 from server.rendering import RenderService
 from server.routes import docs, health, library, meshes, ramps, render, web
 from server.settings import Settings, get_settings
-from server.storage import BlobStore, MeshStore, RampStore, make_engine
+from server.storage import (
+    BlobStore,
+    DatabaseBlobStore,
+    FolderBlobStore,
+    MeshStore,
+    RampStore,
+    make_engine,
+)
 
 log = logging.getLogger("shade_table.server")
 
@@ -28,14 +37,27 @@ from their creation in `X-Edit-Token` to change or delete.
 """
 
 
+def open_blobs(settings: Settings, engine: Engine) -> BlobStore:
+    """The configured blob store. With ``database`` the data folder still holds this server's
+    parsed arrays (a cache) and its upload temp files."""
+    local = FolderBlobStore(settings.data_dir / "blobs")
+    if settings.blob_store == "database":
+        return DatabaseBlobStore(engine, local, cached_kinds={ARRAYS})
+    if engine.dialect.name != "sqlite":
+        log.warning("the database is shared but uploads stay in this server's folder: set "
+                    "SHADE_TABLE_BLOB_STORE=database so every server sees them")
+    return local
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-        engine = make_engine(settings.resolved_database_url)
-        blobs = BlobStore(settings.data_dir / "blobs")
+        engine = make_engine(settings.resolved_database_url,
+                             application_name=f"shade-table {settings.node}")
+        blobs = open_blobs(settings, engine)
         # Uploads a killed process left half-written; live servers' in-flight files are kept.
         if stale := blobs.clean_temp():
             log.info("removed %d temp file(s) left by stopped processes", len(stale))
@@ -46,9 +68,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.ramps = RampStore(engine)
         app.state.meshes = MeshService(settings, MeshStore(engine), blobs)
         app.state.renderer = renderer
+        restore_sigterm = drain_on_sigterm(renderer, settings.shutdown_grace_s)
         try:
             yield
         finally:
+            restore_sigterm()
             renderer.close()
             engine.dispose()
 
@@ -70,6 +94,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     errors.install(app)
+    # Innermost of the middleware, so a "draining" refusal still gets the CORS headers.
+    app.add_middleware(RenderAdmission)
     app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes,
                        upload_limit=settings.max_upload_bytes, upload_paths=UPLOAD_PATHS)
     if settings.cors_origins:

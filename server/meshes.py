@@ -3,8 +3,15 @@
 An upload is stored once per distinct byte string: its sha256 names the raw blob and (first
 32 hex digits) the mesh id. It is parsed once; the processed arrays go to ``meshes/<id>.npz`` so
 another process, or this one after a restart, loads arrays instead of parsing again.
+
+Several servers may share the blobs and the metadata (PostgreSQL, ``blob_store=database``):
+each keeps its own LRU, parsed-array folder and GPU cache, all keyed by content, and fills
+them from the shared store on a miss. The mesh row is the truth: it is read on every
+``mesh()``, so a mesh deleted through any server stops rendering on all of them at once, and a
+server that finds the row gone drops what it cached.
 """
 
+import contextlib
 import hashlib
 import threading
 from collections import OrderedDict
@@ -13,7 +20,13 @@ from pathlib import Path
 from typing import BinaryIO
 
 from renderer import builtins
-from renderer.errors import ConflictError, GoneError, MeshError, ShadeTableError
+from renderer.errors import (
+    ConflictError,
+    GoneError,
+    MeshError,
+    NotFoundError,
+    ShadeTableError,
+)
 from renderer.mesh import Mesh, load
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
@@ -128,13 +141,22 @@ class MeshService:
             raise ShadeTableError("must be a mesh id or built-in name", "mesh")
         if mesh_id in self.builtin_names():
             return self._builtin(mesh_id)
+        try:
+            record = self.store.get(mesh_id)  # before any cache: another server may have deleted it
+        except NotFoundError:
+            self._forget(mesh_id)
+            raise
         mesh = self.cache.get(mesh_id)
-        if mesh is not None:
-            return mesh
-        record = self.store.get(mesh_id)
-        mesh = self._load_arrays(record)
-        self.cache.put(mesh_id, mesh)
+        if mesh is None:
+            mesh = self._load_arrays(record)
+            self.cache.put(mesh_id, mesh)
         return mesh
+
+    def _forget(self, mesh_id: str) -> None:
+        """Drop this server's copies of a mesh that is gone from the shared metadata."""
+        self.cache.discard(mesh_id)
+        with contextlib.suppress(ValueError):  # not a well-formed id: nothing was cached
+            self.blobs.evict(ARRAYS, mesh_id, ".npz")
 
     def content_key(self, mesh_id: str, mesh) -> str:
         """The GPU cache key: the mesh content hash (stored for uploads, computed once)."""
@@ -143,18 +165,20 @@ class MeshService:
         return self.store.get(mesh_id).content_hash
 
     def _load_arrays(self, record: MeshRecord) -> Mesh:
-        npz = self.blobs.path(ARRAYS, record.id, ".npz")
         try:
-            return Mesh.load_npz(npz)
+            with self.blobs.local_file(ARRAYS, record.id, ".npz") as npz:
+                return Mesh.load_npz(npz)
         except (MeshError, FileNotFoundError):
-            # The cache file is missing or damaged: parse the stored upload again.
-            raw = self.blobs.path(UPLOADS, record.sha256)
-            if not raw.is_file():
-                raise GoneError(f"the stored data of mesh {record.id!r} is missing",
-                                "mesh") from None
-            mesh = self._parse(raw, record.filename)
-            self.blobs.write_with(ARRAYS, record.id, ".npz", mesh.save_npz)
-            return mesh
+            # The arrays are missing or damaged: parse the stored upload again.
+            self.blobs.evict(ARRAYS, record.id, ".npz")
+        try:
+            with self.blobs.local_file(UPLOADS, record.sha256) as raw:
+                mesh = self._parse(raw, record.filename)
+        except FileNotFoundError:
+            raise GoneError(f"the stored data of mesh {record.id!r} is missing",
+                            "mesh") from None
+        self.blobs.write_with(ARRAYS, record.id, ".npz", mesh.save_npz)
+        return mesh
 
     # -- uploads -----------------------------------------------------------------------------
 

@@ -9,6 +9,7 @@ the last start cost (``start_ms``).
 """
 
 import asyncio
+import contextlib
 import logging
 
 from renderer.errors import BusyError
@@ -30,11 +31,33 @@ class ShuttingDown(BusyError):
     code = "shutting_down"
 
 
+class Draining(BusyError):
+    """The server got SIGTERM: it finishes the renders it took and takes no new ones."""
+
+    code = "draining"
+
+
 class RenderService:
     def __init__(self, settings: Settings):
         self.settings = settings
         self.worker: RenderWorker | None = None
         self.error: str | None = None
+        # Render requests admitted and not yet answered, and whether new ones are refused
+        # (server/drain.py); touched only on the event loop.
+        self.in_flight = 0
+        self.draining = False
+
+    @contextlib.contextmanager
+    def admitted(self):
+        """One render request, start to answer: refused while draining, else counted."""
+        if self.draining:
+            raise Draining(f"server {self.settings.node} is shutting down and takes no new "
+                           "renders: send it again (another server will answer)")
+        self.in_flight += 1
+        try:
+            yield
+        finally:
+            self.in_flight -= 1
 
     def start(self) -> None:
         if not self.settings.renderer:

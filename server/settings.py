@@ -5,11 +5,14 @@ made with ``create_app(settings)`` uses the object it was given, so tests never 
 environment.
 """
 
+import os
+import socket
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 import platformdirs
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from renderer.cost import RenderLimits
@@ -32,6 +35,16 @@ class Settings(BaseSettings):
     database_url: str | None = Field(
         None, description="SQLAlchemy URL; default sqlite:///<data_dir>/shade-table.db. "
         "PostgreSQL: postgresql+psycopg://user:pass@host/db")
+    blob_store: Literal["folder", "database"] = Field("folder", description=(
+        "where uploads and parsed arrays are kept: 'folder' under data_dir, or 'database' "
+        "(PostgreSQL only), shared by every server on that database; each server still "
+        "caches parsed arrays under its own data_dir"))
+    node_name: str | None = Field(None, max_length=200, description=(
+        "this server's name in /api/health and PostgreSQL's pg_stat_activity; default "
+        "<hostname>-<pid>"))
+    shutdown_grace_s: float = Field(65.0, gt=0, description=(
+        "after SIGTERM, how long renders in flight may still run before the server stops "
+        "anyway (new renders get 503 meanwhile)"))
     api_key: str | None = Field(None, description="when set, writes need X-API-Key")
     max_upload_bytes: int = Field(64 * MiB, ge=1)
     max_body_bytes: int = Field(4 * MiB, ge=1024, description="JSON request bodies")
@@ -70,6 +83,23 @@ class Settings(BaseSettings):
     @classmethod
     def _expand(cls, value: Path) -> Path:
         return Path(value).expanduser()
+
+    @model_validator(mode="after")
+    def _blob_store_needs_postgresql(self) -> "Settings":
+        if self.blob_store != "database":
+            return self
+        from server.storage.db import is_postgresql
+
+        if not is_postgresql(self.resolved_database_url):
+            raise ValueError(
+                "SHADE_TABLE_BLOB_STORE=database keeps blobs in PostgreSQL: set "
+                "SHADE_TABLE_DATABASE_URL to a postgresql+psycopg://... URL, or use "
+                "SHADE_TABLE_BLOB_STORE=folder")
+        return self
+
+    @property
+    def node(self) -> str:
+        return self.node_name or f"{socket.gethostname()}-{os.getpid()}"
 
     def limits(self) -> dict[str, int | float]:
         """Every limit this server applies (the ``max_*`` and ``*_timeout_s`` settings), for

@@ -4,8 +4,12 @@
 in a subprocess with a temporary data dir, SQLite, and an 8 MiB upload limit. It yields a
 :class:`LiveServer` with ``.url`` (ends in "/"), ``.data_dir`` and ``.restart()`` (stop, start
 again on the same port and data dir: same URL). ``pg_server`` is the same against PostgreSQL
-(``SHADE_TABLE_TEST_DATABASE_URL``; skipped locally without it, a failure in CI).
+(``SHADE_TABLE_TEST_DATABASE_URL``; skipped locally without it, a failure in CI) with the
+blobs in PostgreSQL too (``blob_store=database``), as a cluster runs.
 ``start_server(**settings)`` starts one with other settings; it stops at the end of the test.
+
+``SHADE_TABLE_TEST_LIVE_SERVER=postgres`` makes ``live_server`` that PostgreSQL server as well,
+so the whole API suite (``tests/test_api_*.py``) runs against the database blob store.
 
 A subprocess rather than a thread: the server gets its own warnings filter (pytest's "error"
 must not turn a library warning into a 500), and a restart is a real process restart.
@@ -26,6 +30,7 @@ from tests.conftest import skip_or_fail
 
 ROOT = Path(__file__).resolve().parents[1]
 PG_ENV = "SHADE_TABLE_TEST_DATABASE_URL"
+LIVE_ENV = "SHADE_TABLE_TEST_LIVE_SERVER"
 MiB = 1024 * 1024
 TEST_UPLOAD_LIMIT = 8 * MiB
 
@@ -72,7 +77,7 @@ class LiveServer:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "uvicorn", "server.serve:app_factory", "--factory",
                  "--host", self.host, "--port", str(self.port), "--log-level", "warning",
-                 "--no-access-log"],
+                 "--no-access-log", "--timeout-graceful-shutdown", "10"],
                 cwd=ROOT, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                 preexec_fn=_die_with_parent if sys.platform == "linux" else None,
             )
@@ -133,6 +138,24 @@ class LiveServer:
     def renders(self) -> bool:
         return bool(getattr(self, "health", {}).get("renderer"))
 
+    def blob_names(self, kind: str) -> list[str]:
+        """The blobs of one kind this server stores (``uploads``: sha256 names; ``meshes``:
+        ``<id>.npz``), from its folder or from PostgreSQL, whichever it uses."""
+        if self.settings.get("blob_store") != "database":
+            return sorted(p.name for p in (self.data_dir / "blobs" / kind).glob("*/*")
+                          if p.is_file() and not p.name.startswith("."))
+        from sqlalchemy import create_engine, select
+
+        from server.storage.db import BlobRow
+
+        engine = create_engine(self.database_url)
+        try:
+            with engine.connect() as conn:
+                return sorted(conn.execute(select(BlobRow.key).where(BlobRow.kind == kind))
+                              .scalars())
+        finally:
+            engine.dispose()
+
 
 def reset_database(url: str) -> None:
     """Drop the service's tables so a PostgreSQL run starts empty."""
@@ -152,7 +175,10 @@ def _tmp(prefix: str) -> Path:
 
 
 @pytest.fixture(scope="session")
-def live_server():
+def live_server(request):
+    if os.environ.get(LIVE_ENV) == "postgres":
+        yield request.getfixturevalue("pg_server")
+        return
     server = LiveServer(_tmp("shade-table-live-")).start()
     try:
         yield server
@@ -173,7 +199,8 @@ def pg_url() -> str:
 @pytest.fixture(scope="session")
 def pg_server(pg_url):
     reset_database(pg_url)
-    server = LiveServer(_tmp("shade-table-pg-"), database_url=pg_url).start()
+    server = LiveServer(_tmp("shade-table-pg-"), database_url=pg_url, blob_store="database",
+                        node_name="pg").start()
     try:
         yield server
     finally:

@@ -41,10 +41,9 @@ def test_upload_is_content_addressed(any_server):
         ids = [m["id"] for m in c.get("api/meshes").json()["items"]]
         assert ids.count(body["id"]) == 1 and "sphere" in ids and "torus" in ids
         assert c.get(f"api/meshes/{body['id']}").json()["triangles"] == 4
-        # stored once: one raw blob
-        blobs = list((any_server.data_dir / "blobs" / "uploads").rglob("*"))
-        assert sum(1 for p in blobs if p.is_file() and p.name.startswith(
-            body["id"][:8])) == 1
+        # stored once: one raw blob (in the folder or in PostgreSQL)
+        uploads = any_server.blob_names("uploads")
+        assert sum(1 for name in uploads if name.startswith(body["id"])) == 1
 
 
 def test_delete(any_server):

@@ -12,7 +12,7 @@ from pathlib import Path
 import httpx
 import numpy as np
 
-from server.storage.blobs import _HOST, BlobStore
+from server.storage.blobs import _HOST, FolderBlobStore
 
 MiB = 1024 * 1024
 
@@ -100,7 +100,7 @@ def test_a_kill_during_an_upload_leaves_no_temp_file_after_restart(start_server)
 
 def test_start_up_removes_only_temp_files_whose_process_is_gone(start_server, tmp_path):
     data_dir = tmp_path / "data"
-    blobs = BlobStore(data_dir / "blobs")
+    blobs = FolderBlobStore(data_dir / "blobs")
     dead, live = _dead_pid(), os.getpid()  # this test process stands in for a live server
     stale = [blobs.tmp / f".tmp-{_HOST}-{dead}-abc.glb",
              blobs.root / "meshes" / "ab" / f".tmp-{_HOST}-{dead}-def.npz",

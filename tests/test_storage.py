@@ -6,8 +6,8 @@ import threading
 import pytest
 
 from server.storage import (
-    BlobStore,
     Conflict,
+    FolderBlobStore,
     Forbidden,
     MeshRecord,
     MeshStore,
@@ -140,7 +140,7 @@ def test_mesh_records(engine):
 
 
 def test_blob_writes_are_atomic(tmp_path):
-    blobs = BlobStore(tmp_path / "blobs")
+    blobs = FolderBlobStore(tmp_path / "blobs")
 
     def boom(path):
         path.write_bytes(b"half")

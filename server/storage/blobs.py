@@ -1,9 +1,16 @@
-"""A content-addressed blob folder under the data directory.
+"""The blob store: bytes by ``(kind, key, suffix)``, written whole or not at all.
 
-Layout: ``<root>/<kind>/<key[:2]>/<key><suffix>``. Writes go to a temporary file (an upload
-in ``<root>/tmp/``, a derived file next to its destination), are fsynced, ``os.replace``d into
-place, and the folder is fsynced, so once a write returns it survives a crash or power loss,
-and a reader (or a second process) sees either nothing or the whole file.
+``BlobStore`` is the interface the services use; it has two backends. ``FolderBlobStore`` (here,
+the embedded default) keeps files under the data directory; ``DatabaseBlobStore``
+(``server/storage/dbblobs.py``, ``SHADE_TABLE_BLOB_STORE=database``) keeps them in PostgreSQL so
+several servers share them, with a local folder as this server's cache. Keys are content
+addresses (an upload's sha256, a mesh id derived from it): the bytes under a key never change,
+so a cached copy is never stale, only possibly no longer wanted.
+
+Folder layout: ``<root>/<kind>/<key[:2]>/<key><suffix>``. Writes go to a temporary file (an
+upload in ``<root>/tmp/``, a derived file next to its destination), are fsynced,
+``os.replace``d into place, and the folder is fsynced, so once a write returns it survives a
+crash or power loss, and a reader (or a second process) sees either nothing or the whole file.
 
 Temp files are named ``.tmp-<host>-<pid>-…``: a process killed mid-write leaves one behind,
 and ``clean_temp`` (run at start-up) removes those whose process is gone, without touching
@@ -17,8 +24,10 @@ import re
 import socket
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import IO, Protocol
 
 TEMP_PREFIX = ".tmp-"
 FOREIGN_TEMP_AGE_S = 24 * 3600
@@ -58,7 +67,53 @@ def _process_alive(pid: int) -> bool:
     return True
 
 
-class BlobStore:
+class BlobNotFound(FileNotFoundError):
+    """No blob under this key (or a damaged one, which counts as none)."""
+
+
+def check_key(key: str) -> str:
+    if not key or not all(c.isalnum() or c in "-_" for c in key):
+        raise ValueError(f"bad blob key {key!r}")
+    return key
+
+
+class BlobStore(Protocol):
+    """What the services need from a blob store, whichever backend holds the bytes."""
+
+    def exists(self, kind: str, key: str, suffix: str = "") -> bool: ...
+
+    def temp_file(self, suffix: str = "") -> IO[bytes]:
+        """A named temp file on local disk to spool an upload into, for ``adopt``."""
+        ...
+
+    def adopt(self, tmp_path: Path, kind: str, key: str, suffix: str = "") -> object:
+        """Store a finished temp file under the key (it is used up: moved or deleted). An
+        existing blob is kept: keys are content addresses."""
+        ...
+
+    def write_with(
+        self, kind: str, key: str, suffix: str, writer: Callable[[Path], None]
+    ) -> object:
+        """Call ``writer(temp_path)``, then store what it wrote under the key."""
+        ...
+
+    def local_file(self, kind: str, key: str, suffix: str = "") -> AbstractContextManager[Path]:
+        """``with store.local_file(...) as path``: the blob as a local file, for as long as
+        the block runs. ``BlobNotFound`` if there is none."""
+        ...
+
+    def delete(self, kind: str, key: str, suffix: str = "") -> None: ...
+
+    def evict(self, kind: str, key: str, suffix: str = "") -> None:
+        """Drop this server's cached copy only (the blob stays for the others)."""
+        ...
+
+    def clean_temp(self) -> list[Path]: ...
+
+
+class FolderBlobStore:
+    """Blobs as files under one folder (the data directory's ``blobs/``)."""
+
     def __init__(self, root: Path):
         self.root = Path(root)
         self.root.mkdir(parents=True, exist_ok=True)
@@ -66,17 +121,16 @@ class BlobStore:
         self.tmp.mkdir(exist_ok=True)
 
     def path(self, kind: str, key: str, suffix: str = "") -> Path:
-        if not key or not all(c.isalnum() or c in "-_" for c in key):
-            raise ValueError(f"bad blob key {key!r}")
-        return self.root / kind / key[:2] / f"{key}{suffix}"
+        return self.root / kind / key[:2] / f"{check_key(key)}{suffix}"
 
     def exists(self, kind: str, key: str, suffix: str = "") -> bool:
         return self.path(kind, key, suffix).is_file()
 
     def temp_file(self, suffix: str = ""):
         """A named temp file on the blob volume, so ``adopt`` is a rename, not a copy."""
-        return tempfile.NamedTemporaryFile(dir=self.tmp, prefix=_temp_prefix(), suffix=suffix,
-                                           delete=False)
+        return tempfile.NamedTemporaryFile(
+            dir=self.tmp, prefix=_temp_prefix(), suffix=suffix, delete=False
+        )
 
     def adopt(self, tmp_path: Path, kind: str, key: str, suffix: str = "") -> Path:
         """Move a finished temp file into place (atomic and durable; an existing blob is
@@ -115,9 +169,19 @@ class BlobStore:
                 folder.mkdir(parents=True, exist_ok=True)
                 fsync_dir(folder.parent)
 
+    @contextlib.contextmanager
+    def local_file(self, kind: str, key: str, suffix: str = "") -> Iterator[Path]:
+        path = self.path(kind, key, suffix)
+        if not path.is_file():
+            raise BlobNotFound(f"no {kind} blob {key}{suffix}")
+        yield path
+
     def delete(self, kind: str, key: str, suffix: str = "") -> None:
         with contextlib.suppress(FileNotFoundError):
             self.path(kind, key, suffix).unlink()
+
+    def evict(self, kind: str, key: str, suffix: str = "") -> None:
+        """Nothing to do: these files are the store itself, not a cache of another."""
 
     def clean_temp(self) -> list[Path]:
         """Remove temp files left by killed processes -> the paths removed. Run at start-up."""

@@ -1,9 +1,11 @@
-"""Engine and schema. One database holds saved ramps and mesh metadata.
+"""Engine and schema. One database holds saved ramps and mesh metadata (and, with
+``SHADE_TABLE_BLOB_STORE=database`` on PostgreSQL, the blobs: ``blobs`` and ``blob_chunks``).
 
 SQLite (the default) runs in WAL mode with a busy timeout, so readers never block the writer and
 concurrent writers queue instead of failing with "database is locked". Every write the stores
 issue is a single statement, so no transaction ever has to upgrade a read lock to a write lock
-(the case a busy timeout cannot resolve). PostgreSQL gets the same statements through psycopg 3.
+(the case a busy timeout cannot resolve). PostgreSQL gets the same statements through psycopg 3;
+only the database blob store (PostgreSQL only) writes several statements in one transaction.
 
 Durability: a write is acknowledged only after its transaction commits, and a committed write
 survives a crash of the process and of the machine. SQLite runs with ``synchronous=FULL``: in
@@ -15,12 +17,27 @@ process but could lose the last commits to a power cut). PostgreSQL's default
 from datetime import UTC, datetime
 from pathlib import Path
 
-from sqlalchemy import JSON, BigInteger, DateTime, Integer, String, Text, create_engine, event
+from sqlalchemy import (
+    JSON,
+    BigInteger,
+    DateTime,
+    ForeignKeyConstraint,
+    Integer,
+    LargeBinary,
+    String,
+    Text,
+    create_engine,
+    event,
+    text,
+)
 from sqlalchemy.engine import Engine, make_url
-from sqlalchemy.exc import DBAPIError
+from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 SQLITE_BUSY_TIMEOUT_MS = 30_000
+# A PostgreSQL that doesn't answer must not hold a request (or the readiness check) for the
+# operating system's TCP timeout of minutes.
+PG_CONNECT_TIMEOUT_S = 5
 
 
 class Base(DeclarativeBase):
@@ -66,8 +83,51 @@ class MeshRow(Base):
     note: Mapped[str] = mapped_column(Text, default="")
 
 
-def make_engine(url: str) -> Engine:
-    """An engine for ``url``, with SQLite tuned for concurrent use; creates the tables."""
+class BlobRow(Base):
+    """A blob of the database blob store. Inserted first in the transaction that writes its
+    chunks (the claim that makes a second writer of the same key wait, then skip), and
+    visible to others only with all of them."""
+
+    __tablename__ = "blobs"
+
+    kind: Mapped[str] = mapped_column(String(16), primary_key=True)
+    key: Mapped[str] = mapped_column(String(160), primary_key=True)
+    size: Mapped[int] = mapped_column(BigInteger)
+    chunks: Mapped[int] = mapped_column(Integer)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+class BlobChunkRow(Base):
+    """Bytes ``seq * CHUNK`` onwards of a blob; deleting the blob deletes its chunks."""
+
+    __tablename__ = "blob_chunks"
+    __table_args__ = (
+        ForeignKeyConstraint(["kind", "key"], ["blobs.kind", "blobs.key"], ondelete="CASCADE"),
+    )
+
+    kind: Mapped[str] = mapped_column(String(16), primary_key=True)
+    key: Mapped[str] = mapped_column(String(160), primary_key=True)
+    seq: Mapped[int] = mapped_column(Integer, primary_key=True)
+    data: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+def is_postgresql(url: str) -> bool:
+    return make_url(url).get_backend_name() == "postgresql"
+
+
+def ping(engine: Engine) -> bool:
+    """Whether the database answers a trivial query now (the readiness check)."""
+    try:
+        with engine.connect() as conn:
+            conn.execute(text("SELECT 1"))
+    except SQLAlchemyError:
+        return False
+    return True
+
+
+def make_engine(url: str, application_name: str | None = None) -> Engine:
+    """An engine for ``url``, with SQLite tuned for concurrent use; creates the tables.
+    ``application_name`` labels this server's PostgreSQL sessions (``pg_stat_activity``)."""
     parsed = make_url(url)
     if parsed.get_backend_name() == "sqlite":
         if parsed.database and parsed.database != ":memory:":
@@ -87,7 +147,14 @@ def make_engine(url: str) -> Engine:
             cur.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
             cur.close()
     else:
-        engine = create_engine(url, pool_size=10, max_overflow=20, pool_pre_ping=True)
+        connect_args: dict = {}
+        if parsed.get_backend_name() == "postgresql":
+            connect_args["connect_timeout"] = PG_CONNECT_TIMEOUT_S
+            if application_name:  # PostgreSQL keeps 63 bytes of it
+                connect_args["application_name"] = application_name[:63]
+        engine = create_engine(
+            url, pool_size=10, max_overflow=20, pool_pre_ping=True, connect_args=connect_args
+        )
     try:
         Base.metadata.create_all(engine)
     except DBAPIError:
