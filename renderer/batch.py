@@ -49,7 +49,7 @@ def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams |
     each. ``renderer``: a ``CelRenderer`` to reuse (one is created otherwise)."""
     from PIL import Image
 
-    paths = [Path(p) for p in paths]
+    files = [Path(p) for p in paths]
     if not isinstance(params, RenderParams):
         params = RenderParams.from_dict(params)
     out = Path(out_dir)
@@ -66,7 +66,7 @@ def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams |
     results: list[BatchItem] = []
     used: set[str] = set()
     try:
-        for i, path in enumerate(paths):
+        for i, path in enumerate(files):
             item = BatchItem(path)
             try:
                 mesh = _mesh(path)
@@ -92,9 +92,10 @@ def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams |
                 item.error, item.code = f"{type(e).__name__}: {e}", "render_failed"
             results.append(item)
             if progress is not None:
-                progress(i + 1, len(paths), item)
+                progress(i + 1, len(files), item)
     finally:
         if owned:
             renderer.release()
-            ctx.release()
+            if ctx is not None:
+                ctx.release()
     return results

@@ -52,7 +52,9 @@ def encode(image: np.ndarray, fmt: str = "png", quality: int = 92) -> bytes:
     img = _pil(image)
     buf = io.BytesIO()
     if fmt == "png":
-        img.save(buf, "PNG", compress_level=4)
+        # Level 1: previews are flat bands, which deflate well even at the fastest level, and
+        # the editor waits for each one (6 ms at 512², against 9 ms at level 4).
+        img.save(buf, "PNG", compress_level=1)
     elif fmt == "webp":
         img.save(buf, "WEBP", lossless=True, quality=80, method=2)
     else:
@@ -153,6 +155,6 @@ def _to_gif_frame(img: Image.Image) -> Image.Image:
     px = np.asarray(q).copy()
     px[alpha < 128] = 255
     out = Image.fromarray(px, "P")
-    out.putpalette([*q.getpalette()[: 255 * 3], 0, 0, 0])
+    out.putpalette([*(q.getpalette() or [])[: 255 * 3], 0, 0, 0])
     out.info["transparency"] = 255
     return out

@@ -89,10 +89,13 @@ Hex = Annotated[str, BeforeValidator(_canonical_hex),
                 Field(json_schema_extra={"pattern": HEX_PATTERN}, examples=["#000000"])]
 
 
-def Between(lo: float, hi: float) -> Any:
-    """An optional number field's type: a Number in [lo, hi] (the bounds stay on the number,
-    not the null, so the schema shows them as minimum and maximum)."""
-    return Annotated[Number, Field(ge=lo, le=hi)] | None
+# Angles and factors with their ranges, each declared once: the camera uses them, and so do a
+# sheet's views (optional there; the bounds stay on the number, not the null, so the schema shows
+# them as minimum and maximum).
+Turn = Annotated[Number, Field(ge=-3600, le=3600)]  # degrees; ten turns either way
+Elevation = Annotated[Number, Field(ge=-90, le=90)]  # degrees above the horizon
+Zoom = Annotated[Number, Field(ge=0.05, le=50)]
+Fov = Annotated[Number, Field(ge=1, le=150)]  # degrees
 
 
 def linear_rgb(hex_color: str) -> np.ndarray:
@@ -124,11 +127,11 @@ def _on_off(default: dict | None):
 class Camera(_Model):
     """An orbit camera framing the mesh's bounding sphere. Angles in degrees."""
 
-    yaw: Number = Field(30.0, ge=-3600, le=3600, description="turn about the up axis, degrees; "
+    yaw: Turn = Field(30.0, description="turn about the up axis, degrees; "
                         "positive turns the camera towards +x")
-    pitch: Number = Field(20.0, ge=-90, le=90, description="height above the horizon, degrees")
-    zoom: Number = Field(1.0, ge=0.05, le=50, description="lens zoom; 1 frames the whole mesh")
-    fov: Number = Field(35.0, ge=1, le=150, description="vertical field of view, degrees "
+    pitch: Elevation = Field(20.0, description="height above the horizon, degrees")
+    zoom: Zoom = Field(1.0, description="lens zoom; 1 frames the whole mesh")
+    fov: Fov = Field(35.0, description="vertical field of view, degrees "
                         "(perspective only)")
     projection: Projection = Field("perspective", description="perspective or orthographic")
     up: UpAxis = Field("auto", description="the mesh's up axis; auto is z for STL (CAD), "
@@ -147,10 +150,10 @@ class Light(_Model):
 
     direction: tuple[Number, Number, Number] = Field(
         DEFAULT_LIGHT, description="[x, y, z] towards the light, any length but zero")
-    azimuth: Between(-3600, 3600) = Field(None, exclude=True, description=(
+    azimuth: Turn | None = Field(None, exclude=True, description=(
         "instead of direction: degrees from the viewer (view space) or +z (world), "
         "positive towards +x"))
-    elevation: Between(-90, 90) = Field(None, exclude=True, description=(
+    elevation: Elevation | None = Field(None, exclude=True, description=(
         "instead of direction: degrees above the horizontal, towards +y"))
     color: Hex = Field("#ffffff", description="light colour, sRGB")
     space: LightSpace = Field("view", description="view: fixed to the camera; world: fixed "
@@ -568,10 +571,10 @@ class RenderRequest(RenderParams, _Subject, _OneRamp):
 class View(_Model):
     """One column of a sheet: the camera fields that differ from the request's camera."""
 
-    yaw: Between(-3600, 3600) = None
-    pitch: Between(-90, 90) = None
-    zoom: Between(0.05, 50) = None
-    fov: Between(1, 150) = None
+    yaw: Turn | None = None
+    pitch: Elevation | None = None
+    zoom: Zoom | None = None
+    fov: Fov | None = None
     projection: Projection | None = None
     up: UpAxis | None = None
 

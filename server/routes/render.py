@@ -37,7 +37,7 @@ from server.schemas import RENDER_EXAMPLE, SHEET_EXAMPLE, TURNTABLE_EXAMPLE
 router = APIRouter(prefix="/api/render", tags=["render"], route_class=JSONRoute)
 
 DEFAULT_RAMP = "lander-two-tone"
-IMAGE_RESPONSES = {
+IMAGE_RESPONSES: dict[int | str, dict[str, Any]] = {
     200: {"description": "the image (or JSON with Accept: application/json)",
           "content": {"image/png": {}, "image/webp": {}, "image/jpeg": {},
                       "application/json": {}}},
@@ -62,13 +62,13 @@ def resolve_ramp(ramp: RampDocument | str | None, ramp_id: str | None, store,
             raise NotFoundError(f"no saved ramp or preset with id {ramp_id!r:.80}",
                                 "ramp_id" if field == "ramp" else field) from None
         return parse_ramp(saved.doc)
-    if ramp is None:
+    if not isinstance(ramp, RampDocument):
         return presets.PRESETS[DEFAULT_RAMP]
     return parse_ramp(ramp.raw(), field)
 
 
 def _wants_json(accept: str | None) -> bool:
-    return bool(accept) and "application/json" in accept and "image/" not in accept
+    return accept is not None and "application/json" in accept and "image/" not in accept
 
 
 def _ms(t0: float) -> float:
