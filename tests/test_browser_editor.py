@@ -705,6 +705,55 @@ def test_upload_obj_lists_and_renders_it(editor, tmp_path, session):
     assert editor.locator("#view >> [role=alert]").inner_text() == ""
 
 
+CORPUS_BAD = Path("/work/shared/corpus/bad")
+
+
+def test_a_bad_upload_names_the_file_in_words_and_keeps_the_mesh(editor, session):
+    _, log, _ = session
+    path = CORPUS_BAD / "malformed.obj"
+    if not path.exists():
+        pytest.fail(f"corpus file missing: {path}")
+    editor.set_input_files("#mesh >> input[type=file]", str(path))
+    editor.wait_for_function("() => document.querySelector('#mesh-error').textContent")
+    message = editor.inner_text("#mesh-error")
+    assert "malformed.obj" in message and "still shows torus" in message
+    for internal in ("axis", "numpy", "Traceback", "Error("):
+        assert internal not in message
+    assert editor.locator("#mesh >> select").input_value() == "torus"
+    # Chromium logs the refused upload itself; that one is expected
+    log["errors"][:] = [e for e in log["errors"] if "status of 422" not in e]
+
+
+def test_uploads_of_one_name_are_told_apart_and_can_be_removed(editor, tmp_path, session):
+    _, log, _ = session
+    select = editor.locator("#mesh >> select")
+    labels = []
+    for i, extra in enumerate(["", "v 1 1 1\nf 2 3 5\n"]):
+        path = tmp_path / f"{i}" / "twin.obj"
+        path.parent.mkdir()
+        path.write_text(OBJ_TETRA + extra + f"# {time.time_ns()}\n")
+        editor.set_input_files("#mesh >> input[type=file]", str(path))
+        editor.wait_for_function(
+            "n => [...document.querySelector('#mesh').shadowRoot.querySelectorAll('option')]"
+            ".filter(o => o.textContent.startsWith('twin')).length >= n",
+            arg=i + 1,
+        )
+        wait_settled(editor)
+        labels.append(select.locator("option:checked").inner_text())
+    assert labels[0] != labels[1]
+    assert "4 tris" in labels[0] and "5 tris" in labels[1]
+    mesh_id = select.input_value()
+    editor.click("#mesh >> .remove")
+    editor.wait_for_function(
+        "id => !document.querySelector('#mesh').shadowRoot.querySelector(`option[value='${id}']`)",
+        arg=mesh_id,
+    )
+    assert ("DELETE", f"{editor.url}api/meshes/{mesh_id}") in log["requests"]
+    assert select.input_value() == "torus"
+    assert editor.locator("#mesh >> .remove").is_hidden()  # a built-in can't be removed
+    wait_settled(editor)
+
+
 def test_save_then_reload_keeps_the_library_entry_and_updates_in_place(editor, session):
     _, log, _ = session
     name = f"Library test {time.time_ns()}"

@@ -70,6 +70,8 @@ export const api = {
   presets: (o) => request("api/presets", o).then(json),
   renderDefaults: (o) => request("api/render/defaults", o).then(json),
   meshes: (o) => request("api/meshes", o).then(json),
+  deleteMesh: (id, o = {}) =>
+    request(`api/meshes/${encodeURIComponent(id)}`, { ...o, method: "DELETE" }).then(json),
   sample: (doc, o = {}) => request("api/ramps/sample", { ...o, method: "POST", json: doc }).then(json),
   render: (body, o = {}) =>
     request("api/render", { ...o, method: "POST", json: body, accept: "application/json" }).then(json),

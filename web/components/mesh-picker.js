@@ -1,8 +1,10 @@
 // <mesh-picker>: built-in and uploaded meshes, plus an upload button with a progress bar.
 //
 // Set ``meshes`` ([{id, name, triangles, ...}]) and ``value`` (an id). Dispatches ``change``
-// {id} when the artist picks one and ``mesh-file`` {file} when one is chosen for upload; the
-// app reports back with ``progress`` (0..1, or null when done) and ``error``.
+// {id} when the artist picks one, ``mesh-file`` {file} when one is chosen for upload and
+// ``mesh-remove`` {id} to remove the selected upload; the app reports back with ``progress``
+// (0..1, or null when done) and ``error``. Uploads are labelled with their triangle count and
+// a short id, so two of the same name can be told apart; warnings fold to one line.
 
 import { Component, html } from "./base.js";
 
@@ -26,16 +28,29 @@ const template = html(`
   progress[hidden] { display: none; }
   .error { color: var(--danger, #e5645a); }
   input { display: none; }
+  .remove { padding: 0; width: 30px; }
+  .remove[hidden] { display: none; }
+  details { font-size: 11px; color: var(--accent, #e8b45a); margin-top: 4px; }
+  details[hidden] { display: none; }
+  summary { cursor: pointer; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
+  details ul { margin: 4px 0 0; padding-left: 16px; color: var(--muted, #8b9099); }
 </style>
 <div class="row">
   <select aria-label="Mesh" part="select"></select>
-  <button type="button" part="upload" title="Upload OBJ (+MTL in a zip), glTF/GLB, STL, PLY, OFF">Upload…</button>
+  <button type="button" class="remove" part="remove" title="Remove this upload" aria-label="Remove this upload" hidden>✕</button>
+  <button type="button" class="upload" part="upload" title="Upload OBJ (+MTL in a zip), glTF/GLB, STL, PLY, OFF">Upload…</button>
   <input type="file" accept=".obj,.mtl,.gltf,.glb,.stl,.ply,.off,.zip">
 </div>
-<div class="status"><progress max="1" value="0" hidden></progress><span class="info" aria-live="polite"></span></div>`);
+<div class="status"><progress max="1" value="0" hidden></progress><span class="info" aria-live="polite"></span></div>
+<details class="warnings" hidden><summary></summary><ul></ul></details>`);
+
+const isUpload = (m) => m.builtin === false || !!m.uploaded;
 
 function label(m) {
-  return m.name || m.id;
+  const name = m.name || m.id;
+  if (!isUpload(m)) return name;
+  const tris = typeof m.triangles === "number" ? ` · ${m.triangles.toLocaleString()} tris` : "";
+  return `${name}${tris} · ${String(m.id).slice(0, 6)}`;
 }
 
 export class MeshPicker extends Component {
@@ -47,7 +62,10 @@ export class MeshPicker extends Component {
     this.fileInput = this.$("input");
     this.progressEl = this.$("progress");
     this.info = this.$(".info");
-    this.$("button").addEventListener("click", () => this.fileInput.click());
+    this.removeBtn = this.$(".remove");
+    this.warnings = this.$(".warnings");
+    this.$(".upload").addEventListener("click", () => this.fileInput.click());
+    this.removeBtn.addEventListener("click", () => this.emit("mesh-remove", { id: this.select.value }));
     this.select.addEventListener("change", (e) => {
       e.stopPropagation();
       this.#describe();
@@ -67,8 +85,8 @@ export class MeshPicker extends Component {
   set meshes(list) {
     const keep = this.select.value;
     this.#meshes = list;
-    const builtin = list.filter((m) => m.builtin !== false && !m.uploaded);
-    const uploads = list.filter((m) => m.builtin === false || m.uploaded);
+    const builtin = list.filter((m) => !isUpload(m));
+    const uploads = list.filter(isUpload);
     this.select.replaceChildren();
     const add = (parent, m) => {
       const o = document.createElement("option");
@@ -117,6 +135,18 @@ export class MeshPicker extends Component {
 
   #describe() {
     const m = this.#meshes.find((x) => x.id === this.select.value);
+    this.removeBtn.hidden = !m || !isUpload(m);
+    const warnings = Array.isArray(m?.warnings) ? m.warnings : [];
+    this.warnings.hidden = !warnings.length;
+    if (warnings.length) {
+      this.warnings.querySelector("summary").textContent =
+        `⚠ ${warnings.length} warning${warnings.length > 1 ? "s" : ""}: ${warnings[0]}`;
+      this.warnings.querySelector("ul").replaceChildren(...warnings.map((w) => {
+        const li = document.createElement("li");
+        li.textContent = w;
+        return li;
+      }));
+    }
     if (!m) {
       this.info.textContent = "";
       return;
@@ -127,7 +157,6 @@ export class MeshPicker extends Component {
     if (Array.isArray(m.materials)) bits.push(`${m.materials.length} material${m.materials.length === 1 ? "" : "s"}`);
     else if (typeof m.materials === "number") bits.push(`${m.materials} material${m.materials === 1 ? "" : "s"}`);
     if (m.format && m.format !== "builtin" && !m.builtin) bits.push(m.format.toUpperCase());
-    if (Array.isArray(m.warnings) && m.warnings.length) bits.push(`⚠ ${m.warnings.join("; ")}`);
     this.info.classList.remove("error");
     this.info.textContent = bits.join(" · ");
   }

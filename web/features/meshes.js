@@ -42,6 +42,20 @@ export function install(store) {
     patch((v) => (v.mesh = e.detail.id));
   });
   el.mesh.addEventListener("mesh-file", (e) => upload(e.detail.file));
+  el.mesh.addEventListener("mesh-remove", (e) => remove(e.detail.id));
+
+  async function remove(id) {
+    const m = el.mesh.meshes.find((x) => x.id === id);
+    el.meshError.textContent = "";
+    try {
+      await api.deleteMesh(id);
+      if (store.get().view.mesh === id) patch((v) => (v.mesh = DEFAULT_VIEW.mesh));
+      await load(store.get().view.mesh);
+      toast(`Removed ${m?.name ?? id}`);
+    } catch (err) {
+      el.meshError.textContent = `Can't remove ${m?.name ?? id}: ${err.message}`;
+    }
+  }
 
   async function upload(file) {
     el.meshError.textContent = "";
@@ -59,8 +73,12 @@ export function install(store) {
       toast(`Uploaded ${rec.name}${warn}`);
     } catch (err) {
       el.mesh.progress = null;
-      el.mesh.error = err.message;
-      el.meshError.textContent = err instanceof ApiError ? err.message : String(err);
+      // Name the file (the server's message may not), and say what the preview still shows.
+      const message = err instanceof ApiError ? err.message : String(err);
+      const named = message.includes(file.name) ? message : `${file.name}: ${message}`;
+      const current = el.mesh.meshes.find((m) => m.id === store.get().view.mesh);
+      el.mesh.error = `${file.name} was not added`;
+      el.meshError.textContent = `${named}${current ? ` (the preview still shows ${current.name})` : ""}`;
     }
   }
 
