@@ -96,7 +96,7 @@ class CelRenderer:
                                     fragment_shader=src("flat.frag")),
             "hull": ctx.program(vertex_shader=src("hull.vert"), fragment_shader=src("flat.frag")),
         }
-        self._composite: dict[tuple[int, int], tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._composite: dict[tuple, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._table: moderngl.Texture | None = None
         self._table_data: bytes | None = None
         self.table_writes = 0
@@ -170,17 +170,22 @@ class CelRenderer:
             self._targets.move_to_end(size)
         return t
 
-    def _composite_program(self, samples: int, style: int = 0
+    def _composite_program(self, samples: int, factor: int, soften: bool, style: int = 0
                            ) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        """The composite shader for a sample count (a compile-time loop bound) and a style
-        (``renderer.styles.CODES``: cel compiles none of the others' code)."""
-        entry = self._composite.get((samples, style))
+        """The composite shader for a sample count and a supersampling factor (compile-time
+        loop bounds), with or without soften, and for a style (``renderer.styles.CODES``: cel
+        compiles none of the others' code). Each is its own program because llvmpipe pays for
+        a branch on a uniform nearly as much as for both of its sides."""
+        key = (samples, factor, soften, style)
+        entry = self._composite.get(key)
         if entry is None:
             frag = _shader_source("composite.frag", {"MSAA": int(samples > 1),
-                                                     "SAMPLES": max(samples, 1), "STYLE": style})
+                                                     "SAMPLES": max(samples, 1),
+                                                     "FACTOR": factor, "SOFTEN": int(soften),
+                                                     "STYLE": style})
             prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
                                     fragment_shader=frag)
-            entry = self._composite[samples, style] = (prog, self.ctx.vertex_array(prog, []))
+            entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
         return entry
 
     def _vao(self, gm: GpuMesh, name: str) -> moderngl.VertexArray:
@@ -296,7 +301,8 @@ class CelRenderer:
                         aux: int = styles.AUX_NONE) -> None:
         """Pass 4: shade table × G-buffer, resolve, background, sRGB encode."""
         ctx = self.ctx
-        prog, vao = self._composite_program(gb.samples, styles.code(params.style))
+        prog, vao = self._composite_program(gb.samples, ss, params.soften > 0,
+                                            styles.code(params.style))
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
@@ -319,7 +325,6 @@ class CelRenderer:
                                   if line is not None else (0.0, 0.0, 0.0) for line in lines])
         s(prog, "u_spec", tuple(float(c) for c in spec))
         s(prog, "u_rim", tuple(float(c) for c in rimc))
-        s(prog, "u_factor", ss)
         transparent = params.background is None
         s(prog, "u_transparent", int(transparent))
         bg = (0.0, 0.0, 0.0) if transparent else tuple(

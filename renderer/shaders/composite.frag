@@ -7,7 +7,7 @@
 // filter in linear light), the composite over the background (or un-premultiplied, straight
 // alpha for PNG with a transparent background) and the sRGB encode, into an RGBA8 target.
 // A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
-// MSAA (1 or 0), SAMPLES and STYLE (renderer/styles.py CODES; 0 is cel) are defined by the
+// MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0) and STYLE (renderer/styles.py CODES; 0 is cel) are defined by the
 // renderer when it compiles this shader; the other styles' looks are in styles.glsl.
 
 #if MSAA
@@ -27,7 +27,9 @@ uniform vec3 u_light_color;   // linear
 uniform vec3 u_line_colors[4]; // linear, by line kind (silhouette, crease, material, boundary)
 uniform vec3 u_spec;          // linear specular colour x light colour
 uniform vec3 u_rim;           // linear rim colour
-uniform int u_factor;         // supersampling factor
+// The supersampling factor is a compile-time constant like SAMPLES, so that the loops below
+// unroll: llvmpipe runs a uniform-bounded loop several times slower.
+const int u_factor = FACTOR;
 uniform int u_transparent;
 uniform vec3 u_background;    // linear
 
@@ -41,13 +43,14 @@ vec4 texel(int i) {
 // soften, the two texels either side of the nearest texel boundary blended over u_soften px.
 vec4 ramp(float u, float fw) {
     float t = u * float(u_ramp_width);
-    if (u_soften <= 0.0) {
-        return texel(int(floor(t)));
-    }
+#if !SOFTEN
+    return texel(int(floor(t)));
+#else
     float w = max(fw * float(u_ramp_width) * u_soften, 1e-6);
     float b = floor(t + 0.5);
     float k = clamp((t - b) / w + 0.5, 0.0, 1.0);
     return mix(texel(int(b) - 1), texel(int(b)), k);
+#endif
 }
 
 vec3 encode_srgb(vec3 c) {
@@ -76,7 +79,11 @@ void main() {
                 if (g.a < 0.5) continue;                                // nothing drawn
                 float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
                 float u = g.a - 1.0 - 2.0 * k;
-                float fw = u_soften > 0.0 ? FETCH(u_gfwidth, p, s).r : 0.0;
+#if SOFTEN
+                float fw = FETCH(u_gfwidth, p, s).r;
+#else
+                float fw = 0.0;
+#endif
 #if STYLE == 0
                 vec3 look = ramp(u, fw).rgb * g.rgb;
 #else
