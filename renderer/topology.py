@@ -125,6 +125,27 @@ def sort_half_edges(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.nda
     return order, key[order]
 
 
+def dense_ids(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Ids of equal values of ``key`` (values in [0, key_limit)), numbered in ascending value
+    order: (first index of each distinct value, inverse (n,), distinct count).
+
+    ``np.unique(key, return_inverse=True)`` by one packed value sort (``sort_half_edges``),
+    several times faster than its argsort; the first index of each value comes with it.
+    """
+    key = np.asarray(key, dtype=np.int64).reshape(-1)
+    n = len(key)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0
+    order, sorted_key = sort_half_edges(key, key_limit)
+    new = np.empty(n, dtype=bool)
+    new[0] = True
+    np.not_equal(sorted_key[1:], sorted_key[:-1], out=new[1:])
+    ids = np.cumsum(new) - 1
+    inverse = np.empty(n, dtype=np.int64)
+    inverse[order] = ids
+    return order[new], inverse, int(ids[-1]) + 1
+
+
 @dataclass
 class HalfEdges:
     """The half-edges of a mesh's proper faces, grouped by undirected welded edge.

@@ -202,3 +202,23 @@ def test_normals_and_edges_use_one_weld_on_a_split_sphere():
         assert (hi - lo).max() == 0
     radial = pos / np.linalg.norm(pos, axis=1, keepdims=True)
     assert (np.einsum("ij,ij->i", normals, radial) > np.cos(np.radians(1))).all()
+
+
+def test_row_ids_number_rows_as_the_row_unique_does():
+    from renderer.mesh._normals import row_ids
+
+    rng = np.random.default_rng(3)
+    p32 = rng.normal(size=(3000, 3)).astype(np.float32)
+    p32[::7, 1] = -0.0  # -0.0 and 0.0 are one position
+    p32[1::7, 1] = 0.0
+    for rows in (
+        np.concatenate([p32, p32[::2]]).astype(np.float64),  # float32 values: the bits path
+        np.concatenate([p32, p32[::2]]).astype(np.float64) + 1e-12,  # float64 values
+        rng.integers(0, 40, (5000, 2)),  # ids
+        rng.integers(-(1 << 40), 1 << 40, (5000, 2)) // (1 << 38),  # sparse negative ints
+    ):
+        unique, inverse = np.unique(rows + 0, axis=0, return_inverse=True)
+        first, ids = row_ids(rows)
+        assert np.array_equal(ids, inverse.reshape(-1))
+        assert np.array_equal(rows[first] + 0, unique)
+        assert all(first[i] == np.flatnonzero(ids == i)[0] for i in (0, len(first) - 1))

@@ -18,23 +18,53 @@ from renderer import topology
 
 
 def row_ids(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Ids of identical rows: (first index of each unique row, inverse (n,)).
+    """Ids of identical rows, numbered in lexicographic row order (``np.unique(rows, axis=0)``'s
+    numbering): (first index of each unique row, inverse (n,)).
 
-    Column by column through 1-D ``np.unique`` on integer keys: several times faster than a
-    row-wise (void / axis=0) unique, which sorts byte strings.
+    Each column becomes a rank (float32 values by their bits, integer ids as they are), then
+    ranks are combined pairwise (rank × count + next), every step one 1-D sort on an integer
+    key (``topology.dense_ids``): ~8× faster at 3M rows than ranking each column with
+    ``np.unique``, and far faster than a row-wise (void / axis=0) unique.
     """
     rows = np.asarray(rows)
-    if rows.dtype.kind == "f":
-        rows = rows + 0.0  # -0.0 and 0.0 are the same position
-    rank = np.zeros(len(rows), dtype=np.int64)
-    for k in range(rows.shape[1]):
-        _, col = np.unique(rows[:, k], return_inverse=True)
-        combined = rank * (int(col.max(initial=0)) + 1) + col.reshape(-1)
-        _, rank = np.unique(combined, return_inverse=True)
-        rank = rank.reshape(-1)
-    first = np.full(int(rank.max(initial=-1)) + 1, len(rows), dtype=np.int64)
-    np.minimum.at(first, rank, np.arange(len(rows)))
+    n = len(rows)
+    if n == 0 or rows.shape[1] == 0:
+        return np.zeros(min(n, 1), dtype=np.int64), np.zeros(n, dtype=np.int64)
+    rank, count = _column_rank(rows[:, 0])
+    first = None
+    for k in range(1, rows.shape[1]):
+        col, col_count = _column_rank(rows[:, k])
+        first, rank, count = topology.dense_ids(rank * col_count + col, count * col_count)
+    if first is None:
+        first, rank, count = topology.dense_ids(rank, count)
     return first, rank
+
+
+def _column_rank(col: np.ndarray) -> tuple[np.ndarray, int]:
+    """(dense rank of each value in ascending order, distinct count) of one column."""
+    if col.dtype.kind == "f":
+        col = col + 0.0  # -0.0 and 0.0 are the same position
+        as32 = col.astype(np.float32)
+        if np.array_equal(as32, col):  # float32 values (every STL, most PLY): sortable bits
+            _, rank, count = topology.dense_ids(_sortable_bits(as32), 1 << 32)
+            return rank, count
+        values, rank = np.unique(col, return_inverse=True)
+        return rank.reshape(-1).astype(np.int64), len(values)
+    col = col.astype(np.int64)
+    lo = int(col.min())
+    span = int(col.max()) - lo + 1
+    if span <= len(col):  # already ids (the corner keys): their order is the rank order
+        return col - lo, span
+    _, rank, count = topology.dense_ids(col - lo, span)
+    return rank, count
+
+
+def _sortable_bits(values: np.ndarray) -> np.ndarray:
+    """float32 (no NaN, no -0.0) -> int64 in [0, 2**32) in the same order as the values: the
+    bits with the sign flipped for positives, all bits flipped for negatives."""
+    bits = values.view(np.uint32)
+    negative = (bits >> np.uint32(31)).astype(bool)
+    return np.where(negative, ~bits, bits | np.uint32(0x80000000)).astype(np.int64)
 
 
 def split_normals(
