@@ -200,3 +200,24 @@ def test_session_renderer_keeps_the_gbuffer_cache_bounded(renderer):
                         RenderParams.from_dict({"size": [64, 64], "camera": {"yaw": yaw}}))
     assert len(renderer.gbuffers) <= renderer.gbuffers.max_entries
     assert renderer.gbuffers.nbytes <= renderer.gbuffers.max_bytes
+
+
+@pytest.mark.parametrize("antialias", [{"msaa": 4, "supersample": 2},
+                                       {"msaa": 1, "supersample": 3}])
+def test_the_uniform_pixel_shortcut_is_exact(renderer, antialias):
+    """Supersampled, a pixel whose samples are all alike is shaded once (shaders/uniform.frag);
+    the picture is the one shading every sample gives, bit for bit."""
+    mesh = builtins.knot()
+    params = RenderParams.from_dict({"size": [96, 80], "antialias": antialias,
+                                     "specular": True, "rim": True})
+    fast = renderer.render(mesh, "uniform-test/knot", _table(A), params)
+    gb = next(g for g in renderer.gbuffers._entries.values() if g.factor > 1)
+    uniform = (np.frombuffer(gb.uniform.read(), np.float32).reshape(80, 96, 4)[..., 3])
+    assert 0.02 < (uniform < -2.5).mean() < 0.5  # edges mixed, most of the picture not
+    kept, gb.uniform = gb.uniform, None
+    try:
+        every = renderer.render(mesh, "uniform-test/knot", _table(A), params)
+    finally:
+        gb.uniform = kept
+    assert every.info["gbuffer_hit"]
+    assert np.array_equal(fast.image, every.image)

@@ -99,7 +99,7 @@ def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
         err = r.json()["error"]
         assert err["code"] == "gpu_out_of_memory" and err["field"] == "size"
         assert err["message"].startswith(
-            "the GPU could not allocate a 8192×8192×4 render target (5632 MiB)")
+            "the GPU could not allocate a 8192×8192×4 render target (5888 MiB)")
         assert elapsed < 5.0
         for name, pid in pids.items():
             grew = _vm_kib(pid, "VmHWM") - rss[name]

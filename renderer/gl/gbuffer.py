@@ -29,6 +29,7 @@ DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
 BYTES_PER_SAMPLE = 16 + 2 + 4  # surface RGBA32F + fwidth R16F + depth
 AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/styles.py aux)
+UNIFORM_BYTES = 16  # per output pixel: uniform.frag's map, RGBA32F
 MiB = 1024 * 1024
 
 
@@ -46,9 +47,12 @@ def max_samples(ctx: moderngl.Context) -> int:
     return max(min((c for c in counts if c > 0), default=1), 1)
 
 
-def nbytes(size: tuple[int, int], samples: int, aux: bool = False) -> int:
+def nbytes(size: tuple[int, int], samples: int, aux: bool = False, factor: int = 1) -> int:
     per_sample = BYTES_PER_SAMPLE + (AUX_BYTES_PER_SAMPLE if aux else 0)
-    return size[0] * size[1] * max(samples, 1) * per_sample
+    per_pixel = size[0] * size[1] * max(samples, 1) * per_sample
+    # the uniform-sample map at output size, when the frame is supersampled
+    uniform = UNIFORM_BYTES * (size[0] // factor) * (size[1] // factor)
+    return per_pixel + (uniform if factor > 1 else 0)
 
 
 def describe(size: tuple[int, int], samples: int, nbytes: int) -> str:
@@ -92,15 +96,22 @@ def release_all(objects) -> None:
 
 
 class GBuffer:
-    """The per-sample inputs of one frame. ``samples`` is 1 without MSAA (plain textures)."""
+    """The per-sample inputs of one frame. ``samples`` is 1 without MSAA (plain textures).
+    Supersampled (``factor`` > 1), it also holds ``uniform``, at output size: which pixels'
+    samples are all alike (shaders/uniform.frag). Measured on llvmpipe at 1024²: MSAA 4 ×
+    supersample 2 composites in 113 ms with it, 349 ms without; with MSAA alone the extra
+    fetch costs more than the four samples it saves (9.5 against 7.4 ms at 512²)."""
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int,
-                 max_side: int = 0, aux: bool = False):
+                 max_side: int = 0, aux: bool = False, factor: int = 1):
         self.size = size
         self.samples = samples
         self.has_aux = aux
+        self.factor = factor
         ms = samples if samples > 1 else 0
-        self.nbytes = nbytes(size, samples, aux)
+        self.nbytes = nbytes(size, samples, aux, factor)
+        out = (size[0] // factor, size[1] // factor)
+        several = factor > 1
         # The surface first: it is the largest, so a refusal comes before the rest is made.
         self.surface, self.fwidth, self.depth, self.aux, self.fbo = allocate(
             ctx, "a " + describe(size, samples, self.nbytes), [
@@ -110,6 +121,18 @@ class GBuffer:
                 lambda _: ctx.texture(size, 2, dtype="f4", samples=ms) if aux else None,
                 lambda made: ctx.framebuffer([t for t in made[:2] + made[3:] if t], made[2]),
             ], max_side, size)
+        self.uniform = self.uniform_fbo = None
+        if several:
+            try:
+                self.uniform, self.uniform_fbo = allocate(
+                    ctx, f"a {out[0]}×{out[1]} uniform-sample map", [
+                        lambda _: ctx.texture(out, 4, dtype="f4"),
+                        lambda made: ctx.framebuffer([made[0]]),
+                    ])
+            except BaseException:
+                self.release()
+                raise
+            self.uniform.filter = (moderngl.NEAREST, moderngl.NEAREST)
         if not ms:
             for t in (self.surface, self.fwidth, self.aux):
                 if t is not None:
@@ -117,10 +140,11 @@ class GBuffer:
 
     @property
     def shape(self) -> tuple:
-        return self.size, self.samples, self.has_aux
+        return self.size, self.samples, self.has_aux, self.factor
 
     def release(self) -> None:
-        for o in (self.fbo, self.surface, self.fwidth, self.depth, self.aux):
+        for o in (self.fbo, self.surface, self.fwidth, self.depth, self.aux,
+                  getattr(self, "uniform_fbo", None), getattr(self, "uniform", None)):
             if o is not None:
                 o.release()
 
@@ -152,34 +176,35 @@ class GBufferCache:
     def nbytes(self) -> int:
         return sum(g.nbytes for g in self._entries.values())
 
-    def get(self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False
-            ) -> tuple[GBuffer, bool]:
+    def get(self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False,
+            factor: int = 1) -> tuple[GBuffer, bool]:
+        shape = (size, samples, aux, factor)
         g = self._entries.get(key)
-        if g is not None and g.shape == (size, samples, aux):
+        if g is not None and g.shape == shape:
             self._entries.move_to_end(key)
             self.hits += 1
             return g, True
         self.misses += 1
         if g is not None:  # same key, other shape: cannot happen with the params in the key
             self._release(self._entries.pop(key))
-        need = nbytes(size, samples, aux)
+        need = nbytes(size, samples, aux, factor)
         spare = None
         while self._entries and (len(self._entries) >= self.max_entries
                                  or self.nbytes + need > self.max_bytes):
             _, old = self._entries.popitem(last=False)
-            if spare is None and old.shape == (size, samples, aux):
+            if spare is None and old.shape == shape:
                 spare = old
             else:
                 self._release(old)
         if spare is None:
             try:
-                spare = GBuffer(self.ctx, size, samples, self.max_side, aux)
+                spare = GBuffer(self.ctx, size, samples, self.max_side, aux, factor)
             except GpuAllocationError:
                 if not self._entries:
                     raise
                 # What the kept G-buffers hold may be the memory that is missing.
                 self.clear()
-                spare = GBuffer(self.ctx, size, samples, self.max_side, aux)
+                spare = GBuffer(self.ctx, size, samples, self.max_side, aux, factor)
             self.allocations += 1
         self._entries[key] = spare
         return spare, False

@@ -170,19 +170,20 @@ class CelRenderer:
             self._targets.move_to_end(size)
         return t
 
-    def _composite_program(self, samples: int, factor: int, soften: bool, style: int = 0
+    def _composite_program(self, samples: int, factor: int, soften: bool, style: int = 0,
+                           uniform: bool = False
                            ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
         loop bounds), with or without soften, and for a style (``renderer.styles.CODES``: cel
         compiles none of the others' code). Each is its own program because llvmpipe pays for
         a branch on a uniform nearly as much as for both of its sides."""
-        key = (samples, factor, soften, style)
+        key = (samples, factor, soften, style, uniform)
         entry = self._composite.get(key)
         if entry is None:
             frag = _shader_source("composite.frag", {"MSAA": int(samples > 1),
                                                      "SAMPLES": max(samples, 1),
                                                      "FACTOR": factor, "SOFTEN": int(soften),
-                                                     "STYLE": style})
+                                                     "UNIFORM": int(uniform), "STYLE": style})
             prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
                                     fragment_shader=frag)
             entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
@@ -236,12 +237,13 @@ class CelRenderer:
         # the G-buffer's aux channel (texture coordinates, normals) is part of the key.
         aux = styles.aux(params.style, "uv" in gm.buffers)
         gkey = (gm.key, params.geometry_key(), aux)
-        gb, hit = self.gbuffers.get(gkey, size, samples, aux != styles.AUX_NONE)
+        gb, hit = self.gbuffers.get(gkey, size, samples, aux != styles.AUX_NONE, ss)
         hit = hit and not uploaded
         # A G-buffer whose job failed anywhere is dropped: its contents are not to be trusted.
         try:
             if not hit:
                 self._draw_geometry(gm, params, gb, ss, aux)
+                self._find_uniform_pixels(gb)
                 self.geometry_passes += 1
                 ctx.finish()
             t2 = time.perf_counter()
@@ -297,12 +299,36 @@ class CelRenderer:
         finally:
             ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
 
+    def _find_uniform_pixels(self, gb: GBuffer) -> None:
+        """uniform.frag into ``gb.uniform``: once a geometry pass, so every composite over this
+        G-buffer shades an interior pixel once instead of once a sample."""
+        if gb.uniform_fbo is None:
+            return
+        key = ("uniform", gb.samples, gb.factor)
+        entry = self._composite.get(key)
+        if entry is None:
+            frag = _shader_source("uniform.frag", {"MSAA": int(gb.samples > 1),
+                                                   "SAMPLES": max(gb.samples, 1),
+                                                   "FACTOR": gb.factor})
+            prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
+                                    fragment_shader=frag)
+            entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
+        prog, vao = entry
+        gb.uniform_fbo.use()
+        self.ctx.viewport = (0, 0, *gb.uniform.size)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        gb.surface.use(0)
+        self._set(prog, "u_gsurface", 0)
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
     def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int,
                         aux: int = styles.AUX_NONE) -> None:
         """Pass 4: shade table × G-buffer, resolve, background, sRGB encode."""
         ctx = self.ctx
-        prog, vao = self._composite_program(gb.samples, ss, params.soften > 0,
-                                            styles.code(params.style))
+        style = styles.code(params.style)
+        # The uniform-sample map serves cel without soften (the other looks vary per sample).
+        uniform = gb.uniform is not None and style == 0 and params.soften == 0
+        prog, vao = self._composite_program(gb.samples, ss, params.soften > 0, style, uniform)
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
@@ -313,6 +339,9 @@ class CelRenderer:
         s(prog, "u_gsurface", 0)
         s(prog, "u_gfwidth", 1)
         s(prog, "u_ramp", 2)
+        if uniform:
+            gb.uniform.use(3)
+            s(prog, "u_guniform", 3)
         s(prog, "u_ramp_width", self._table.width)
         s(prog, "u_soften", float(params.soften) * ss)
         light = params.light.linear_color()

@@ -7,7 +7,8 @@
 // filter in linear light), the composite over the background (or un-premultiplied, straight
 // alpha for PNG with a transparent background) and the sRGB encode, into an RGBA8 target.
 // A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
-// MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0) and STYLE (renderer/styles.py CODES; 0 is cel) are defined by the
+// MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0), UNIFORM (1: read
+// uniform.frag's map: cel, supersampled, without soften) and STYLE (renderer/styles.py CODES; 0 is cel) are defined by the
 // renderer when it compiles this shader; the other styles' looks are in styles.glsl.
 
 #if MSAA
@@ -20,6 +21,9 @@ uniform sampler2D u_gfwidth;
 #define FETCH(t, p, s) texelFetch(t, p, 0)
 #endif
 
+#if UNIFORM
+uniform sampler2D u_guniform; // output size: a pixel's common sample value, or a = -3
+#endif
 uniform sampler2D u_ramp;     // W x 1, linear light, read with texelFetch (GL_NEAREST)
 uniform int u_ramp_width;
 uniform float u_soften;       // band-edge softening width in render-target pixels; 0 = hard
@@ -64,37 +68,52 @@ vec3 encode_srgb(vec3 c) {
 #include "styles.glsl"
 #endif
 
-void main() {
-    ivec2 o = ivec2(gl_FragCoord.xy) * u_factor;
+// One G-buffer sample's colour (linear, premultiplied) and coverage.
+vec4 shade(vec4 g, ivec2 p, int s) {
+    if (g.a < -0.5) return vec4(u_line_colors[int(g.r + 0.5)], 1.0);    // line
+    if (g.a < 0.5) return vec4(0.0);                                   // nothing drawn
+    float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
+    float u = g.a - 1.0 - 2.0 * k;
+#if SOFTEN
+    float fw = FETCH(u_gfwidth, p, s).r;
+#else
+    float fw = 0.0;
+#endif
+#if STYLE == 0
+    vec3 look = ramp(u, fw).rgb * g.rgb;
+#else
+    vec3 look = style_look(ramp(u, fw), g.rgb, u, p, s);
+#endif
+    return vec4(look * u_light_color + mod(k, 2.0) * u_spec + floor(k * 0.5) * u_rim, 1.0);
+}
+
+vec4 shade_all(ivec2 o) {
     vec4 acc = vec4(0.0);
     for (int y = 0; y < u_factor; ++y) {
         for (int x = 0; x < u_factor; ++x) {
             ivec2 p = o + ivec2(x, y);
             for (int s = 0; s < SAMPLES; ++s) {
-                vec4 g = FETCH(u_gsurface, p, s);
-                if (g.a < -0.5) {                                       // line
-                    acc += vec4(u_line_colors[int(g.r + 0.5)], 1.0);
-                    continue;
-                }
-                if (g.a < 0.5) continue;                                // nothing drawn
-                float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
-                float u = g.a - 1.0 - 2.0 * k;
-#if SOFTEN
-                float fw = FETCH(u_gfwidth, p, s).r;
-#else
-                float fw = 0.0;
-#endif
-#if STYLE == 0
-                vec3 look = ramp(u, fw).rgb * g.rgb;
-#else
-                vec3 look = style_look(ramp(u, fw), g.rgb, u, p, s);
-#endif
-                vec3 c = look * u_light_color + mod(k, 2.0) * u_spec + floor(k * 0.5) * u_rim;
-                acc += vec4(c, 1.0);
+                acc += shade(FETCH(u_gsurface, p, s), p, s);
             }
         }
     }
-    acc /= float(u_factor * u_factor * SAMPLES);
+    return acc / float(u_factor * u_factor * SAMPLES);
+}
+
+void main() {
+    ivec2 o = ivec2(gl_FragCoord.xy) * u_factor;
+#if UNIFORM
+    // A pixel whose samples are all alike (uniform.frag) is shaded once.
+    vec4 same = texelFetch(u_guniform, ivec2(gl_FragCoord.xy), 0);
+    vec4 acc;
+    if (same.a > -2.5) {
+        acc = shade(same, o, 0);
+    } else {
+        acc = shade_all(o);
+    }
+#else
+    vec4 acc = shade_all(o);
+#endif
     vec3 rgb;
     float a;
     if (u_transparent == 1) {
