@@ -15,15 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderer.topology import (
-    corner_angles,
-    face_corners,
-    face_normals,
-    half_edges,
-    norm3,
-    proper,
-    weld,
-)
+from renderer.topology import Welded, norm3, welded
 
 
 @dataclass
@@ -84,11 +76,16 @@ MIN_CREASE_ANGLE = 1.0
 
 
 def feature_edges(
-    positions: np.ndarray, indices: np.ndarray, face_materials: np.ndarray | None = None
+    positions: np.ndarray,
+    indices: np.ndarray,
+    face_materials: np.ndarray | None = None,
+    topology: Welded | None = None,
 ) -> FeatureEdges:
     """Feature edges of a triangle mesh.
 
     positions : (n, 3) float, indices : (m, 3) integer, face_materials : (m,) integer or None.
+    topology : the mesh's ``renderer.topology.welded`` if it is at hand (the loader's normal
+        generation built it), else it is computed here.
     """
     positions = np.asarray(positions, dtype=np.float64)
     indices = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
@@ -100,22 +97,17 @@ def feature_edges(
         else np.asarray(face_materials, dtype=np.int64).reshape(-1)
     )
 
-    wid = weld(positions)
-    nw = int(wid.max()) + 1 if n else 0
+    t = topology if topology is not None else welded(positions, indices)
+    wid, nw, f, unit_all, good, he = t.ids, t.count, t.faces, t.unit, t.good, t.half
     nw1 = max(nw, 1)
     rep = np.zeros(nw1, dtype=np.int64)
     rep[wid[::-1]] = np.arange(n)[::-1]  # first original vertex of each welded id
-
-    f = wid[indices] if m else np.zeros((0, 3), dtype=np.int64)
-    corners = face_corners(positions, indices)
-    unit_all, area2 = face_normals(corners)
-    good = proper(f, area2)
 
     # Smooth normals: face normals weighted by the corner angle, summed over each welded
     # position.
     acc = np.zeros((3, nw1))
     if m:
-        weights = corner_angles(corners) * good[:, None]
+        weights = t.angles * good[:, None]
         f_cols = np.ascontiguousarray(f.T)
         unit_cols = np.ascontiguousarray(unit_all.T)
         for k in range(3):
@@ -127,7 +119,6 @@ def feature_edges(
     smooth = np.divide(acc, length, out=np.zeros_like(acc), where=length > 0)
     smooth_normals = np.take(smooth.astype(np.float32), wid, axis=0)
 
-    he = half_edges(f, nw, good)
     order, key, is_start, starts, counts = he.order, he.key, he.is_start, he.starts, he.counts
     a = he.start[order]
     face = he.face[order]
@@ -194,5 +185,8 @@ def feature_edges(
 
 
 def edges_of(mesh) -> FeatureEdges:
-    """Feature edges of a ``renderer.mesh.Mesh``."""
+    """Feature edges of a ``renderer.mesh.Mesh``: the ones it carries (the loader computed them
+    beside its normals, or its cache file kept them), else computed now."""
+    if getattr(mesh, "edges", None) is not None:
+        return mesh.edges
     return feature_edges(mesh.positions, mesh.indices, mesh.face_materials)

@@ -202,3 +202,33 @@ def half_edges(welded_faces: np.ndarray, n_welded: int, keep: np.ndarray) -> Hal
     return HalfEdges(
         np.tile(gi, 3), start, end, opposite, len(gi), order, key, is_start, starts, counts
     )
+
+
+@dataclass
+class Welded:
+    """A mesh's welded topology, as feature edges need it (``renderer.edges``): the welded id of
+    every vertex, the welded faces, per-face normals, doubled areas and corner angles, which
+    faces are proper, and their half-edges. Normal generation builds exactly this on its way,
+    so the loader hands it on and feature edges cost no second weld (``Split.welded``).
+    """
+
+    ids: np.ndarray  # (n,) welded id of each vertex
+    count: int  # distinct welded positions
+    faces: np.ndarray  # (m, 3) welded ids
+    unit: np.ndarray  # (m, 3) unit face normals (zero for zero-area faces)
+    area2: np.ndarray  # (m,)
+    angles: np.ndarray  # (m, 3) corner angles
+    good: np.ndarray  # (m,) bool, ``proper``
+    half: HalfEdges
+
+
+def welded(positions: np.ndarray, faces: np.ndarray) -> Welded:
+    """The ``Welded`` topology of a mesh given as positions (n, 3) and faces (m, 3)."""
+    ids = weld(positions)
+    count = int(ids.max()) + 1 if len(ids) else 0
+    f = ids[faces] if len(faces) else np.zeros((0, 3), dtype=np.int64)
+    corners = face_corners(positions, faces)
+    unit, area2 = face_normals(corners)
+    good = proper(f, area2)
+    angles = corner_angles(corners) if len(faces) else np.zeros((0, 3))
+    return Welded(ids, count, f, unit, area2, angles, good, half_edges(f, count, good))

@@ -10,6 +10,8 @@ band; fully smooth normals would smear the shading over fandisk's creases.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -67,17 +69,41 @@ def _sortable_bits(values: np.ndarray) -> np.ndarray:
     return np.where(negative, ~bits, bits | np.uint32(0x80000000)).astype(np.int64)
 
 
+@dataclass
+class Split:
+    """``split``'s result, over the new vertices. ``welded``: the welded topology it built
+    (``renderer.topology.Welded``), renumbered to the new vertices, so feature edges need no
+    second weld; face normals, areas and angles in it are from the positions as given."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    attributes: list[np.ndarray]
+    faces: np.ndarray
+    inconsistent: int  # edges whose two faces are wound opposite ways
+    welded: topology.Welded
+
+
 def split_normals(
     positions: np.ndarray,
     faces: np.ndarray,
     attributes: list[np.ndarray],
     smoothing_angle: float,
 ):
+    """``split`` as a tuple: (positions, normals, attributes, faces, inconsistent_edges)."""
+    s = split(positions, faces, attributes, smoothing_angle)
+    return s.positions, s.normals, s.attributes, s.faces, s.inconsistent
+
+
+def split(
+    positions: np.ndarray,
+    faces: np.ndarray,
+    attributes: list[np.ndarray],
+    smoothing_angle: float,
+) -> Split:
     """Weld (``renderer.topology``), then split vertices at creases and at attribute
     (uv/colour) seams.
 
     positions : (n, 3) float64; faces : (m, 3) int64; attributes : per-vertex arrays (n, k)
-    Returns (positions, normals, attributes, faces, inconsistent_edges) for the new vertices.
     """
     m = len(faces)
     first, pos_id = row_ids(positions)
@@ -100,7 +126,8 @@ def split_normals(
     fn, area2 = topology.face_normals(corners)
     weights = topology.corner_angles(corners)
 
-    he = topology.half_edges(welded, int(cell.max()) + 1, topology.proper(welded, area2))
+    good = topology.proper(welded, area2)
+    he = topology.half_edges(welded, int(cell.max()) + 1, good)
     h0, h1 = he.pairs()
     same_dir = he.start[h0] == he.start[h1]
     fa, fb = he.face[h0], he.face[h1]
@@ -129,10 +156,14 @@ def split_normals(
     key = np.stack([attr_id[faces.reshape(-1)], group], axis=1).astype(np.int64)
     first, inverse = row_ids(key)
     src_vertex = faces.reshape(-1)[first]
-    return (
+    topo = topology.Welded(
+        cell[pos_id[src_vertex]], int(cell.max()) + 1, welded, fn, area2, weights, good, he
+    )
+    return Split(
         positions[src_vertex],
         corner_normal[first],
         [a[src_vertex] for a in attributes],
         inverse.reshape(m, 3),
         int(same_dir.sum()),
+        topo,
     )

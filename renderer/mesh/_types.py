@@ -16,9 +16,20 @@ from pathlib import Path
 
 import numpy as np
 
+from renderer.edges import FeatureEdges
 from renderer.errors import MeshError
 
 MiB = 1024 * 1024
+_EDGE_ARRAYS = (
+    "boundary",
+    "boundary_opposite",
+    "material",
+    "crease",
+    "crease_angles",
+    "adjacency",
+    "smooth_normals",
+)
+_EDGE_COUNTS = ("welded_vertices", "inconsistent", "nonmanifold")
 
 
 @dataclass(frozen=True)
@@ -103,6 +114,9 @@ class Mesh:
     name: str = ""
     format: str = ""
     warnings: list[str] = field(default_factory=list)
+    #: ``renderer.edges.FeatureEdges`` when already computed (by the loader, beside the
+    #: normals, or read from the cache file); derived from the arrays, so not in the hash
+    edges: object = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.positions = _array(self.positions, np.float32, (None, 3), "positions")
@@ -227,6 +241,7 @@ class Mesh:
         Each distinct texture is stored once (``texture_<k>``, deflated: 40 materials sharing
         one 4096² image were a 2.7 GB file), and ``material_textures`` says which material
         uses which; the geometry is stored uncompressed, so loading it costs no inflating.
+        Feature edges the mesh carries are kept too (``edges_<array>``).
         """
         arrays = dict(self._arrays())
         meta = {
@@ -238,6 +253,9 @@ class Mesh:
         }
         arrays["material_colors"] = np.stack([m.base_color for m in self.materials])
         arrays["material_textures"] = np.array(self._texture_refs(), dtype=np.int32)
+        if self.edges is not None:  # a restart then draws without computing them again
+            meta["edges"] = {k: getattr(self.edges, k) for k in _EDGE_COUNTS}
+            arrays |= {f"edges_{k}": getattr(self.edges, k) for k in _EDGE_ARRAYS}
         arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
         textures = {f"texture_{k}": t for k, t in enumerate(self.textures())}
         with zipfile.ZipFile(path, "w", allowZip64=True) as archive:
@@ -264,6 +282,10 @@ class Mesh:
                 materials = [
                     Material(name, colors[i], textures.get(refs[i])) for i, name in enumerate(names)
                 ]
+                edges = None
+                if "edges" in meta:
+                    arrays = {k: data[f"edges_{k}"] for k in _EDGE_ARRAYS}
+                    edges = FeatureEdges(**arrays, **meta["edges"])
                 return cls(
                     positions=data["positions"],
                     normals=data["normals"],
@@ -275,6 +297,7 @@ class Mesh:
                     name=meta["name"],
                     format=meta["format"],
                     warnings=meta["warnings"],
+                    edges=edges,
                 )
         except MeshError:
             raise

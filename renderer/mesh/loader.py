@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from renderer.color import srgb_to_linear
+from renderer.edges import feature_edges
 from renderer.errors import LimitError, MeshError, ShadeTableError, UnsupportedFormatError
 from renderer.mesh._diagnose import bad_face_index
 from renderer.mesh._face_colors import (
@@ -33,7 +34,7 @@ from renderer.mesh._face_colors import (
 )
 from renderer.mesh._gltf import check_gltf, gltf_json
 from renderer.mesh._guards import Deadline, check_counts
-from renderer.mesh._normals import split_normals
+from renderer.mesh._normals import split
 from renderer.mesh._resolve import ContainedResolver, Reads, directory_resolver
 from renderer.mesh._textures import Textures
 from renderer.mesh._types import Material, Mesh, MeshLimits
@@ -232,6 +233,9 @@ class _Part:
     colors: np.ndarray | None  # linear float
     faces: np.ndarray  # (m, 3) int64
     material: int
+    #: the welded topology normal generation built, when the positions are float32 values (so
+    #: it is the topology of the Mesh's own positions): feature edges from it, for free
+    welded: object = None
 
 
 def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes, deadline=None) -> Mesh:
@@ -429,14 +433,16 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         else:
             normals = normals / np.where(length > 0, length, 1.0)[:, None]
 
+    welded = None
     if normals is None:
         counters["computed"] += 1
         attrs = [a for a in (uv, colors) if a is not None]
         angle = _FLAT_ANGLE if ext in ("gltf", "glb") else run.smoothing_angle
-        positions, normals, attrs, faces, inconsistent = split_normals(
-            positions, faces, attrs, angle
-        )
-        counters["winding"] += inconsistent
+        s = split(positions, faces, attrs, angle)
+        positions, normals, attrs, faces = s.positions, s.normals, s.attributes, s.faces
+        counters["winding"] += s.inconsistent
+        if np.array_equal(positions.astype(np.float32), positions):
+            welded = s.welded
         it = iter(attrs)
         uv = next(it) if uv is not None else None
         colors = next(it) if colors is not None else None
@@ -450,7 +456,7 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
             uv = None if uv is None else uv[used]
             colors = None if colors is None else colors[used]
 
-    return _Part(positions, normals, uv, colors, faces, run.material_index(material))
+    return _Part(positions, normals, uv, colors, faces, run.material_index(material), welded)
 
 
 def _visual(geom, ext, notes):
@@ -622,7 +628,7 @@ def _combine(parts: list[_Part], materials, name, ext, limits, notes) -> Mesh:
             mat.name = f"{mat.name}.{seen[mat.name]}"
         else:
             seen[mat.name] = 0
-    return Mesh(
+    mesh = Mesh(
         positions=positions,
         normals=normals,
         uv=uv,
@@ -634,3 +640,9 @@ def _combine(parts: list[_Part], materials, name, ext, limits, notes) -> Mesh:
         format=ext,
         warnings=notes,
     )
+    if len(parts) == 1 and parts[0].welded is not None:
+        # one part: its topology is the whole mesh's (several parts weld across each other)
+        mesh.edges = feature_edges(
+            mesh.positions, mesh.indices, mesh.face_materials, parts[0].welded
+        )
+    return mesh
