@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import struct
+from typing import NoReturn
 
 from renderer.errors import LimitError, MeshError
 
@@ -71,7 +72,11 @@ def gltf_json(data: bytes, ext: str) -> tuple[dict, int | None]:
     try:
         doc = json.loads(text)
     except (ValueError, UnicodeDecodeError, RecursionError) as exc:
-        where = f" (line {exc.lineno}, column {exc.colno})" if hasattr(exc, "lineno") else ""
+        where = (
+            f" (line {exc.lineno}, column {exc.colno})"
+            if isinstance(exc, json.JSONDecodeError)
+            else ""
+        )
         raise MeshError(f"{fmt}: the JSON is not valid{where}", "file") from None
     if not isinstance(doc, dict):
         raise MeshError(f"{fmt}: the JSON must be an object with 'meshes', 'nodes'...", "file")
@@ -85,7 +90,7 @@ class _Check:
         self.doc = doc
         self.fmt = fmt
 
-    def fail(self, message: str):
+    def fail(self, message: str) -> NoReturn:
         raise MeshError(f"{self.fmt}: {message}", "file")
 
     def array(self, key: str) -> list[dict]:
@@ -147,15 +152,15 @@ def check_gltf(doc: dict, fmt: str, limits, binary: int | None = None) -> None:
             c.fail(f"buffer 0 says {sizes[0]:,} bytes, but the BIN chunk holds {binary or 0:,}")
     views = c.array("bufferViews")
     for i, v in enumerate(views):
-        b = c.ref(v.get("buffer"), f"buffer view {i}: buffer", sizes, "buffers")
+        buf = c.ref(v.get("buffer"), f"buffer view {i}: buffer", sizes, "buffers")
         offset = c.integer(v.get("byteOffset"), f"buffer view {i}: byteOffset", 0)
         length = c.integer(v.get("byteLength"), f"buffer view {i}: byteLength")
         if "byteStride" in v and c.integer(v["byteStride"], f"buffer view {i}: byteStride") < 1:
             c.fail(f"buffer view {i}: byteStride must be at least 1")
-        if offset + length > sizes[b]:
+        if offset + length > sizes[buf]:
             c.fail(
                 f"buffer view {i} ({offset:,} + {length:,} bytes) reaches past the end of "
-                f"buffer {b} ({sizes[b]:,} bytes)"
+                f"buffer {buf} ({sizes[buf]:,} bytes)"
             )
     accessors = c.array("accessors")
     elements = [_check_accessor(c, i, a, views) for i, a in enumerate(accessors)]
