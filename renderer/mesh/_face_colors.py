@@ -44,6 +44,7 @@ def ply_face_lengths(geom) -> np.ndarray | None:
     name = next((n for n in names if n.startswith("vertex_ind")), None)
     if name is None:
         return None
+    assert data is not None  # a name was found among its fields
     indices = data[name]
     if isinstance(data, np.ndarray):  # binary: (count, indices) records of one length
         indices = indices["f1"]
