@@ -12,7 +12,8 @@ def create_context() -> moderngl.Context:
 
     Raises ``RuntimeError`` (with the driver's message) when EGL is unavailable."""
     try:
-        ctx = moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_VERSION)
+        # moderngl's stub types each **settings value as a dict; backend is a string.
+        ctx = moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_VERSION)  # type: ignore[arg-type]
     except Exception as e:  # glcontext raises bare Exceptions with the EGL error text
         raise RuntimeError(f"cannot create a headless EGL OpenGL context: {e}") from e
     return ctx
