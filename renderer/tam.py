@@ -109,7 +109,9 @@ def generate(
     rng = np.random.default_rng(seed)
     width = min(float(stroke_width), float(spacing))
     rows = _strokes(rng, size, spacing, width)
-    cross = cross_from is not None and cross_from <= tones
+    # The first crossing tone (1-based); past the last tone when none crosses.
+    cross_at = cross_from if cross_from is not None and cross_from <= tones else tones + 1
+    cross = cross_at <= tones
     cols = _strokes(rng, size, spacing, width) if cross else []
 
     # Ink per direction: strokes of one direction overlap only end to end (max is their
@@ -129,13 +131,13 @@ def generate(
     across = tone(full).mean()  # all the horizontal strokes
     for s in cols:
         stamp(full, s, True)
-    targets = _targets(tones, across, tone(full).mean(), cross_from if cross else tones + 1)
+    targets = _targets(tones, across, tone(full).mean(), cross_at)
 
     ink = np.zeros((2, size, size))
     out = np.empty((tones, size, size), dtype=np.float32)
     queues = {False: list(rows), True: list(cols)}
     for t in range(tones):
-        crossing = cross and t + 1 >= cross_from
+        crossing = cross and t + 1 >= cross_at
         turn = True  # a crossing tone takes vertical and horizontal strokes in turn
         while tone(ink).mean() < targets[t] - 1e-9:
             vertical = turn and crossing and bool(queues[True])
