@@ -33,6 +33,7 @@ import time
 from concurrent.futures import Future
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
+from typing import TYPE_CHECKING
 
 from renderer.errors import ShadeTableError
 from renderer.gl.errors import (
@@ -44,6 +45,9 @@ from renderer.gl.errors import (
 )
 from renderer.gl.result import RenderResult
 
+if TYPE_CHECKING:
+    from renderer.mesh import Mesh
+
 DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
 
 __all__ = ["DEFAULT_CACHE_BYTES", "GpuAllocationError", "QueueFullError", "RenderTimeoutError",
@@ -53,7 +57,7 @@ __all__ = ["DEFAULT_CACHE_BYTES", "GpuAllocationError", "QueueFullError", "Rende
 @dataclass
 class _Job:
     future: Future
-    mesh: object
+    mesh: "Mesh"
     key: str | None
     table: object
     params: object
@@ -166,7 +170,8 @@ class RenderWorker:
         self._child: _Child | None = None
         self._stopping: set[Future] = set()
         # ``stop`` wakes the dispatcher out of its wait on the render process through this.
-        self._wake_r, self._wake_w = os.pipe()
+        self._wake_r, wake_w = os.pipe()
+        self._wake_w: int | None = wake_w  # None once closed
         self.info: dict = {}
         self.stats = {"rendered": 0, "failed": 0, "timed_out": 0, "rejected": 0,
                       "restarts": 0, "start_ms": 0.0}
@@ -264,6 +269,7 @@ class RenderWorker:
 
     def _close_wake(self) -> None:
         with self._lock:
+            assert self._wake_w is not None  # the dispatcher closes it once, as it ends
             os.close(self._wake_r)
             os.close(self._wake_w)
             self._wake_w = None
