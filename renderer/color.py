@@ -17,7 +17,8 @@ def parse_hex(text: object, field: str = "color") -> tuple[float, float, float, 
     if not isinstance(text, str) or not _HEX.fullmatch(text):
         raise RampError(f"expected a colour like '#rrggbb' or '#rrggbbaa', got {text!r:.40}", field)
     digits = text[1:] + ("" if len(text) == 9 else "ff")
-    return tuple(int(digits[i : i + 2], 16) / 255.0 for i in range(0, 8, 2))  # type: ignore[return-value]
+    r, g, b, a = (int(digits[i : i + 2], 16) / 255.0 for i in range(0, 8, 2))
+    return (r, g, b, a)
 
 
 def format_hex(rgba) -> str:

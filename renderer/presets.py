@@ -73,11 +73,11 @@ def lander_table(
     for k in range(bands):
         f = k / (bands - 1)
         level = shadow_level + (lit_level - shadow_level) * f
-        color = tuple(min(1.0, (s + (t - s) * f) * level)
-                      for s, t in zip(shadow[:3], lit[:3], strict=True))
+        r, g, b = (min(1.0, (s + (t - s) * f) * level)
+                   for s, t in zip(shadow[:3], lit[:3], strict=True))
         alpha = shadow[3] + (lit[3] - shadow[3]) * f
         position = 0.0 if k == 0 else threshold + (end - threshold) * (k - 1) / (bands - 1)
-        stops.append(Stop(position, (*color, alpha)))
+        stops.append(Stop(position, (r, g, b, alpha)))
     if highlight_level is not None:
         stops.append(Stop(highlight_threshold,
                           _scaled(highlight_color, highlight_level, "highlight_color")))
