@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from renderer import topology
@@ -139,29 +139,37 @@ def split(
     s0, s1 = he.slot(h0), he.slot(h1)
     src = np.concatenate([fa * 3 + s0, fa * 3 + (s0 + 1) % 3])
     dst = np.concatenate([fb * 3 + (s1 + 1) % 3, fb * 3 + s1])
-    graph = coo_matrix((np.ones(len(src), dtype=np.int8), (src, dst)), shape=(3 * m, 3 * m))
+    # float64 CSR: the type connected_components works in (it converts anything else first)
+    graph = csr_matrix((np.ones(len(src)), (src, dst)), shape=(3 * m, 3 * m))
     _, group = connected_components(graph, directed=False)
 
-    corner_face = np.repeat(np.arange(m), 3)
-    w = weights.reshape(-1)[:, None] * fn[corner_face]
     n_groups = int(group.max()) + 1
-    gn = np.stack([np.bincount(group, weights=w[:, k], minlength=n_groups) for k in range(3)], 1)
+    # corners are face-major (face * 3 + slot): weights (m, 3) times the face's normal column
+    # is each corner's weighted normal, without gathering the normals per corner
+    gn = np.stack(
+        [
+            np.bincount(group, weights=(weights * fn[:, k : k + 1]).reshape(-1), minlength=n_groups)
+            for k in range(3)
+        ],
+        1,
+    )
     length = np.linalg.norm(gn, axis=1)
-    corner_normal = gn[group] / np.where(length > 0, length, 1.0)[group, None]
-    # a group whose weights cancel (slivers) falls back to its face's normal
-    bad = length[group] <= 1e-12
-    corner_normal[bad] = fn[corner_face[bad]]
 
     # one output vertex per (attribute-distinct vertex, smoothing group)
     key = np.stack([attr_id[faces.reshape(-1)], group], axis=1).astype(np.int64)
     first, inverse = row_ids(key)
     src_vertex = faces.reshape(-1)[first]
+    out_group = group[first]
+    normals = gn[out_group] / np.where(length > 0, length, 1.0)[out_group, None]
+    # a group whose weights cancel (slivers) falls back to its face's normal
+    bad = length[out_group] <= 1e-12
+    normals[bad] = fn[first[bad] // 3]
     topo = topology.Welded(
         cell[pos_id[src_vertex]], int(cell.max()) + 1, welded, fn, area2, weights, good, he
     )
     return Split(
         positions[src_vertex],
-        corner_normal[first],
+        normals,
         [a[src_vertex] for a in attributes],
         inverse.reshape(m, 3),
         int(same_dir.sum()),
