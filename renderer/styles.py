@@ -49,7 +49,8 @@ def _rotation(degrees: float) -> tuple[float, float, float, float]:
 
 
 def _rgb(hex_color: str) -> tuple[float, float, float]:
-    return tuple(float(c) for c in linear_rgb(hex_color))
+    r, g, b = (float(c) for c in linear_rgb(hex_color))
+    return (r, g, b)
 
 
 def uniforms(style) -> dict[str, object]:
@@ -93,7 +94,7 @@ def texture(params, table: np.ndarray) -> tuple[tuple, np.ndarray] | None:
     style = params.style
     if style.kind == "matcap":
         light = matcap_format.parse_light(params.light.direction)
-        key = ("matcap", style.size, tuple(light), params.mapping, table.tobytes())
+        key: tuple = ("matcap", style.size, tuple(light), params.mapping, table.tobytes())
         image = matcap_format.matcap(table, style.size, light, params.mapping)
         lin = np.array(image, dtype=np.float32)
         lin[..., :3] = srgb_to_linear(np.clip(lin[..., :3], 0.0, 1.0))
