@@ -131,12 +131,15 @@ def knot(p: int = 2, q: int = 3, segments: int = 256, sides: int = 24) -> Mesh:
     return _tube(curve, tangent, 0.13, sides, "knot")
 
 
-def _box_faces(lo, hi, y_splits=()) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _box_faces(
+    lo, hi, y_splits=()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Axis-aligned box with hard edges; side faces optionally split at heights ``y_splits``.
 
     Returns positions, normals, uv, faces, and each face's band index (0 = below the first split).
     """
-    pos, nrm, uvs, faces, band = [], [], [], [], []
+    pos: list[np.ndarray] = []
+    nrm, uvs, faces, band = [], [], [], []
     ys = [lo[1], *y_splits, hi[1]]
     for axis in range(3):
         for sign in (-1.0, 1.0):
