@@ -334,6 +334,73 @@ def test_dragging_the_preview_orbits_and_the_right_button_moves_the_light(editor
     assert editor.is_disabled("#undo")  # view changes are not undo steps
 
 
+def preview_png(page):
+    """The preview's image as it is shown: the PNG bytes of its data: URL."""
+    import base64
+
+    src = page.evaluate("document.querySelector('#view').image.src")
+    assert src.startswith("data:image/png;base64,")
+    return base64.b64decode(src.split(",", 1)[1])
+
+
+def rgba(data: bytes):
+    import io
+
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as im:
+        return np.asarray(im.convert("RGBA"))
+
+
+def api_render_png(page, body):
+    import base64
+
+    r = page.request.post(
+        page.url + "api/render", data=body, headers={"Accept": "application/json"}
+    )
+    assert r.status == 200, r.text()
+    return base64.b64decode(r.json()["image"])
+
+
+def is_draft_render(request):
+    return (
+        request.method == "POST"
+        and urlsplit(request.url).path == "/api/render"
+        and json.loads(request.post_data or "{}").get("quality") == "draft"
+    )
+
+
+@pytest.mark.parametrize("button", ["left", "right"])
+def test_a_preview_drag_sends_drafts_and_the_release_a_full_frame(editor, session, button):
+    _, log, _ = session
+    box = editor.locator("#view").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    editor.mouse.move(x, y)
+    editor.mouse.down(button=button)
+    with editor.expect_request(is_draft_render):
+        editor.mouse.move(x + 20, y + 10)
+    # the preview shows a draft while the button is held
+    editor.wait_for_function("document.querySelector('#view').dataset.quality === 'draft'")
+    for i in range(2, 8):
+        editor.mouse.move(x + 20 * i, y + 10)
+    editor.mouse.up(button=button)
+    wait_settled(editor)
+    bodies = render_bodies(log)
+    *during, final = bodies
+    assert during and all(b.get("quality") == "draft" for b in during), during
+    assert "quality" not in final
+    if button == "left":
+        assert final["camera"]["yaw"] != 30  # it orbited
+    else:
+        assert final["light"]["azimuth"] != 39  # the light moved
+    assert editor.get_attribute("#view", "data-quality") == "full"
+    # the image left on screen is the full render of where the drag stopped, pixel for pixel
+    shown = rgba(preview_png(editor))
+    assert np.array_equal(shown, rgba(api_render_png(editor, final)))
+    draft = rgba(api_render_png(editor, {**final, "quality": "draft"}))
+    assert not np.array_equal(shown, draft)  # (so the comparison can tell them apart)
+
+
 def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
     handle = editor.locator("#editor >> .stop").nth(1)
     handle.focus()

@@ -1,4 +1,8 @@
 // Preview rendering: server renders as the ramp/view change (latest wins) at the box's size, separate because it owns render scheduling.
+//
+// While the preview is dragged (orbit, light) frames are asked for as `quality: "draft"` (no
+// multisampling or supersampling, several times cheaper on a CPU renderer), and the release
+// asks for the full frame of where the drag stopped.
 
 import { api } from "../api.js";
 import { previewSize, renderRequest } from "../render-request.js";
@@ -15,6 +19,14 @@ export function install(store) {
   let renderSize = [512, 512];
   let renderedKey = null;
   let answeredRenderKey = null; // the request the preview (or its error) last answered for
+  let dragging = false; // a preview drag is under way: frames are drafts
+
+  /** The render request for the current state at ``size``. */
+  function requestBody(size = renderSize) {
+    const { ramp, view } = store.get();
+    const body = renderRequest(ramp, view, size);
+    return dragging ? { ...body, quality: "draft" } : body;
+  }
 
   function onRendered(r) {
     answeredRenderKey = renderedKey;
@@ -27,23 +39,38 @@ export function install(store) {
     clearFieldErrors(el.meshError, el.outlineError);
     const { body, response } = r.value;
     const { image, timings } = response;
-    el.view.show(image.startsWith("data:") ? image : `data:image/png;base64,${image}`, { seq: r.seq, timings });
+    const src = image.startsWith("data:") ? image : `data:image/png;base64,${image}`;
+    el.view.show(src, { seq: r.seq, timings });
     // What the image shows, for anyone checking that the newest edit won.
     el.view.dataset.stops = JSON.stringify(body.ramp.stops);
     el.view.dataset.mesh = body.mesh;
+    el.view.dataset.quality = body.quality ?? "full";
+    // Measurement hook (bench/bench_editor.py): the request an image answered and when it
+    // reached the screen (the first animation frame after it decoded).
+    el.view.image.decode().then(() => requestAnimationFrame((at) => {
+      if (el.view.image.src !== src) return;
+      el.view.dispatchEvent(new CustomEvent("preview-frame", { detail: { body, at, timings } }));
+    }), () => {});
   }
 
   const renderer = liveRequest(async (signal) => {
-    const state = store.get();
-    const body = renderRequest(state.ramp, state.view, renderSize);
+    const body = requestBody();
     renderedKey = renderKey(body);
     el.view.busy = true;
     return { body, response: await api.render(body, { signal }) };
   }, onRendered, { interval: RENDER_INTERVAL_MS, maxWait: 400 });
 
   function schedule() {
-    const { ramp, view } = store.get();
-    if (view.mesh && renderKey(renderRequest(ramp, view, renderSize)) !== renderedKey) renderer.schedule();
+    if (store.get().view.mesh && renderKey(requestBody()) !== renderedKey) renderer.schedule();
+  }
+
+  for (const gesture of ["orbit", "light-drag"]) {
+    el.view.addEventListener(gesture, (e) => {
+      if (e.detail.phase === "start") dragging = true;
+      if (e.detail.phase !== "end") return;
+      dragging = false;
+      schedule(); // the full frame, even when the last move's draft was for the same view
+    });
   }
 
   new ResizeObserver(([entry]) => {
@@ -57,14 +84,13 @@ export function install(store) {
 
   /** No render in flight or waiting, and the preview has answered for the current ramp and view
    * at the preview's current size (measured here, so a resize the ResizeObserver hasn't
-   * reported yet counts as unfinished). */
+   * reported yet counts as unfinished), at full quality unless a drag is under way. */
   function settled() {
     if (!renderer.idle) return false;
-    const { ramp, view } = store.get();
-    if (!view.mesh) return true;
+    if (!store.get().view.mesh) return true;
     const box = el.view.getBoundingClientRect();
     const size = previewSize(box.width, box.height, devicePixelRatio);
-    return answeredRenderKey === renderKey(renderRequest(ramp, view, size));
+    return answeredRenderKey === renderKey(requestBody(size));
   }
 
   return { schedule, settled };
