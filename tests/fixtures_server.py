@@ -211,6 +211,8 @@ def pg_server(pg_url):
 def any_server(request):
     """The library tests run against both databases."""
     if request.param == "sqlite":
+        if os.environ.get(LIVE_ENV) == "postgres":
+            pytest.skip(f"{LIVE_ENV}=postgres: live_server is the PostgreSQL one, run once")
         return request.getfixturevalue("live_server")
     return request.getfixturevalue("pg_server")
 

@@ -3,8 +3,8 @@
 A blob is one ``blobs`` row (its size and chunk count) and ``blob_chunks`` rows of at most
 ``CHUNK`` bytes, all written in one transaction: a server killed mid-write leaves nothing that
 another server can see, and PostgreSQL's ``synchronous_commit=on`` makes a returned write
-durable. Bytes stream in from a local file and out to one a chunk at a time (a server-side
-cursor on the way out), so no blob is ever whole in memory, whatever its size.
+durable. Bytes stream in from a local file and out to one a chunk at a time (one statement a
+chunk, both ways), so no blob is ever whole in memory, whatever its size.
 
 The ``blobs`` row is inserted first (``ON CONFLICT DO NOTHING``): two servers storing the same
 key at once store it once, the second waiting on the first's transaction and then finding the
@@ -28,7 +28,6 @@ from server.storage.blobs import BlobNotFound, FolderBlobStore, check_key
 from server.storage.db import BlobChunkRow, BlobRow, utcnow
 
 CHUNK = 1024 * 1024
-READ_AHEAD = 2  # chunks the cursor fetches at a time
 
 
 class DatabaseBlobStore:
@@ -146,8 +145,9 @@ class DatabaseBlobStore:
 
     def _get(self, kind: str, name: str, dest: Path) -> None:
         """Write the blob to ``dest`` (BlobNotFound if absent or not whole)."""
-        # One snapshot for the row and its chunks: a delete committed meanwhile is not seen
-        # half-way.
+        # One snapshot for the row and every chunk: a delete committed meanwhile is not seen
+        # half-way. One statement a chunk holds one chunk in memory (a cursor over them all
+        # buffers several, each twice over as hex text).
         with self.engine.connect().execution_options(isolation_level="REPEATABLE READ") as conn:
             head = conn.execute(
                 select(BlobRow.size, BlobRow.chunks).where(
@@ -156,22 +156,20 @@ class DatabaseBlobStore:
             ).first()
             if head is None:
                 raise BlobNotFound(f"no {kind} blob {name}")
-            rows = conn.execution_options(yield_per=READ_AHEAD).execute(
-                select(BlobChunkRow.seq, BlobChunkRow.data)
-                .where(BlobChunkRow.kind == kind, BlobChunkRow.key == name)
-                .order_by(BlobChunkRow.seq)
-            )
-            count = size = 0
+            size = 0
             with open(dest, "wb") as f:
-                for seq, data in rows:
-                    if seq != count:
+                for seq in range(head.chunks):
+                    data = conn.execute(
+                        select(BlobChunkRow.data).where(
+                            BlobChunkRow.kind == kind,
+                            BlobChunkRow.key == name,
+                            BlobChunkRow.seq == seq,
+                        )
+                    ).scalar()
+                    if data is None:
                         break
                     f.write(data)
-                    count += 1
                     size += len(data)
-            rows.close()
-        if (count, size) != (head.chunks, head.size):
-            raise BlobNotFound(
-                f"{kind} blob {name} is damaged: {count} of {head.chunks} "
-                f"chunks, {size} of {head.size} bytes"
-            )
+                    del data
+        if size != head.size:
+            raise BlobNotFound(f"{kind} blob {name} is damaged: {size} of {head.size} bytes")
