@@ -1,7 +1,8 @@
 """``load``: any supported mesh file → :class:`Mesh`, through trimesh, refusing bad input.
 
 Pipeline: read bytes (size limit) → unpack a zip (picking the model inside) → check header
-counts (``_guards``) → trimesh (``process=False``: keep the file's vertices, normals and seams)
+counts (``_guards``) → trimesh (``process=False``: keep the file's vertices, normals and seams;
+a binary STL is read straight into arrays instead, ``_binary_stl``)
 → walk the scene graph, one instance per node with its world transform → per geometry: check
 indices and positions, drop zero-area triangles, keep or compute normals → one combined array.
 
@@ -108,6 +109,11 @@ def load(
             check_gltf(doc, fmt, limits, binary)
         deadline.check()
         with _in_words(data, ext, fmt, shown):
+            soup = _binary_stl(data) if ext == "stl" else None
+            if soup is not None:  # straight into arrays: nothing in it for trimesh to resolve
+                base = posixpath.basename(name)
+                instances = [(soup, np.eye(4), base)]
+                return _build(instances, {}, ext, fmt, base, limits, smoothing_angle, [], deadline)
             scene, notes = _trimesh_load(data, ext, fmt, resolver)
             reads = getattr(resolver, "reads", None)
             if reads is not None and reads.limit_error is not None:
@@ -238,6 +244,30 @@ class _Part:
     welded: object = None
 
 
+@dataclass
+class _Soup:
+    """A binary STL as the arrays ``_part`` reads from a trimesh geometry: every triangle its
+    own three vertices, no visual."""
+
+    vertices: np.ndarray  # (3m, 3) float32
+    faces: np.ndarray  # (m, 3) int64
+    visual: None = None
+
+
+def _binary_stl(data: bytes) -> _Soup | None:
+    """The triangles of a binary STL, or None when the size doesn't match the header's count
+    (then it is ASCII: trimesh's rule, which reads binary only on an exact match)."""
+    if len(data) < 84:
+        return None
+    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+    if len(data) - 84 != count * 50:
+        return None
+    record = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
+    blob = np.frombuffer(data, dtype=record, count=count, offset=84)
+    vertices = blob["vertices"].reshape(-1, 3)
+    return _Soup(vertices, np.arange(len(vertices), dtype=np.int64).reshape(-1, 3))
+
+
 def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes, deadline=None) -> Mesh:
     import trimesh
 
@@ -257,7 +287,12 @@ def _assemble(scene, ext, fmt, name, limits, smoothing_angle, notes, deadline=No
         for geom_name, geom in scene.geometry.items():
             if isinstance(geom, trimesh.Trimesh):
                 instances.append((geom, np.eye(4), str(geom_name)))
+    return _build(instances, others, ext, fmt, name, limits, smoothing_angle, notes, deadline)
 
+
+def _build(instances, others, ext, fmt, name, limits, smoothing_angle, notes, deadline) -> Mesh:
+    """One Mesh from (geometry, world transform, name) instances; ``others``: counts of the
+    kinds of geometry that are not triangles."""
     total = sum(len(g.faces) for g, _, _ in instances)
     if total == 0:
         if others.get("PointCloud"):
