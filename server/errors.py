@@ -11,6 +11,7 @@ bad input never reaches it.
 import contextlib
 import logging
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -132,13 +133,18 @@ _NOT_AN_OBJECT = {"missing", "model_attributes_type", "model_type", "dict_type"}
 _PLACES = {("body",), ("query",), ("path",), ("header",), ("cookie",), ("form",)}
 
 
-async def _shade_table_error(request: Request, exc: ShadeTableError) -> JSONResponse:
+# Starlette types every handler as taking Exception; each is installed for one class only.
+async def _shade_table_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, ShadeTableError)
     return domain_error_response(exc, request.app.state.settings)
 
 
-async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, RequestValidationError)
     errors = exc.errors()
-    first = errors[0] if errors else {"loc": (), "msg": "invalid request", "type": ""}
+    first: dict[str, Any] = (
+        errors[0] if errors else {"loc": (), "msg": "invalid request", "type": ""}
+    )
     if first.get("type") == "json_invalid":
         ctx = first.get("ctx") or {}
         detail = ctx.get("error", "")
@@ -157,7 +163,8 @@ async def _validation_error(request: Request, exc: RequestValidationError) -> JS
     return await _shade_table_error(request, error)
 
 
-async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+async def _http_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, StarletteHTTPException)
     code = _HTTP_CODES.get(exc.status_code, "error")
     message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
     if exc.status_code == 404 and message == "Not Found":
