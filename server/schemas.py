@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from renderer.params import RampDocument
 
-TWO_TONE = {
+TWO_TONE: dict[str, Any] = {
     "name": "Lander two-tone",
     "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
     "interpolation": "constant",
