@@ -102,6 +102,14 @@ class GBuffer:
     supersample 2 composites in 113 ms with it, 349 ms without; with MSAA alone the extra
     fetch costs more than the four samples it saves (9.5 against 7.4 ms at 512²)."""
 
+    surface: moderngl.Texture
+    fwidth: moderngl.Texture
+    depth: moderngl.Renderbuffer
+    aux: moderngl.Texture | None
+    fbo: moderngl.Framebuffer
+    uniform: moderngl.Texture | None
+    uniform_fbo: moderngl.Framebuffer | None  # made with ``uniform``: both or neither
+
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int,
                  max_side: int = 0, aux: bool = False, factor: int = 1):
         self.size = size

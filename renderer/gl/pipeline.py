@@ -74,6 +74,14 @@ def _shader_source(name: str, defines: dict[str, int] | None = None) -> str:
     return text
 
 
+def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
+    """``prog[name]``, which moderngl types as any member (uniform, block, attribute,
+    varying), as the uniform it is here."""
+    member = prog[name]
+    assert isinstance(member, moderngl.Uniform), f"{name} is not a uniform"
+    return member
+
+
 class CelRenderer:
     def __init__(self, ctx: moderngl.Context, cache_bytes: int = DEFAULT_MAX_BYTES,
                  gbuffer_bytes: int = DEFAULT_GBUFFER_BYTES):
@@ -145,6 +153,7 @@ class CelRenderer:
             self._style_tex[1].release()
             self._style_tex = None
         data = np.ascontiguousarray(data, dtype=np.float32)
+        tex: moderngl.Texture | moderngl.TextureArray
         if data.ndim == 3 and data.shape[2] != 4:  # (layers, h, w) ink: a texture array
             layers, h, w = data.shape
             tex = self.ctx.texture_array((w, h, layers), 1, data.tobytes(), dtype="f4")
@@ -302,7 +311,7 @@ class CelRenderer:
     def _find_uniform_pixels(self, gb: GBuffer) -> None:
         """uniform.frag into ``gb.uniform``: once a geometry pass, so every composite over this
         G-buffer shades an interior pixel once instead of once a sample."""
-        if gb.uniform_fbo is None:
+        if gb.uniform is None or gb.uniform_fbo is None:
             return
         key = ("uniform", gb.samples, gb.factor)
         entry = self._composite.get(key)
@@ -327,22 +336,25 @@ class CelRenderer:
         ctx = self.ctx
         style = styles.code(params.style)
         # The uniform-sample map serves cel without soften (the other looks vary per sample).
-        uniform = gb.uniform is not None and style == 0 and params.soften == 0
-        prog, vao = self._composite_program(gb.samples, ss, params.soften > 0, style, uniform)
+        uniform = gb.uniform if style == 0 and params.soften == 0 else None
+        prog, vao = self._composite_program(gb.samples, ss, params.soften > 0, style,
+                                            uniform is not None)
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         s = self._set
+        table = self._table
+        assert table is not None  # render() sets the table first
         gb.surface.use(0)
         gb.fwidth.use(1)
-        self._table.use(2)
+        table.use(2)
         s(prog, "u_gsurface", 0)
         s(prog, "u_gfwidth", 1)
         s(prog, "u_ramp", 2)
-        if uniform:
-            gb.uniform.use(3)
+        if uniform is not None:
+            uniform.use(3)
             s(prog, "u_guniform", 3)
-        s(prog, "u_ramp_width", self._table.width)
+        s(prog, "u_ramp_width", table.width)
         s(prog, "u_soften", float(params.soften) * ss)
         light = params.light.linear_color()
         sp, rim = params.specular, params.rim
@@ -354,10 +366,10 @@ class CelRenderer:
                                   if line is not None else (0.0, 0.0, 0.0) for line in lines])
         s(prog, "u_spec", tuple(float(c) for c in spec))
         s(prog, "u_rim", tuple(float(c) for c in rimc))
-        transparent = params.background is None
-        s(prog, "u_transparent", int(transparent))
-        bg = (0.0, 0.0, 0.0) if transparent else tuple(
-            float(c) for c in linear_rgb(params.background))
+        background = params.background
+        s(prog, "u_transparent", int(background is None))
+        bg = (0.0, 0.0, 0.0) if background is None else tuple(
+            float(c) for c in linear_rgb(background))
         s(prog, "u_background", bg)
         for name, value in styles.uniforms(params.style).items():
             s(prog, name, value)
@@ -373,8 +385,9 @@ class CelRenderer:
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:
-        prog["u_view"].write(np.ascontiguousarray(fr.view.T, dtype=np.float32).tobytes())
-        prog["u_proj"].write(np.ascontiguousarray(fr.projection.T, dtype=np.float32).tobytes())
+        _uniform(prog, "u_view").write(np.ascontiguousarray(fr.view.T, dtype=np.float32).tobytes())
+        _uniform(prog, "u_proj").write(
+            np.ascontiguousarray(fr.projection.T, dtype=np.float32).tobytes())
 
     def _set(self, prog: moderngl.Program, name: str, value) -> None:
         if name in prog:
