@@ -67,7 +67,10 @@ def cmd_export(args) -> int:
     ramp = load_ramp(args.ramp)
     if args.width:
         ramp = ramp.with_width(args.width)
-    _write_output(formats.write(ramp, args.format, **_options(args.option)), args.output)
+    options = _options(args.option)
+    if args.target is not None:
+        options["target"] = args.target
+    _write_output(formats.write(ramp, args.format, **options), args.output)
     return 0
 
 
@@ -180,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-w", "--width", type=int, help="resample to this many texels")
     p.add_argument("-O", "--option", action="append", default=[], metavar="KEY=VALUE",
                    help="format option, e.g. height=8 or encoding=linear")
+    p.add_argument("--target", help="-f bundle: the engine (godot, unity, three, blender, gl); "
+                   "the same as -O target=...")
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("convert", help="convert a ramp file; formats from the extensions")

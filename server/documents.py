@@ -7,6 +7,7 @@ from urllib.parse import quote
 
 from renderer import formats
 from renderer.errors import UnsupportedFormatError
+from renderer.formats.base import file_stem  # noqa: F401  (one file-name rule, re-exported)
 from renderer.ramp import Ramp, sample
 from server.errors import field_prefix
 
@@ -40,14 +41,6 @@ def media_type_of(fmt) -> str:
     """The Content-Type for a format; text formats say they are UTF-8."""
     text = fmt.media_type.startswith("text/") and "charset" not in fmt.media_type
     return f"{fmt.media_type}; charset=utf-8" if text else fmt.media_type
-
-
-def file_stem(name: str, fallback: str = "ramp") -> str:
-    """A file-name-safe stem from a ramp name: 'Lander two-tone' -> 'lander-two-tone'."""
-    text = unicodedata.normalize("NFKC", name or "").strip()
-    text = re.sub(r"[\\/:*?\"<>|\x00-\x1f\x7f]+", "", text)
-    text = re.sub(r"\s+", "-", text).strip(".-").lower()
-    return text[:100] or fallback
 
 
 def content_disposition(filename: str, kind: str = "attachment") -> str:

@@ -59,7 +59,8 @@ def round_trip(ramp, name, **options):
 
 def test_registry():
     assert set(formats.names()) == {"json", "png", "png16", "bin", "npy", "shd", "ggr", "tres",
-                                    "css", "glsl", "hlsl", "h", "three", "matcap"}
+                                    "css", "glsl", "hlsl", "h", "three", "matcap", "blender",
+                                    "bundle"}
     assert set(formats.readable()) == {"json", "png", "shd", "ggr", "tres"}
     for name, fmt in formats.FORMATS.items():
         assert fmt.name == name and fmt.extension.startswith(".") and fmt.description

@@ -13,7 +13,18 @@ from dataclasses import replace
 from pathlib import PurePath, PureWindowsPath
 
 from renderer.errors import FormatError, UnsupportedFormatError
-from renderer.formats import code, document, ggr, godot, image, matcap, raw, shd
+from renderer.formats import (
+    blender,
+    bundle,
+    code,
+    document,
+    ggr,
+    godot,
+    image,
+    matcap,
+    raw,
+    shd,
+)
 from renderer.formats.base import Format, int_option
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
 
@@ -29,6 +40,8 @@ FORMATS: dict[str, Format] = {
     **godot.FORMATS,
     **code.FORMATS,
     **matcap.FORMATS,
+    **blender.FORMATS,
+    **bundle.FORMATS,
 }
 
 # File name endings, longest first wins: "toon.three.png" is a three.js map, "toon.png" a strip.
@@ -49,6 +62,7 @@ _SUFFIXES = {
     ".glsl": "glsl",
     ".hlsl": "hlsl",
     ".h": "h",
+    ".py": "blender",
 }
 
 

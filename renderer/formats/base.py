@@ -7,6 +7,7 @@ over a limit, ``LimitError``; nothing else may escape them.
 
 import math
 import re
+import unicodedata
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -50,10 +51,15 @@ class Format:
     read: Reader | None = None
     lossy: str = ""
     options: Mapping[str, str] = field(default_factory=dict)
+    # The file name's ending when it depends on the options (a bundle's ".godot.zip").
+    extension_for: Callable[[Mapping], str] | None = None
 
     @property
     def readable(self) -> bool:
         return self.read is not None
+
+    def file_extension(self, options: Mapping) -> str:
+        return self.extension_for(options) if self.extension_for else self.extension
 
     def describe(self) -> dict:
         """A JSON-ready summary (for ``GET /api/formats`` and the CLI)."""
@@ -66,6 +72,14 @@ class Format:
             "lossy": self.lossy,
             "options": dict(self.options),
         }
+
+
+def file_stem(name: str, fallback: str = "ramp") -> str:
+    """A file-name-safe stem from a ramp name: 'Lander two-tone' -> 'lander-two-tone'."""
+    text = unicodedata.normalize("NFKC", name or "").strip()
+    text = re.sub(r"[\\/:*?\"<>|\x00-\x1f\x7f]+", "", text)
+    text = re.sub(r"\s+", "-", text).strip(".-").lower()
+    return text[:100] or fallback
 
 
 # --- writer options ------------------------------------------------------------------------

@@ -26,7 +26,7 @@ def export_options(request: Request, fmt: str) -> dict:
 def ramp_file(ramp, fmt: str, options: dict, kind: str = "attachment") -> Response:
     data = formats.write(ramp, fmt, **options)
     format_ = formats.get(fmt)
-    filename = f"{file_stem(ramp.name)}{format_.extension}"
+    filename = f"{file_stem(ramp.name)}{format_.file_extension(options)}"
     return Response(data, media_type=media_type_of(format_),
                     headers={"Content-Disposition": content_disposition(filename, kind)})
 
@@ -47,8 +47,9 @@ def export_ramp(
     body: RampDocument,
     request: Request,
     format: Annotated[str, Query(description="json, png, png16, bin, npy, shd, ggr, tres, css, "
-                                 "glsl, hlsl, h, three (GET /api/formats lists them and their "
-                                 "options, which go in the query string too)",
+                                 "glsl, hlsl, h, three, matcap, blender, bundle (with "
+                                 "target=godot|unity|three|blender|gl); GET /api/formats lists "
+                                 "them and their options, which go in the query string too",
                                  examples=["png"])] = "json",
 ) -> Response:
     ramp = parse_ramp(body.raw())
