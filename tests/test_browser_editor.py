@@ -401,6 +401,62 @@ def test_a_preview_drag_sends_drafts_and_the_release_a_full_frame(editor, sessio
     assert not np.array_equal(shown, draft)  # (so the comparison can tell them apart)
 
 
+def changed_fraction(a, b, levels=8):
+    """The share of pixels where two same-sized images differ by more than ``levels``."""
+    assert a.shape == b.shape
+    return float((np.abs(a.astype(int) - b.astype(int)).max(-1) > levels).mean())
+
+
+def test_a_world_space_light_stays_with_the_mesh_as_the_camera_orbits(editor, session):
+    _, log, _ = session
+    use_sphere_white(editor)
+    # In view space (the default) orbiting a sphere leaves the picture as it was.
+    before = rgba(preview_png(editor))
+    drag(editor, "#view", 100)
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["light"]["space"] == "view"
+    assert changed_fraction(before, rgba(preview_png(editor))) < 0.01
+    # In world space the same orbit moves the terminator across the sphere.
+    editor.select_option("#light-space", "world")
+    wait_settled(editor)
+    body = render_bodies(log)[-1]
+    assert body["light"]["space"] == "world" and body["camera"]["yaw"] == 30 - 45
+    before = rgba(preview_png(editor))
+    drag(editor, "#view", 100)
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["camera"]["yaw"] == 30 - 90
+    moved = changed_fraction(before, rgba(preview_png(editor)))
+    assert moved > 0.05, f"only {moved:.1%} of the pixels changed"
+
+
+def test_the_light_widget_aims_the_light(editor, session):
+    _, log, _ = session
+    widget = editor.locator("#light-widget")
+    assert editor.locator("#light-widget >> .caption").is_visible()
+    assert "drag to aim the light" in editor.locator("#light-widget >> .caption").inner_text()
+    knob = editor.locator("#light-widget >> .knob").bounding_box()
+    ball = editor.locator("#light-widget >> .ball").bounding_box()
+    cx, cy = ball["x"] + ball["width"] / 2, ball["y"] + ball["height"] / 2
+    editor.mouse.move(knob["x"] + knob["width"] / 2, knob["y"] + knob["height"] / 2)
+    editor.mouse.down()
+    with editor.expect_request(is_draft_render):
+        editor.mouse.move(cx + ball["width"] * 0.3, cy - ball["height"] * 0.1)
+    editor.mouse.move(cx + ball["width"], cy)  # past the rim: held on it, light from the right
+    editor.mouse.up()
+    wait_settled(editor)
+    light = render_bodies(log)[-1]["light"]
+    assert (light["azimuth"], light["elevation"]) == (90, 0)
+    assert "quality" not in render_bodies(log)[-1]
+    assert editor.input_value("#light-az") == "90"
+    assert "90° azimuth" in widget.get_attribute("title")
+    # the keys aim it too, and view changes stay out of the undo history
+    widget.focus()
+    editor.keyboard.press("ArrowUp")
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["light"]["elevation"] == 5
+    assert editor.is_disabled("#undo")
+
+
 def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
     handle = editor.locator("#editor >> .stop").nth(1)
     handle.focus()

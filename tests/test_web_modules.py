@@ -278,7 +278,7 @@ def test_the_default_view_is_the_servers_defaults_and_the_editors_choices(js):
                 return [Q.useDefaults(arg), Q.EDITOR_CHOICES];""", _server_defaults())
     view, choices = out
     assert view["camera"] == {"yaw": 30, "pitch": 20, "zoom": 1, "up": "auto"}
-    assert view["light"] == {"azimuth": 39, "elevation": 37}  # [0.5, 0.6, 0.62]
+    assert view["light"] == {"azimuth": 39, "elevation": 37, "space": "view"}  # [0.5, 0.6, 0.62]
     assert view["outline"]["silhouette"] == {"on": True, "width": 2}
     assert view["outline"]["boundary"] == {"on": False, "width": 1}
     assert view["outline"]["crease"] == {"on": False, "width": 1, "angle": 40}

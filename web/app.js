@@ -1,6 +1,7 @@
 // Entry: creates the store, installs each feature in web/features/ and routes store changes to them in one fixed order.
 
 import "./components/color-picker.js";
+import "./components/light-widget.js";
 import "./components/mesh-picker.js";
 import "./components/ramp-editor.js";
 import "./components/render-view.js";

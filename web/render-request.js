@@ -16,6 +16,8 @@ export const EDITOR_CHOICES = Object.freeze({
 
 export const OUTLINE_KINDS = ["silhouette", "crease", "material", "boundary"];
 export const UP_AXES = ["auto", "y", "z"];
+/** view: the light turns with the camera; world: it stays with the mesh as the camera orbits. */
+export const LIGHT_SPACES = ["view", "world"];
 
 /** The default view, set once from the server's defaults (``useDefaults``) before the editor
  * starts; a live binding, so every module sees it. */
@@ -42,7 +44,7 @@ export function viewFromDefaults({ request: d, parts_on: partsOn }) {
   if (!EDITOR_CHOICES.crease) outline.crease.on = false;
   return {
     mesh: EDITOR_CHOICES.mesh,
-    light: lightAngles(d.light.direction),
+    light: { ...lightAngles(d.light.direction), space: d.light.space },
     camera: { yaw: d.camera.yaw, pitch: d.camera.pitch, zoom: d.camera.zoom, up: d.camera.up },
     outline,
     background: EDITOR_CHOICES.background,
@@ -105,7 +107,8 @@ export function renderRequest(ramp, view, size) {
     background: view.background,
     shading: view.shading,
     mapping: view.mapping,
-    light: { azimuth: view.light.azimuth, elevation: view.light.elevation, space: "view" },
+    light: { azimuth: view.light.azimuth, elevation: view.light.elevation,
+             space: LIGHT_SPACES.includes(view.light.space) ? view.light.space : "view" },
     camera: { yaw: view.camera.yaw, pitch: view.camera.pitch, zoom: view.camera.zoom,
               up: UP_AXES.includes(view.camera.up) ? view.camera.up : "auto" },
     outline,

@@ -38,7 +38,7 @@ const template = html(`
 </style>
 <img alt="Cel-shaded preview" draggable="false">
 <div class="bar"></div>
-<div class="hint">drag: orbit · shift-drag: light · wheel: zoom</div>
+<div class="hint">drag: orbit · right- or shift-drag: light · wheel: zoom</div>
 <div class="timings" part="timings"></div>
 <div class="msg" role="alert"></div>`);
 

@@ -1,6 +1,6 @@
 // Preview rendering: server renders as the ramp/view change (latest wins) at the box's size, separate because it owns render scheduling.
 //
-// While the preview is dragged (orbit, light) frames are asked for as `quality: "draft"` (no
+// While the preview is dragged (orbit, light; the light widget too) frames are asked for as `quality: "draft"` (no
 // multisampling or supersampling, several times cheaper on a CPU renderer), and the release
 // asks for the full frame of where the drag stopped.
 
@@ -64,8 +64,8 @@ export function install(store) {
     if (store.get().view.mesh && renderKey(requestBody()) !== renderedKey) renderer.schedule();
   }
 
-  for (const gesture of ["orbit", "light-drag"]) {
-    el.view.addEventListener(gesture, (e) => {
+  for (const [target, gesture] of [[el.view, "orbit"], [el.view, "light-drag"], [$("#light-widget"), "light-aim"]]) {
+    target.addEventListener(gesture, (e) => {
       if (e.detail.phase === "start") dragging = true;
       if (e.detail.phase !== "end") return;
       dragging = false;

@@ -10,6 +10,8 @@ export function install(store) {
     view: $("#view"),
     lightAz: $("#light-az"),
     lightEl: $("#light-el"),
+    lightSpace: $("#light-space"),
+    lightWidget: $("#light-widget"),
     camYaw: $("#cam-yaw"),
     camPitch: $("#cam-pitch"),
     camZoom: $("#cam-zoom"),
@@ -32,6 +34,8 @@ export function install(store) {
     };
     setRange(el.lightAz, view.light.azimuth);
     setRange(el.lightEl, view.light.elevation);
+    el.lightSpace.value = view.light.space;
+    el.lightWidget.value = view.light;
     setRange(el.camYaw, view.camera.yaw);
     setRange(el.camPitch, view.camera.pitch);
     setRange(el.camZoom, view.camera.zoom, (v) => `${Number(v).toFixed(2)}×`);
@@ -55,6 +59,14 @@ export function install(store) {
 
   el.lightAz.addEventListener("input", () => patch((v) => (v.light.azimuth = Number(el.lightAz.value))));
   el.lightEl.addEventListener("input", () => patch((v) => (v.light.elevation = Number(el.lightEl.value))));
+  el.lightSpace.addEventListener("change", () => patch((v) => (v.light.space = el.lightSpace.value)));
+  el.lightWidget.addEventListener("light-aim", (e) => {
+    const { azimuth, elevation } = e.detail;
+    patch((v) => {
+      v.light.azimuth = wrapDegrees(azimuth);
+      v.light.elevation = clamp(elevation, -90, 90);
+    });
+  });
   el.camYaw.addEventListener("input", () => patch((v) => (v.camera.yaw = Number(el.camYaw.value))));
   el.camPitch.addEventListener("input", () => patch((v) => (v.camera.pitch = Number(el.camPitch.value))));
   el.camZoom.addEventListener("input", () => patch((v) => (v.camera.zoom = Number(el.camZoom.value))));
