@@ -64,10 +64,21 @@ def _options(pairs: list[str]) -> dict:
 def cmd_export(args) -> int:
     from renderer import formats
 
-    ramp = load_ramp(args.ramp)
+    options = _options(args.option)
+    if args.format == "atlas":
+        from renderer.formats import atlas
+
+        if args.width:
+            options["width"] = args.width
+        ramps = [load_ramp(spec) for spec in args.ramp]
+        _write_output(atlas.write_atlas(ramps, **options), args.output)
+        return 0
+    if len(args.ramp) > 1:
+        raise ShadeTableError(f"give one ramp for -f {args.format} (several only for -f atlas)",
+                              "RAMP")
+    ramp = load_ramp(args.ramp[0])
     if args.width:
         ramp = ramp.with_width(args.width)
-    options = _options(args.option)
     if args.target is not None:
         options["target"] = args.target
     _write_output(formats.write(ramp, args.format, **options), args.output)
@@ -177,7 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("export", help="write a ramp (file or preset name) in a format")
-    p.add_argument("ramp", metavar="RAMP", help="ramp file (.json, .shd, .ggr, ...) or preset")
+    p.add_argument("ramp", metavar="RAMP", nargs="+",
+                   help="ramp file (.json, .shd, .ggr, ...) or preset; several for -f atlas")
     p.add_argument("-f", "--format", required=True, help="output format, e.g. png, shd, tres")
     p.add_argument("-o", "--output", required=True, help="output file, or - for stdout")
     p.add_argument("-w", "--width", type=int, help="resample to this many texels")

@@ -60,7 +60,7 @@ def round_trip(ramp, name, **options):
 def test_registry():
     assert set(formats.names()) == {"json", "png", "png16", "bin", "npy", "shd", "ggr", "tres",
                                     "css", "glsl", "hlsl", "h", "three", "matcap", "blender",
-                                    "bundle"}
+                                    "bundle", "atlas"}
     assert set(formats.readable()) == {"json", "png", "shd", "ggr", "tres"}
     for name, fmt in formats.FORMATS.items():
         assert fmt.name == name and fmt.extension.startswith(".") and fmt.description

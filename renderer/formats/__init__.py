@@ -14,6 +14,7 @@ from pathlib import PurePath, PureWindowsPath
 
 from renderer.errors import FormatError, UnsupportedFormatError
 from renderer.formats import (
+    atlas,
     blender,
     bundle,
     code,
@@ -42,6 +43,7 @@ FORMATS: dict[str, Format] = {
     **matcap.FORMATS,
     **blender.FORMATS,
     **bundle.FORMATS,
+    **atlas.FORMATS,
 }
 
 # File name endings, longest first wins: "toon.three.png" is a three.js map, "toon.png" a strip.

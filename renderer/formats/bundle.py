@@ -32,7 +32,7 @@ def _digest(ramp: Ramp, salt: str) -> str:
     return hashlib.md5(f"{salt}\n{doc}".encode(), usedforsecurity=False).hexdigest()
 
 
-def _zip(files: dict[str, bytes]) -> bytes:
+def zip_files(files: dict[str, bytes]) -> bytes:
     out = io.BytesIO()
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
         for name, data in files.items():
@@ -388,7 +388,7 @@ def bundle_files(ramp: Ramp, target: str) -> dict[str, bytes]:
 
 
 def write_bundle(ramp: Ramp, target: object = None) -> bytes:
-    return _zip(bundle_files(ramp, target_option({"target": target})))
+    return zip_files(bundle_files(ramp, target_option({"target": target})))
 
 
 def _extension(options) -> str:

@@ -1,13 +1,15 @@
 """Stateless ramp tools: sample, export to a file, import from a file, presets."""
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, File, Query, Request, UploadFile
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
+from pydantic import BaseModel, ConfigDict, Field
 
 from renderer import formats, presets
 from renderer.errors import FormatError, NotFoundError, UnsupportedFormatError
+from renderer.formats import atlas
 from server.documents import content_disposition, file_stem, media_type_of, parse_ramp, sampled
 from server.jsonbody import JSONRoute
 from server.schemas import RampDocument, SampledTable, SampleRequest
@@ -54,6 +56,35 @@ def export_ramp(
 ) -> Response:
     ramp = parse_ramp(body.raw())
     return ramp_file(ramp, format, export_options(request, format))
+
+
+class AtlasRequest(BaseModel):
+    """Several ramps for one atlas texture, and its layout."""
+
+    model_config = ConfigDict(extra="forbid")
+    ramps: list[RampDocument] = Field(min_length=1, max_length=atlas.MAX_RAMPS,
+                                      description="the ramps, one band each, top to bottom")
+    width: int | None = Field(None, ge=2, le=4096,
+                              description="texels across; default: the widest ramp's width")
+    row_height: int = Field(1, ge=1, le=atlas.MAX_ROW_HEIGHT, description="rows per ramp")
+    padding: int = Field(1, ge=0, le=atlas.MAX_PADDING,
+                         description="copies of each ramp's row above and below it, so "
+                         "bilinear reads never mix two ramps")
+    mapping: Literal["clamped", "half_lambert"] = "clamped"
+
+
+@router.post(
+    "/atlas",
+    summary="Several ramps in one texture: atlas.png, atlas.json (name → v), atlas.glsl",
+    response_class=Response,
+    responses={200: {"description": "a zip", "content": {"application/zip": {}}}},
+)
+def ramp_atlas(body: AtlasRequest) -> Response:
+    data = atlas.write_atlas([doc.to_ramp() for doc in body.ramps], width=body.width,
+                             row_height=body.row_height, padding=body.padding,
+                             mapping=body.mapping)
+    return Response(data, media_type="application/zip",
+                    headers={"Content-Disposition": content_disposition("atlas.zip")})
 
 
 @router.post("/import", summary="A ramp file (json, png, shd, ggr, tres) -> a ramp document")
