@@ -4,7 +4,8 @@
 
 In one run, on one file (a UV sphere of about 1M triangles written as binary STL):
 
-  trimesh    ``trimesh.load(path)`` as users call it (process=True: merges the STL's vertices)
+  trimesh    ``trimesh.load(path)`` as users call it (process=True: merges the STL's vertices),
+             before and after the HTTP part (the mean of the two medians)
   load       ``renderer.mesh.load(path)`` in this process (parse, normals)
   upload     POST /api/meshes to a real server (SQLite, a temporary data folder, loopback)
   preview    the first POST /api/render of that mesh, 512² (feature edges, GPU upload, draw)
@@ -103,9 +104,13 @@ def main() -> int:
         path = Path(tmp) / "big.stl"
         path.write_bytes(data)
         report = {"triangles": len(mesh.indices), "bytes": len(data)}
-        report["trimesh_load_ms"] = median_ms(lambda: trimesh.load(path), args.repeats)
+        before = median_ms(lambda: trimesh.load(path), args.repeats)
         report["load_ms"] = median_ms(lambda: load(path), args.repeats)
         report |= http_rows(Path(tmp), data)
+        after = median_ms(lambda: trimesh.load(path), args.repeats)
+        # a shared machine's load drifts: trimesh is timed on both sides of the HTTP part
+        report["trimesh_load_ms"] = (before + after) / 2
+        report["trimesh_load_ms_before_after"] = [before, after]
     report["machine"] |= {"loadavg_before": load_before, "loadavg_after": os.getloadavg()}
     total = report["upload_ms"] + report["first_preview_ms"]
     report["upload_plus_preview_over_trimesh"] = total / report["trimesh_load_ms"]
@@ -117,7 +122,11 @@ def main() -> int:
         f"{fmt_load(m['loadavg_before'])} before, {fmt_load(m['loadavg_after'])} after"
     )
     print(f"{report['triangles']:,}-triangle binary STL ({report['bytes'] / 1e6:.0f} MB)")
-    print(f"  trimesh.load(path)        {report['trimesh_load_ms']:7.0f} ms")
+    b, a = report["trimesh_load_ms_before_after"]
+    print(
+        f"  trimesh.load(path)        {report['trimesh_load_ms']:7.0f} ms   "
+        f"({b:.0f} before, {a:.0f} after)"
+    )
     print(f"  renderer.mesh.load(path)  {report['load_ms']:7.0f} ms")
     print(f"  upload (HTTP)             {report['upload_ms']:7.0f} ms")
     print(
