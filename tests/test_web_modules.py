@@ -134,13 +134,14 @@ def test_move_clamps_and_resorts(js):
     assert out[3] == 0 and out[4] == 0.3
 
 
-def test_key_steps_are_a_texel_or_a_hundredth_and_shift_is_a_tenth(js):
+def test_key_steps_are_a_texel_or_a_hundredth_and_shift_is_ten_of_them(js):
     out = js("""const f = M.rampMath.positionForKey;
                 return [f("ArrowRight", 0.375, 32), f("ArrowLeft", 0.375, 32),
                         f("ArrowRight", 0.5, 1024), f("ArrowRight", 0.5, 32, true),
                         f("ArrowUp", 0.95, 32, true), f("Home", 0.5, 32), f("End", 0.5, 32),
                         f("PageDown", 0.05, 32), f("a", 0.5, 32)];""")
-    assert out == [0.40625, 0.34375, 0.51, 0.6, 1, 0, 1, 0, None]
+    # Shift moves ten steps: 0.5 + 10/32 at width 32; a stop never leaves [0, 1].
+    assert out == [0.40625, 0.34375, 0.51, 0.8125, 1, 0, 1, 0, None]
 
 
 def test_parse_width(js):

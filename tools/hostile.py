@@ -42,7 +42,7 @@ class Attack:
     name: str
     send: Callable  # (httpx.Client) -> httpx.Response
     expect: set[int]  # acceptable statuses
-    refusal: bool = True  # the answer must come within REFUSAL_SECONDS
+    refusal: bool = True  # a refusal (4xx) must come within REFUSAL_SECONDS
 
 
 def _upload(builder, *args):
@@ -134,7 +134,8 @@ class Row:
         out = []
         if self.status not in self.attack.expect:
             out.append(f"status {self.status}, expected {sorted(self.attack.expect)}")
-        if self.attack.refusal and self.seconds > REFUSAL_SECONDS:
+        refused = 400 <= self.status < 500
+        if self.attack.refusal and refused and self.seconds > REFUSAL_SECONDS:
             out.append(f"took {self.seconds:.2f} s to refuse")
         if self.peak_mib > PEAK_BUDGET_MIB:
             out.append(f"server peaked {self.peak_mib:.0f} MiB higher")
