@@ -457,6 +457,79 @@ def test_the_light_widget_aims_the_light(editor, session):
     assert editor.is_disabled("#undo")
 
 
+def test_choosing_halftone_sends_its_style_and_changes_the_preview(editor, session):
+    _, log, _ = session
+    use_sphere_white(editor)
+    cel = rgba(preview_png(editor))
+    kinds = editor.eval_on_selector_all("#style-kind option", "os => os.map(o => o.value)")
+    assert kinds == ["cel", "halftone", "hatching", "textured", "matcap"]  # from the schema
+    editor.select_option("#style-kind", "halftone")
+    wait_settled(editor)
+    style = render_bodies(log)[-1]["style"]
+    # the options and their defaults come from /openapi.json (renderer/params.py)
+    assert style == {
+        "kind": "halftone",
+        "cell": 8,
+        "angle": 45,
+        "ink": "#000000",
+        "paper": "#ffffff",
+    }
+    halftone = rgba(preview_png(editor))
+    assert changed_fraction(cel, halftone) > 0.05
+    cell = editor.locator("#style-options input[name=cell]")
+    assert (cell.get_attribute("min"), cell.get_attribute("max")) == ("2", "256")
+    # live: typing a value re-renders, no Enter needed
+    cell.fill("16")
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["style"]["cell"] == 16
+    assert changed_fraction(halftone, rgba(preview_png(editor))) > 0.02
+    # out of range: said next to the field, nothing sent
+    sent = len(render_bodies(log))
+    cell.fill("1")
+    assert "Cell: 1 is not allowed from 2 to 256" in editor.inner_text("#style-error")
+    assert cell.get_attribute("aria-invalid") == "true"
+    assert len(render_bodies(log)) == sent
+    editor.select_option("#style-kind", "textured")
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["style"]["kind"] == "textured"
+    assert editor.locator("#style-options select[name=pattern] option").count() == 4
+
+
+def test_the_matcap_download_equals_the_api_export(editor, session):
+    _, log, url = session
+    with editor.expect_download() as dl:
+        editor.click("#matcap-download")
+    data = Path(dl.value.path()).read_bytes()
+    assert dl.value.suggested_filename.endswith(".matcap.png")
+    ((_, export_url),) = [
+        (m, u) for m, u in log["requests"] if urlsplit(u).path == "/api/ramps/export"
+    ]
+    query = dict(p.split("=") for p in urlsplit(export_url).query.split("&"))
+    assert (query["format"], query["size"], query["mapping"]) == ("matcap", "256", "clamped")
+    light = [float(x) for x in query["light"].replace("%2C", ",").split(",")]
+    az, el = np.radians(39), np.radians(37)  # the default light's whole-degree angles
+    want = [np.cos(el) * np.sin(az), np.sin(el), np.cos(el) * np.cos(az)]
+    assert light == pytest.approx(want, abs=1e-4)
+    # the editor's fresh ramp: Lander's two-tone (its name goes into the PNG's title)
+    doc = {
+        "name": "Lander two-tone",
+        "stops": [{"position": 0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
+        "interpolation": "constant",
+        "color_space": "srgb",
+        "width": 32,
+    }
+    r = editor.request.post(
+        url
+        + "api/ramps/export?format=matcap&size=256&light="
+        + ",".join(str(x) for x in light)
+        + "&mapping=clamped",
+        data=doc,
+    )
+    assert r.status == 200
+    assert data == r.body()
+    assert rgba(data).shape[:2] == (256, 256)
+
+
 def test_keyboard_moves_and_deletes_a_stop_with_undo(editor):
     handle = editor.locator("#editor >> .stop").nth(1)
     handle.focus()
@@ -1285,6 +1358,19 @@ def test_screenshots(editor, tmp_path):
             _assert_preview_shows_the_ramp(shot, editor, doc)
     finally:
         editor.set_viewport_size(VIEWPORT)
+
+
+def test_screenshot_with_a_style(editor, tmp_path):
+    """docs/images/editor-style.png: the knot in halftone with its options shown."""
+    out = Path(SCREENSHOTS) if SCREENSHOTS else tmp_path
+    out.mkdir(parents=True, exist_ok=True)
+    editor.locator("#mesh >> select").select_option("knot")
+    editor.select_option("#style-kind", "halftone")
+    editor.fill("#style-options input[name=cell]", "6")
+    wait_settled(editor)
+    editor.locator("#style-options input[name=cell]").blur()
+    assert editor.locator("#style-options label").count() == 4  # cell, angle, ink, paper
+    editor.screenshot(path=str(out / "editor-style.png"))
 
 
 def _assert_preview_shows_the_ramp(png: Path, editor, doc):

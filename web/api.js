@@ -69,6 +69,7 @@ export const api = {
   health: (o) => request("api/health", o).then(json),
   presets: (o) => request("api/presets", o).then(json),
   renderDefaults: (o) => request("api/render/defaults", o).then(json),
+  openapi: (o) => request("openapi.json", o).then(json),
   meshes: (o) => request("api/meshes", o).then(json),
   deleteMesh: (id, o = {}) =>
     request(`api/meshes/${encodeURIComponent(id)}`, { ...o, method: "DELETE" }).then(json),

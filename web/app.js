@@ -16,6 +16,7 @@ import * as presets from "./features/presets.js";
 import * as preview from "./features/preview.js";
 import * as rampPanel from "./features/ramp-panel.js";
 import * as strip from "./features/strip.js";
+import * as styles from "./features/styles.js";
 import * as viewControls from "./features/view-controls.js";
 import { api } from "./api.js";
 import { useDefaults } from "./render-request.js";
@@ -31,6 +32,7 @@ const ramp = rampPanel.install(store);
 const table = strip.install(store);
 const image = preview.install(store);
 const controls = viewControls.install(store);
+const looks = styles.install(store);
 const meshList = meshes.install(store);
 const presetMenu = presets.install(store);
 files.install(store, { uploadMesh: meshList.upload });
@@ -44,6 +46,7 @@ store.subscribe((state, change) => {
   if (change.view) {
     controls.render(state);
     meshList.render(state);
+    looks.render(state);
   }
   if (change.ramp) {
     table.schedule();
@@ -62,7 +65,7 @@ saved.render(store.get());
 controls.render(store.get());
 meshList.render(store.get());
 table.schedule();
-Promise.all([meshList.load(), presetMenu.load(), saved.load(), exporter.load()]).then(() => {
+Promise.all([meshList.load(), presetMenu.load(), saved.load(), exporter.load(), looks.load()]).then(() => {
   image.schedule();
   document.documentElement.dataset.ready = "true";
 });

@@ -51,6 +51,7 @@ export function viewFromDefaults({ request: d, parts_on: partsOn }) {
     baseColor: d.base_color, // a "#rrggbb" override of the surface colour, or null for the mesh's own
     shading: d.shading,
     mapping: d.mapping,
+    style: d.style, // {kind, ...options}: the look (cel, halftone, hatching, ...)
   };
 }
 
@@ -114,5 +115,6 @@ export function renderRequest(ramp, view, size) {
     outline,
   };
   if (view.baseColor) body.base_color = view.baseColor;
+  if (view.style) body.style = view.style;
   return body;
 }
