@@ -172,3 +172,23 @@ def test_a_render_past_the_timeout_is_stopped_and_the_next_renders(tmp_path_fact
             assert _render_process(s.proc.pid) != first_child
     finally:
         s.close()
+
+
+def test_the_timeout_is_for_the_whole_turntable_not_each_frame(tmp_path_factory):
+    # 120 frames at 512²: each is a fraction of a second (no single one nears the timeout), the
+    # whole several seconds; the request's one budget stops it.
+    s = _start(tmp_path_factory, "turntable-timeout", render_timeout_s=2)
+    try:
+        with s.client() as c:
+            before = _pixels(c.post("api/render", json=SMALL))
+            t0 = time.perf_counter()
+            r = c.post("api/render/turntable", json={"mesh": "knot", "size": [512, 512],
+                                                     "frames": 120})
+            elapsed = time.perf_counter() - t0
+            assert r.status_code == 503, r.text
+            err = r.json()["error"]
+            assert err["code"] == "render_timeout" and "of 120 images done" in err["message"]
+            assert elapsed < 3.5
+            assert np.array_equal(_pixels(c.post("api/render", json=SMALL)), before)
+    finally:
+        s.close()
