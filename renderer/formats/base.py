@@ -8,7 +8,7 @@ over a limit, ``LimitError``; nothing else may escape them.
 import math
 import re
 import unicodedata
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,6 +21,7 @@ from renderer.ramp import (
     MAX_STOPS,
     MAX_WIDTH,
     MIN_WIDTH,
+    RGBA,
     Ramp,
     Stop,
     sample,
@@ -193,8 +194,11 @@ def constant_runs(ramp: Ramp) -> list[tuple[float, float, tuple]]:
     return [(a, b, c) for a, b, c in runs]
 
 
-def as_format_error(exc: RampError) -> FormatError:
-    """A RampError raised while building the imported ramp, as the reader's FormatError."""
+def as_format_error(exc: RampError) -> FormatError | LimitError:
+    """A RampError raised while building the imported ramp, as the reader's FormatError.
+
+    A LimitError passes through as it is, so an over-limit file still answers 413.
+    """
     if isinstance(exc, LimitError):
         return exc
     return FormatError(exc.message, exc.field)
@@ -258,7 +262,7 @@ def ramp_from_table(table: np.ndarray, *, name: str = "", style: str = "auto",
     changes = np.flatnonzero(np.any(table[1:] != table[:-1], axis=1)) + 1
     starts = [0, *changes.tolist()]
     if (style == "constant" or 2 * len(starts) <= w) and len(starts) <= MAX_STOPS:
-        stops = [Stop(i / w, _rgba(table[i])) for i in starts]
+        stops = [Stop(i / w, as_rgba(table[i])) for i in starts]
         return Ramp.create(stops, "constant", width=w, name=name)
 
     centres = (np.arange(w, dtype=np.float64) + 0.5) / w
@@ -266,7 +270,7 @@ def ramp_from_table(table: np.ndarray, *, name: str = "", style: str = "auto",
     for indices in (keep, range(w)):
         if len(indices) > MAX_STOPS:
             continue
-        ramp = Ramp.create([Stop(float(centres[i]), _rgba(table[i])) for i in indices],
+        ramp = Ramp.create([Stop(float(centres[i]), as_rgba(table[i])) for i in indices],
                            "linear", width=w, name=name)
         if _same(sample(ramp).astype(np.float64), table, quantum):
             return ramp
@@ -274,8 +278,10 @@ def ramp_from_table(table: np.ndarray, *, name: str = "", style: str = "auto",
                      f"{MAX_STOPS} stops to reproduce", "file")
 
 
-def _rgba(row) -> tuple[float, float, float, float]:
-    return tuple(float(c) for c in row)  # type: ignore[return-value]
+def as_rgba(values: Iterable[float]) -> RGBA:
+    """Four channels as a fixed-length RGBA tuple; any other count raises ValueError."""
+    r, g, b, a = (float(c) for c in values)
+    return (r, g, b, a)
 
 
 def _same(a: np.ndarray, b: np.ndarray, quantum: float | None) -> bool:

@@ -40,11 +40,12 @@ from renderer.formats.base import (
     FormatError,
     LimitError,
     as_format_error,
+    as_rgba,
     constant_runs,
     decode_text,
     parse_float,
 )
-from renderer.ramp import DEFAULT_WIDTH, MAX_STOPS, Ramp, Stop, evaluate
+from renderer.ramp import DEFAULT_WIDTH, MAX_STOPS, RGBA, Ramp, Stop, evaluate
 
 LINEAR, CURVED, SINE, SPHERE_INCREASING, SPHERE_DECREASING, STEP = range(6)
 RGB, HSV_CCW, HSV_CW = range(3)
@@ -75,7 +76,7 @@ def _segments(ramp: Ramp) -> list[Segment]:
     else:
         # GIMP can't draw these: linear segments through the ramp, 64 across plus the stops.
         us = sorted({*np.linspace(0.0, 1.0, 65).tolist(), *(s.position for s in stops)})
-        points = [(u, tuple(float(c) for c in col))
+        points = [(u, as_rgba(col))
                   for u, col in zip(us, evaluate(ramp, np.array(us)), strict=True)]
         kind = LINEAR
     segs = []
@@ -201,7 +202,7 @@ def _metadata(rest: list[str], name: str) -> Ramp | None:
             continue
         try:
             meta = json.loads(line[len(META_PREFIX):])
-            stops = [Stop(float(s[0]), tuple(float(c) for c in s[1:5])) for s in meta["stops"]]
+            stops = [Stop(float(s[0]), as_rgba(s[1:5])) for s in meta["stops"]]
             return Ramp.create(stops, meta["interpolation"], meta["color_space"], meta["width"],
                                meta.get("name", name))
         except (ValueError, KeyError, TypeError, IndexError, RecursionError):
@@ -283,7 +284,7 @@ def _ramp_from_segments(segs: list[Segment], name: str, width: int) -> Ramp:
     return Ramp.create(stops, interpolation, width=width, name=name)
 
 
-def _gimp_color(seg: Segment, pos: float) -> tuple:
+def _gimp_color(seg: Segment, pos: float) -> RGBA:
     """GIMP's colour at ``pos`` (0..1 within the segment), after gimp_gradient_get_color_at."""
     left, middle, right, c0, c1, kind, coloring = seg
     span = right - left
@@ -308,8 +309,9 @@ def _gimp_color(seg: Segment, pos: float) -> tuple:
         factor = linear(pos)
 
     alpha = c0[3] + (c1[3] - c0[3]) * factor
+    rgb: tuple[float, ...]
     if coloring == RGB:
-        rgb = [a + (b - a) * factor for a, b in zip(c0[:3], c1[:3], strict=True)]
+        rgb = tuple(a + (b - a) * factor for a, b in zip(c0[:3], c1[:3], strict=True))
     else:
         h0, s0, v0 = colorsys.rgb_to_hsv(*c0[:3])
         h1, s1, v1 = colorsys.rgb_to_hsv(*c1[:3])
@@ -318,7 +320,7 @@ def _gimp_color(seg: Segment, pos: float) -> tuple:
         else:
             h = h0 - ((h0 - h1) if h1 < h0 else (1 - (h1 - h0))) * factor
         rgb = colorsys.hsv_to_rgb(h % 1.0, s0 + (s1 - s0) * factor, v0 + (v1 - v0) * factor)
-    return tuple(min(max(float(c), 0.0), 1.0) for c in (*rgb, alpha))
+    return as_rgba(min(max(float(c), 0.0), 1.0) for c in (*rgb, alpha))
 
 
 FORMATS = {

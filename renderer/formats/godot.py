@@ -38,6 +38,7 @@ from renderer.formats.base import (
     LimitError,
     _simplify,
     as_format_error,
+    as_rgba,
     decode_text,
     parse_float,
 )
@@ -188,7 +189,7 @@ def read_tres(data: bytes) -> Ramp:
     if len(channels) != 4 * len(offsets):
         raise FormatError(f"{len(offsets)} offsets but {len(channels) / 4:g} colours", "colors")
     # Godot clamps colours when it fills an 8-bit texture; so do we.
-    colors = [tuple(min(max(c, 0.0), 1.0) for c in channels[i : i + 4])
+    colors = [as_rgba(min(max(c, 0.0), 1.0) for c in channels[i : i + 4])
               for i in range(0, len(channels), 4)]
 
     meta = _metadata(props.get("metadata/shade_table"), name)
@@ -302,7 +303,7 @@ def _metadata(value: str | None, name: str) -> Ramp | None:
         return None
     try:
         meta = json.loads(_unquote(value, "metadata/shade_table"))
-        stops = [Stop(float(s[0]), tuple(float(c) for c in s[1:5])) for s in meta["stops"]]
+        stops = [Stop(float(s[0]), as_rgba(s[1:5])) for s in meta["stops"]]
         return Ramp.create(stops, meta["interpolation"], meta["color_space"], meta["width"], name)
     except (ValueError, KeyError, TypeError, IndexError, RecursionError):
         return None  # damaged metadata is ignored: the gradient itself still stands
