@@ -9,6 +9,8 @@ clamp-to-edge 1D texture returns.
 
 import re
 
+import numpy as np
+
 from renderer.color import format_hex
 from renderer.formats.base import (
     ENCODING_OPTION,
@@ -86,7 +88,7 @@ def write_css(ramp: Ramp, selector: str = ".shade-table-ramp", mapping: str = "c
         if mapping != "clamped":
             # [0, ½] shows u = 0: flat to 50%, unless the first stop (now at 50% or past it)
             # has that colour anyway (it differs only under a hard edge at 0).
-            first = format_hex(tuple(float(c) for c in evaluate(ramp, [0.0])[0]))
+            first = format_hex(tuple(float(c) for c in evaluate(ramp, np.array([0.0]))[0]))
             parts = [f"{first} 0%"]
             if first != format_hex(ramp.stops[0].color):
                 parts.append(f"{first} 50%")

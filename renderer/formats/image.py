@@ -10,7 +10,7 @@ import struct
 import zlib
 
 import numpy as np
-from PIL import Image, PngImagePlugin
+from PIL import Image, ImageFile, PngImagePlugin
 
 from renderer.errors import RampError
 from renderer.formats.base import (
@@ -121,8 +121,8 @@ def read_png(data: bytes) -> Ramp:
         # Pillow decodes a strip whose last chunk is cut short; the file is still truncated.
         raise FormatError("truncated PNG: the IEND chunk is missing", "file")
     try:
-        image = Image.open(io.BytesIO(data), formats=["PNG"])
-        w, h = image.size
+        png = Image.open(io.BytesIO(data), formats=["PNG"])
+        w, h = png.size
         if w > MAX_WIDTH:
             raise LimitError(f"{w} texels wide is over the limit of {MAX_WIDTH}", "width")
         if h > MAX_IMAGE_HEIGHT:
@@ -130,15 +130,16 @@ def read_png(data: bytes) -> Ramp:
         if w < MIN_WIDTH:
             raise FormatError(f"a ramp strip needs at least {MIN_WIDTH} texels across, got {w}",
                               "width")
-        _load_first_row(image)
-        title = image.text.get("Title", "") if hasattr(image, "text") else ""
-        image = image if image.size[1] == 1 else image.crop((0, 0, w, 1))
-        if image.mode in ("I;16", "I;16B", "I;16L", "I"):
-            row = np.asarray(image, dtype=np.float64)[0] / 65535.0
+        _load_first_row(png)
+        title = png.text.get("Title", "") if hasattr(png, "text") else ""
+        # png.size, not h: a non-interlaced strip is one row tall once its first row is loaded.
+        strip: Image.Image = png if png.size[1] == 1 else png.crop((0, 0, w, 1))
+        if strip.mode in ("I;16", "I;16B", "I;16L", "I"):
+            row = np.asarray(strip, dtype=np.float64)[0] / 65535.0
             table = np.stack([row, row, row, np.ones_like(row)], axis=1)
             quantum = None
         else:
-            row = np.asarray(image.convert("RGBA"), dtype=np.float64)[0]
+            row = np.asarray(strip.convert("RGBA"), dtype=np.float64)[0]
             table = row / 255.0
             quantum = 255.0
     except (FormatError, LimitError):
@@ -153,7 +154,7 @@ def read_png(data: bytes) -> Ramp:
         raise as_format_error(exc) from None
 
 
-def _load_first_row(image: Image.Image) -> None:
+def _load_first_row(image: ImageFile.ImageFile) -> None:
     """Decode the strip's first row, the only one import reads, without the rest: a 65 KB
     4096² strip decoded whole (then converted and widened to float) cost 0.7 GB.
 
@@ -165,7 +166,7 @@ def _load_first_row(image: Image.Image) -> None:
     w, h = image.size
     tile = image.tile
     if (len(tile) == 1 and tile[0].codec_name == "zip" and not image.info.get("interlace")
-            and tuple(tile[0].extents) == (0, 0, w, h)):
+            and tile[0].extents == (0, 0, w, h)):
         image.tile = [tile[0]._replace(extents=(0, 0, w, 1))]
         image._size = (w, 1)
     image.load()

@@ -8,6 +8,8 @@ unit length), so filtering at the edge does not pull in a border colour.
 What it gives up: the light is baked in view space, so it turns with the camera.
 """
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from renderer.errors import FormatError
@@ -20,7 +22,12 @@ MIN_SIZE, MAX_SIZE, DEFAULT_SIZE = 16, 4096, 256
 
 def parse_light(value: object) -> np.ndarray:
     """``"1,0,0"`` (or a sequence of three numbers) -> a unit (3,) vector."""
-    parts = value.split(",") if isinstance(value, str) else list(value)
+    if isinstance(value, str):
+        parts: list[object] = list(value.split(","))
+    elif isinstance(value, Iterable):
+        parts = list(value)
+    else:  # a lone number: the count check below names it
+        parts = [value]
     if len(parts) != 3:
         raise FormatError(f"give three numbers x,y,z, got {str(value)!r:.40}", "light")
     v = np.array([parse_float(str(p).strip(), "light") for p in parts], dtype=np.float64)
