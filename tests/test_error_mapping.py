@@ -5,7 +5,6 @@ import inspect
 import json
 import socket
 import time
-from pathlib import Path
 
 import pytest
 
@@ -15,6 +14,7 @@ from server.errors import STATUS, status_for
 from server.meshes import BuiltinMeshError
 from server.rendering import RendererUnavailable, ShuttingDown
 from server.storage import Conflict, Forbidden, NotFound
+from tests.procmem import vm_kib
 
 MiB = 1024 * 1024
 RAMP = {"stops": [{"position": 0, "color": "#000000"}, {"position": 0.5, "color": "#ffffff"}]}
@@ -165,13 +165,6 @@ MULTIPART_HEAD = (
 )
 
 
-def _peak_rss(pid: int) -> int:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) * 1024
-    raise AssertionError("no VmHWM")
-
-
 def _read_status(s: socket.socket) -> tuple[int, bytes]:
     data = b""
     while b"\r\n\r\n" not in data:
@@ -221,13 +214,13 @@ def test_unauthenticated_upload_refused_before_its_body(keyed_server):
 
 def test_unauthenticated_60_mib_upload_costs_no_memory(keyed_server):
     big = b"v 0 0 0\n" * (60 * MiB // 8)
-    before = _peak_rss(keyed_server.proc.pid)
+    before = vm_kib(keyed_server.proc.pid) * 1024
     with keyed_server.client() as c:
         t0 = time.monotonic()
         r = c.post("api/meshes", files={"file": ("big.obj", big)})
         elapsed = time.monotonic() - t0
         assert _error(r, 401)["field"] == "X-API-Key"
-        grown = _peak_rss(keyed_server.proc.pid) - before
+        grown = vm_kib(keyed_server.proc.pid) * 1024 - before
         assert grown < 16 * MiB, f"the server grew by {grown / MiB:.1f} MiB"
         assert elapsed < 5
         ok = c.post("api/meshes", files={"file": ("t.obj", OBJ)}, headers={"X-API-Key": "s3cret"})

@@ -14,6 +14,7 @@ import pytest
 from renderer import builtins
 from renderer.params import RenderParams
 from renderer.ramp import Ramp
+from tests.procmem import reset_peak, vm_kib
 
 pytestmark = pytest.mark.gl
 
@@ -275,18 +276,6 @@ def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
 HUGE = {"size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}  # 8192² x 4: 5.5 GiB
 
 
-def _vm_kib(field: str, pid: int | str = "self") -> int:
-    """VmRSS or VmHWM (the peak since start or the last ``_reset_peak``) in KiB."""
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith(field + ":"):
-            return int(line.split()[1])
-    raise LookupError(field)
-
-
-def _reset_peak(pid: int | str = "self") -> None:
-    Path(f"/proc/{pid}/clear_refs").write_text("5")  # Linux: VmHWM := VmRSS
-
-
 def _needs_llvmpipe(info: str) -> None:
     # A GPU with enough memory may simply draw it; llvmpipe refuses any texture over 1 GiB.
     if "llvmpipe" not in info:
@@ -300,14 +289,14 @@ def test_a_target_the_driver_refuses_leaves_nothing_behind(renderer, gl_ctx):
     _needs_llvmpipe(gl_ctx.info["GL_RENDERER"])
     cube = builtins.cube()
     expected = renderer.render(cube, None, A.sample(), SMALL).image
-    rss = _vm_kib("VmRSS")
+    rss = vm_kib("self", "VmRSS")
     with pytest.raises(GpuAllocationError) as err:
         renderer.render(cube, None, A.sample(), RenderParams.from_dict(HUGE))
     assert isinstance(err.value, LimitError) and err.value.field == "size"
     assert "could not allocate a 8192×8192×4 render target (5888 MiB)" in err.value.message
     assert gl_ctx.error == "GL_NO_ERROR"
     # The largest part is asked for first; once refused, nothing else is allocated.
-    assert _vm_kib("VmRSS") - rss < 200 * 1024
+    assert vm_kib("self", "VmRSS") - rss < 200 * 1024
     assert np.array_equal(renderer.render(cube, None, A.sample(), SMALL).image, expected)
 
 
@@ -333,12 +322,12 @@ def test_worker_refuses_an_unallocatable_render_and_renders_the_next(worker, ren
     _needs_llvmpipe(worker.info["renderer"])
     expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
     pid = worker.pid
-    _reset_peak(pid)
-    rss = _vm_kib("VmRSS", pid)
+    reset_peak(pid)
+    rss = vm_kib(pid, "VmRSS")
     with pytest.raises(LimitError, match="could not allocate a 8192×8192×4 render target"):
         worker.render(builtins.cube(), None, A.sample(), RenderParams.from_dict(HUGE)).result(60)
     # The render process never held even part of the 5.5 GiB, and needed no restart.
-    assert _vm_kib("VmHWM", pid) - rss < 200 * 1024
+    assert vm_kib(pid, "VmHWM") - rss < 200 * 1024
     assert worker.pid == pid
     res = worker.render(builtins.cube(), None, A.sample(), SMALL).result(60)
     assert np.array_equal(res.image, expected)

@@ -33,6 +33,7 @@ from tests.hostile_meshes import (
     ramp_png,
     zip_bomb,
 )
+from tests.procmem import vm_kib
 
 #: memory a hostile file may add to the process that reads it
 MAX_GROWTH_MB = 300
@@ -211,13 +212,6 @@ def server(tmp_path_factory):
         live.close()
 
 
-def _status(pid: int, key: str) -> int:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith(key + ":"):
-            return int(line.split()[1]) // 1024
-    raise KeyError(key)
-
-
 class _Peak:
     """The server's peak memory over a block: VmHWM reset through clear_refs, or (where the
     kernel refuses) the peak so far less the RSS at the start, which can only overstate."""
@@ -228,13 +222,13 @@ class _Peak:
     def __enter__(self):
         try:
             Path(f"/proc/{self.pid}/clear_refs").write_text("5")
-            self.before = _status(self.pid, "VmHWM")
+            self.before = vm_kib(self.pid, "VmHWM") // 1024
         except OSError:
-            self.before = _status(self.pid, "VmRSS")
+            self.before = vm_kib(self.pid, "VmRSS") // 1024
         return self
 
     def __exit__(self, *exc):
-        self.growth_mb = _status(self.pid, "VmHWM") - self.before
+        self.growth_mb = vm_kib(self.pid, "VmHWM") // 1024 - self.before
 
 
 def _render_ok(client) -> None:

@@ -20,6 +20,7 @@ from PIL import Image
 
 from tests.conftest import skip_or_fail
 from tests.fixtures_server import LiveServer
+from tests.procmem import PeakGrowth
 from tests.slow_mesh import squares_obj
 
 pytestmark = pytest.mark.gl
@@ -47,13 +48,6 @@ def server(tmp_path_factory):
     s = _start(tmp_path_factory, "liveness", **HUGE_BUDGET)
     yield s
     s.close()
-
-
-def _vm_kib(pid: int, field: str) -> int:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith(field + ":"):
-            return int(line.split()[1])
-    raise LookupError(field)
 
 
 def _render_process(server_pid: int) -> int:
@@ -88,22 +82,17 @@ def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
             pytest.skip("a GPU with enough memory may draw the 5.5 GiB G-buffer")
         before = _pixels(c.post("api/render", json=SMALL))
         assert (before[..., :3] != 255).any()  # the cube is drawn, not just background
-        pids = {"server": server.proc.pid, "render process": _render_process(server.proc.pid)}
-        for pid in pids.values():
-            Path(f"/proc/{pid}/clear_refs").write_text("5")  # VmHWM := VmRSS
-        rss = {name: _vm_kib(pid, "VmRSS") for name, pid in pids.items()}
-        t0 = time.perf_counter()
-        r = c.post("api/render", json=HUGE)
-        elapsed = time.perf_counter() - t0
+        with PeakGrowth(server.proc.pid) as grew:  # the server and its render process
+            t0 = time.perf_counter()
+            r = c.post("api/render", json=HUGE)
+            elapsed = time.perf_counter() - t0
         assert r.status_code == 413, r.text
         err = r.json()["error"]
         assert err["code"] == "gpu_out_of_memory" and err["field"] == "size"
         assert err["message"].startswith(
             "the GPU could not allocate a 8192×8192×4 render target (5888 MiB)")
         assert elapsed < 5.0
-        for name, pid in pids.items():
-            grew = _vm_kib(pid, "VmHWM") - rss[name]
-            assert grew < 300 * 1024, f"the {name} peaked {grew // 1024} MiB above its RSS"
+        assert grew.kib < 300 * 1024, f"a process peaked {grew.kib // 1024} MiB above its RSS"
         # The next client gets the same picture as before: nothing of the failure is left.
         assert np.array_equal(_pixels(c.post("api/render", json=SMALL)), before)
         gl = c.get("api/health").json()["gl"]
