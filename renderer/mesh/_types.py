@@ -172,13 +172,14 @@ class Mesh:
         """
         p = self.positions.astype(np.float64)
         lo, hi = p.min(axis=0), p.max(axis=0)
-        candidates = [(lo + hi) / 2, _ritter_center(p)]
-        best = None
-        for c in candidates:
-            r = float(np.sqrt(((p - c) ** 2).sum(axis=1).max()))
-            if best is None or r < best[1]:
-                best = (c, r)
-        center, radius = best
+
+        def farthest(c: np.ndarray) -> float:
+            return float(np.sqrt(((p - c) ** 2).sum(axis=1).max()))
+
+        # min keeps the first of equal radii: the box's centre wins a tie
+        center, radius = min(
+            ((c, farthest(c)) for c in ((lo + hi) / 2, _ritter_center(p))), key=lambda cr: cr[1]
+        )
         radius = radius * (1 + 1e-6) + 1e-12
         return center.astype(np.float32), radius
 
@@ -219,7 +220,7 @@ class Mesh:
         h = hashlib.sha256(b"shade-table mesh v1\0")
         for key, arr in self._arrays().items():
             h.update(f"{key}:{arr.dtype.str}:{arr.shape}\0".encode())
-            h.update(memoryview(np.ascontiguousarray(arr)).cast("B"))  # no copy
+            h.update(np.ascontiguousarray(arr).data.cast("B"))  # no copy
         textures = self.textures()
         hashed: set[int] = set()
         for mat, ref in zip(self.materials, self._texture_refs(), strict=True):
@@ -229,8 +230,8 @@ class Mesh:
                 h.update(f"texture-ref:{ref}\0".encode())
             elif ref >= 0:
                 hashed.add(ref)
-                h.update(f"texture:{mat.texture.shape}\0".encode())
-                h.update(memoryview(np.ascontiguousarray(textures[ref])).cast("B"))
+                h.update(f"texture:{textures[ref].shape}\0".encode())
+                h.update(np.ascontiguousarray(textures[ref]).data.cast("B"))
         return h.hexdigest()
 
     # -- cache files -------------------------------------------------------------------------

@@ -40,7 +40,7 @@ from renderer.mesh._resolve import ContainedResolver, Reads, directory_resolver
 from renderer.mesh._textures import Textures
 from renderer.mesh._types import Material, Mesh, MeshLimits
 from renderer.mesh._zip import extension, unzip
-from renderer.topology import face_corners, face_normals
+from renderer.topology import Welded, face_corners, face_normals
 
 #: extension → the name used in messages
 FORMAT_NAMES = {
@@ -241,7 +241,7 @@ class _Part:
     material: int
     #: the welded topology normal generation built, when the positions are float32 values (so
     #: it is the topology of the Mesh's own positions): feature edges from it, for free
-    welded: object = None
+    welded: Welded | None = None
 
 
 @dataclass
@@ -468,7 +468,7 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         else:
             normals = normals / np.where(length > 0, length, 1.0)[:, None]
 
-    welded = None
+    welded: Welded | None = None
     if normals is None:
         counters["computed"] += 1
         attrs = [a for a in (uv, colors) if a is not None]
