@@ -9,6 +9,7 @@ import "./components/texel-strip.js";
 import * as compare from "./features/compare.js";
 import * as exportPanel from "./features/export-panel.js";
 import * as files from "./features/files.js";
+import * as generator from "./features/generator.js";
 import * as library from "./features/library.js";
 import * as meshes from "./features/meshes.js";
 import * as persistence from "./features/persistence.js";
@@ -29,6 +30,7 @@ const store = createStore(persistence.initialState());
 const session = persistence.install(store);
 
 const ramp = rampPanel.install(store);
+generator.install(store);
 const table = strip.install(store);
 const image = preview.install(store);
 const controls = viewControls.install(store);

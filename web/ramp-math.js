@@ -249,3 +249,32 @@ export function sample(ramp, width = ramp.width) {
 export function sameDocument(a, b) {
   return JSON.stringify(toDocument(a)) === JSON.stringify(toDocument(b));
 }
+
+/** The ramp read backwards (u -> 1 - u), as a new stop list. A constant ramp holds each colour
+ * from its stop to the next, so its bands are mirrored (a stop per band at the band's mirrored
+ * start); an interpolated ramp's stops are mirrored in place. */
+export function reverseStops(stops, interpolation) {
+  const sorted = sortStops(stops);
+  if (interpolation !== "constant") {
+    return sortStops(sorted.map((s) => ({ ...s, position: clampPosition(1 - s.position) })).reverse());
+  }
+  const next = (i) => sorted[i + 1]?.position ?? 1;
+  return sortStops(sorted.map((s, i) => ({ ...s, position: clampPosition(1 - next(i)) })).reverse());
+}
+
+/** The same colours at even spacing: equal bands for a constant ramp (stops at i / n), the
+ * ends pinned to 0 and 1 otherwise (i / (n - 1)). */
+export function distributeStops(stops, interpolation) {
+  const sorted = sortStops(stops);
+  const n = sorted.length;
+  const at = (i) => (interpolation === "constant" ? i / n : n > 1 ? i / (n - 1) : 0);
+  return sorted.map((s, i) => ({ ...s, position: Math.round(at(i) * 1e6) / 1e6 }));
+}
+
+/** A copy of stop ``id`` halfway to its neighbour (``midpointBeside``); returns {stops, id}. */
+export function duplicateStop(stops, id) {
+  const stop = stops.find((s) => s.id === id);
+  const at = stop && midpointBeside(stops, id);
+  if (!stop || at === null) return { stops, id: null };
+  return insertStop(stops, at, stop.color);
+}
