@@ -39,8 +39,10 @@ sys.path.insert(0, str(ROOT))
 from bench.bench_render import fmt_load, machine, run_pyrender, sphere  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
 
-RAMPS = [{"stops": [{"position": 0, "color": "#404060"}, {"position": 0.375, "color": "#ffffff"}]},
-         {"stops": [{"position": 0, "color": "#602020"}, {"position": 0.5, "color": "#ffe0b0"}]}]
+RAMPS = [
+    {"stops": [{"position": 0, "color": "#404060"}, {"position": 0.375, "color": "#ffffff"}]},
+    {"stops": [{"position": 0, "color": "#602020"}, {"position": 0.5, "color": "#ffe0b0"}]},
+]
 MESHES = ("20k", "330k")
 
 
@@ -49,9 +51,11 @@ def ply_bytes(mesh) -> bytes:
     v = np.ascontiguousarray(mesh.positions, dtype="<f4")
     f = np.empty(len(mesh.indices), dtype=[("n", "u1"), ("i", "<i4", (3,))])
     f["n"], f["i"] = 3, mesh.indices
-    head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\n"
-            "property float x\nproperty float y\nproperty float z\n"
-            f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n")
+    head = (
+        f"ply\nformat binary_little_endian 1.0\nelement vertex {len(v)}\n"
+        "property float x\nproperty float y\nproperty float z\n"
+        f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
     return head.encode() + v.tobytes() + f.tobytes()
 
 
@@ -83,20 +87,29 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
 
         render({})  # upload to the GPU, fill the G-buffer
         row = {
-            "ramp": timed(lambda i, render=render: render({"ramp": RAMPS[(i + 1) % 2]}),
-                          repeats),
-            "colour": timed(lambda i, render=render: render(
-                {"background": ["#203040", "#ffffff"][i % 2]}), repeats),
-            "draft": timed(lambda i, render=render: render(
-                {"quality": "draft", "camera": {"yaw": 30 + 0.5 * (i + 1)}}), repeats),
-            "orbit": timed(lambda i, render=render: render(
-                {"camera": {"yaw": 30 - 0.5 * (i + 1)}}), repeats),
+            "ramp": timed(lambda i, render=render: render({"ramp": RAMPS[(i + 1) % 2]}), repeats),
+            "colour": timed(
+                lambda i, render=render: render({"background": ["#203040", "#ffffff"][i % 2]}),
+                repeats,
+            ),
+            "draft": timed(
+                lambda i, render=render: render(
+                    {"quality": "draft", "camera": {"yaw": 30 + 0.5 * (i + 1)}}
+                ),
+                repeats,
+            ),
+            "orbit": timed(
+                lambda i, render=render: render({"camera": {"yaw": 30 - 0.5 * (i + 1)}}), repeats
+            ),
         }
         timing = render({"ramp": RAMPS[1]}).headers.get("server-timing", "")
         row["server_timing"] = timing
         rows[name] = row
-        print(f"{name}: " + ", ".join(f"{k} {v:.1f} ms" for k, v in row.items()
-                                      if isinstance(v, float)), flush=True)
+        print(
+            f"{name}: "
+            + ", ".join(f"{k} {v:.1f} ms" for k, v in row.items() if isinstance(v, float)),
+            flush=True,
+        )
     return rows
 
 
@@ -118,10 +131,18 @@ def big_stl(c, tmp: Path) -> dict:
     p = c.post("api/render", json={"mesh": r.json()["id"], "size": [512, 512]})
     assert p.status_code == 200, p.text
     preview_ms = (time.perf_counter() - t) * 1000
-    out = {"triangles": len(mesh.indices), "bytes": len(data), "upload_ms": upload_ms,
-           "first_preview_ms": preview_ms, "trimesh_load_ms": load_ms}
-    print(f"1M STL: upload {upload_ms:.0f} ms + first preview {preview_ms:.0f} ms; "
-          f"trimesh.load {load_ms:.0f} ms", flush=True)
+    out = {
+        "triangles": len(mesh.indices),
+        "bytes": len(data),
+        "upload_ms": upload_ms,
+        "first_preview_ms": preview_ms,
+        "trimesh_load_ms": load_ms,
+    }
+    print(
+        f"1M STL: upload {upload_ms:.0f} ms + first preview {preview_ms:.0f} ms; "
+        f"trimesh.load {load_ms:.0f} ms",
+        flush=True,
+    )
     return out
 
 
@@ -148,8 +169,11 @@ def concurrency(server: LiveServer, clients: int, per_client: int) -> dict:
             for s in got:
                 statuses[s] = statuses.get(s, 0) + 1
     seconds = time.perf_counter() - t
-    return {"clients": clients, "renders_per_s": statuses.get(200, 0) / seconds,
-            "statuses": statuses}
+    return {
+        "clients": clients,
+        "renders_per_s": statuses.get(200, 0) / seconds,
+        "statuses": statuses,
+    }
 
 
 def main() -> int:
@@ -162,14 +186,17 @@ def main() -> int:
     load_before = os.getloadavg()
     report: dict = {}
     with tempfile.TemporaryDirectory(prefix="shade-table-bench-") as tmp:
-        server = LiveServer(Path(tmp) / "one", max_upload_bytes=256 * 1024 * 1024,
-                            max_queue=64).start()
+        server = LiveServer(
+            Path(tmp) / "one", max_upload_bytes=256 * 1024 * 1024, max_queue=64
+        ).start()
         try:
             with server.client(timeout=300) as c:
                 ids = {}
                 for name in meshes:
-                    r = c.post("api/meshes", files={"file": (f"sphere-{name}.ply",
-                                                             ply_bytes(sphere(name)))})
+                    r = c.post(
+                        "api/meshes",
+                        files={"file": (f"sphere-{name}.ply", ply_bytes(sphere(name)))},
+                    )
                     assert r.status_code in (200, 201), r.text
                     ids[name] = r.json()["id"]
                 report["requests"] = request_rows(c, ids, args.repeats)
@@ -200,9 +227,24 @@ def _with_workers(server: LiveServer, clients: int) -> dict:
 
     server.data_dir.mkdir(parents=True, exist_ok=True)
     env = server.env
-    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--host", server.host,
-                             "--port", str(server.port), "--workers", "2"], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "server.cli",
+            "serve",
+            "--host",
+            server.host,
+            "--port",
+            str(server.port),
+            "--workers",
+            "2",
+        ],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -220,11 +262,15 @@ def _with_workers(server: LiveServer, clients: int) -> dict:
 
 def print_table(report: dict) -> None:
     m = report["machine"]
-    print(f"\n{m['cpu']}, {m['cores']} cores, {m['gl_renderer']}; load average before "
-          f"{fmt_load(m['loadavg_before'])}, after {fmt_load(m['loadavg_after'])}")
-    print("\n| mesh | triangles | ramp-only (ms) | background-only (ms) | draft orbit (ms) | "
-          "full orbit (ms) | pyrender render call (ms) | pyrender / ramp-only | "
-          "pyrender / draft |")
+    print(
+        f"\n{m['cpu']}, {m['cores']} cores, {m['gl_renderer']}; load average before "
+        f"{fmt_load(m['loadavg_before'])}, after {fmt_load(m['loadavg_after'])}"
+    )
+    print(
+        "\n| mesh | triangles | ramp-only (ms) | background-only (ms) | draft orbit (ms) | "
+        "full orbit (ms) | pyrender render call (ms) | pyrender / ramp-only | "
+        "pyrender / draft |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, row in report["requests"].items():
         pyr = report["pyrender"].get(f"{name}/512", {}).get("median")
@@ -232,20 +278,26 @@ def print_table(report: dict) -> None:
         ramp_ratio = f"{pyr / row['ramp']:.1f}×" if pyr else "n/a"
         draft_ratio = f"{pyr / row['draft']:.1f}×" if pyr else "n/a"
         tri = len(sphere(name).indices)
-        print(f"| sphere {name} | {tri:,} | {row['ramp']:.1f} | {row['colour']:.1f} | "
-              f"{row['draft']:.1f} | {row['orbit']:.1f} | {shown} | {ramp_ratio} | "
-              f"{draft_ratio} |")
+        print(
+            f"| sphere {name} | {tri:,} | {row['ramp']:.1f} | {row['colour']:.1f} | "
+            f"{row['draft']:.1f} | {row['orbit']:.1f} | {shown} | {ramp_ratio} | "
+            f"{draft_ratio} |"
+        )
     if "big_stl" in report:
         b = report["big_stl"]
-        print(f"\n1M-triangle binary STL ({b['bytes'] / 2**20:.0f} MiB): upload "
-              f"{b['upload_ms']:.0f} ms + first preview {b['first_preview_ms']:.0f} ms = "
-              f"{(b['upload_ms'] + b['first_preview_ms']) / b['trimesh_load_ms']:.2f}× "
-              f"trimesh.load ({b['trimesh_load_ms']:.0f} ms)")
+        print(
+            f"\n1M-triangle binary STL ({b['bytes'] / 2**20:.0f} MiB): upload "
+            f"{b['upload_ms']:.0f} ms + first preview {b['first_preview_ms']:.0f} ms = "
+            f"{(b['upload_ms'] + b['first_preview_ms']) / b['trimesh_load_ms']:.2f}× "
+            f"trimesh.load ({b['trimesh_load_ms']:.0f} ms)"
+        )
     for key in ("concurrency_1", "concurrency_2"):
         if key in report:
             c = report[key]
-            print(f"{c['clients']} clients at 256², {key[-1]} worker(s): "
-                  f"{c['renders_per_s']:.1f} renders/s, statuses {c['statuses']}")
+            print(
+                f"{c['clients']} clients at 256², {key[-1]} worker(s): "
+                f"{c['renders_per_s']:.1f} renders/s, statuses {c['statuses']}"
+            )
 
 
 if __name__ == "__main__":

@@ -63,8 +63,9 @@ def pyrender_child(args):
     for mname in args.meshes:
         m = sphere(mname)
         tm = trimesh.Trimesh(m.positions, m.indices, vertex_normals=m.normals, process=False)
-        mat = pyrender.MetallicRoughnessMaterial(baseColorFactor=[0.8, 0.6, 0.4, 1.0],
-                                                 metallicFactor=0.0, roughnessFactor=1.0)
+        mat = pyrender.MetallicRoughnessMaterial(
+            baseColorFactor=[0.8, 0.6, 0.4, 1.0], metallicFactor=0.0, roughnessFactor=1.0
+        )
         for size in args.sizes:
             scene = pyrender.Scene(bg_color=[1, 1, 1, 1], ambient_light=[0.1, 0.1, 0.1])
             scene.add(pyrender.Mesh.from_trimesh(tm, material=mat, smooth=True))
@@ -89,10 +90,20 @@ def pyrender_child(args):
 
 
 def run_pyrender(meshes, sizes, repeats):
-    cmd = [sys.executable, __file__, "--pyrender-child", "--repeats", str(repeats),
-           "--meshes", *meshes, "--sizes", *map(str, sizes)]
-    p = subprocess.run(cmd, capture_output=True, text=True,
-                       env=os.environ | {"PYOPENGL_PLATFORM": "egl"})
+    cmd = [
+        sys.executable,
+        __file__,
+        "--pyrender-child",
+        "--repeats",
+        str(repeats),
+        "--meshes",
+        *meshes,
+        "--sizes",
+        *map(str, sizes),
+    ]
+    p = subprocess.run(
+        cmd, capture_output=True, text=True, env=os.environ | {"PYOPENGL_PLATFORM": "egl"}
+    )
     if p.returncode != 0:
         return None, p.stderr.strip().splitlines()[-1] if p.stderr else f"exit {p.returncode}"
     return json.loads(p.stdout.strip().splitlines()[-1]), None
@@ -120,8 +131,10 @@ def main():
     load_before = os.getloadavg()
     ctx = create_context()
     info = renderer_info(ctx)
-    ramps = [Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
-             Ramp.create([(0, (0.5, 0.2, 0.2)), (0.5, (1, 0.9, 0.7))]).sample()]
+    ramps = [
+        Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
+        Ramp.create([(0, (0.5, 0.2, 0.2)), (0.5, (1, 0.9, 0.7))]).sample(),
+    ]
     results = {}
     for mname in meshes:
         mesh = sphere(mname)
@@ -141,24 +154,31 @@ def main():
                 comp.append(res.timings.composite_ms)
             colour = []
             for i in range(args.repeats):
-                bg = RenderParams.from_dict({"size": [size, size],
-                                             "background": ["#202830", "#ffffff"][i % 2]})
+                bg = RenderParams.from_dict(
+                    {"size": [size, size], "background": ["#202830", "#ffffff"][i % 2]}
+                )
                 t = time.perf_counter()
                 res = r.render(mesh, key, ramps[0], bg)
                 colour.append((time.perf_counter() - t) * 1000)
                 assert i == 0 or res.info["gbuffer_hit"]
             draft = []
             for i in range(args.repeats):
-                moved = RenderParams.from_dict({"size": [size, size], "quality": "draft",
-                                                "camera": {"yaw": 30 - 0.01 * (i + 1)}})
+                moved = RenderParams.from_dict(
+                    {
+                        "size": [size, size],
+                        "quality": "draft",
+                        "camera": {"yaw": 30 - 0.01 * (i + 1)},
+                    }
+                )
                 t = time.perf_counter()
                 res = r.render(mesh, key, ramps[0], moved)
                 draft.append((time.perf_counter() - t) * 1000)
                 assert not res.info["gbuffer_hit"]
             redraw, geo, rcomp = [], [], []
             for i in range(args.repeats):
-                moved = RenderParams.from_dict({"size": [size, size],
-                                                "camera": {"yaw": 30 + 0.01 * (i + 1)}})
+                moved = RenderParams.from_dict(
+                    {"size": [size, size], "camera": {"yaw": 30 + 0.01 * (i + 1)}}
+                )
                 t = time.perf_counter()
                 res = r.render(mesh, key, ramps[i % 2], moved)
                 redraw.append((time.perf_counter() - t) * 1000)
@@ -166,18 +186,26 @@ def main():
                 geo.append(res.timings.geometry_ms)
                 rcomp.append(res.timings.composite_ms)
             row = results[f"{mname}/{size}"] = {
-                "triangles": len(mesh.indices), "first": first_ms,
-                "upload": first.timings.upload_ms, "ramp": statistics.median(times),
+                "triangles": len(mesh.indices),
+                "first": first_ms,
+                "upload": first.timings.upload_ms,
+                "ramp": statistics.median(times),
                 "ramp_composite": statistics.median(comp),
-                "colour": statistics.median(colour), "draft": statistics.median(draft),
-                "redraw": statistics.median(redraw), "redraw_geometry": statistics.median(geo),
-                "redraw_composite": statistics.median(rcomp)}
+                "colour": statistics.median(colour),
+                "draft": statistics.median(draft),
+                "redraw": statistics.median(redraw),
+                "redraw_geometry": statistics.median(geo),
+                "redraw_composite": statistics.median(rcomp),
+            }
             r.release()
-            print(f"{mname:>5} {size:>5}  first {first_ms:8.1f} ms  ramp-only "
-                  f"{row['ramp']:8.1f} ms  colour {row['colour']:8.1f} ms  draft "
-                  f"{row['draft']:8.1f} ms  redraw {row['redraw']:8.1f} ms "
-                  f"(geometry {row['redraw_geometry']:.1f} + composite "
-                  f"{row['redraw_composite']:.1f})", flush=True)
+            print(
+                f"{mname:>5} {size:>5}  first {first_ms:8.1f} ms  ramp-only "
+                f"{row['ramp']:8.1f} ms  colour {row['colour']:8.1f} ms  draft "
+                f"{row['draft']:8.1f} ms  redraw {row['redraw']:8.1f} ms "
+                f"(geometry {row['redraw_geometry']:.1f} + composite "
+                f"{row['redraw_composite']:.1f})",
+                flush=True,
+            )
 
     pyr, why = run_pyrender(meshes, sizes, args.repeats)
     if pyr:
@@ -186,10 +214,14 @@ def main():
             results[k]["pyr_first"] = v["first"]
     methods = silhouette_costs(ctx, args.repeats, quick=args.quick)
     style_rows = style_costs(ctx, args.repeats)
-    report = {"machine": machine(info) | {"loadavg_before": load_before,
-                                          "loadavg_after": os.getloadavg()},
-              "results": results, "pyrender_error": why, "silhouettes": methods,
-              "styles": style_rows}
+    report = {
+        "machine": machine(info)
+        | {"loadavg_before": load_before, "loadavg_after": os.getloadavg()},
+        "results": results,
+        "pyrender_error": why,
+        "silhouettes": methods,
+        "styles": style_rows,
+    }
     print(json.dumps(report, indent=1))
     if args.json:
         args.json.write_text(json.dumps(report, indent=1))
@@ -197,9 +229,14 @@ def main():
 
 
 #: one of each style (issue 10), as a render's ``style`` field
-STYLES = {"cel": "cel", "halftone": "halftone", "hatching": "hatching",
-          "hatching (texture space)": {"kind": "hatching", "space": "texture"},
-          "textured": "textured", "matcap": "matcap"}
+STYLES = {
+    "cel": "cel",
+    "halftone": "halftone",
+    "hatching": "hatching",
+    "hatching (texture space)": {"kind": "hatching", "space": "texture"},
+    "textured": "textured",
+    "matcap": "matcap",
+}
 
 
 def style_costs(ctx, repeats):
@@ -209,8 +246,10 @@ def style_costs(ctx, repeats):
     from renderer.params import RenderParams
     from renderer.ramp import Ramp
 
-    tables = [Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
-              Ramp.create([(0, (0.5, 0.2, 0.2)), (0.5, (1, 0.9, 0.7))]).sample()]
+    tables = [
+        Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
+        Ramp.create([(0, (0.5, 0.2, 0.2)), (0.5, (1, 0.9, 0.7))]).sample(),
+    ]
     mesh = sphere("10k")
     r = CelRenderer(ctx)
     out = {}
@@ -228,8 +267,11 @@ def style_costs(ctx, repeats):
     base = out["cel"]["composite"]
     for name, row in out.items():
         row["vs_cel"] = row["composite"] / base
-        print(f"style {name:>25}: composite {row['composite']:7.1f} ms "
-              f"({row['vs_cel']:.2f}× cel), first render {row['first']:7.1f} ms", flush=True)
+        print(
+            f"style {name:>25}: composite {row['composite']:7.1f} ms "
+            f"({row['vs_cel']:.2f}× cel), first render {row['first']:7.1f} ms",
+            flush=True,
+        )
     r.release()
     return out
 
@@ -261,8 +303,13 @@ def silhouette_costs(ctx, repeats, quick=False):
             sil = None if method == "none" else {"width": 2, "method": method}
 
             def params(i, sil=sil):  # a new camera each time: the geometry is redrawn
-                return RenderParams.from_dict({"size": [512, 512], "outline": {"silhouette": sil},
-                                               "camera": {"yaw": 30 + 0.01 * i}})
+                return RenderParams.from_dict(
+                    {
+                        "size": [512, 512],
+                        "outline": {"silhouette": sil},
+                        "camera": {"yaw": 30 + 0.01 * i},
+                    }
+                )
 
             r.render(mesh, None, table, params(0))
             times = []
@@ -286,33 +333,49 @@ def machine(info):
                 break
     except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "gl_renderer": info["renderer"], "gl_version": info["version"],
-            "max_samples": info["max_samples"]}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "gl_renderer": info["renderer"],
+        "gl_version": info["version"],
+        "max_samples": info["max_samples"],
+    }
 
 
 def print_table(report):
     m = report["machine"]
-    print(f"\nload average before {fmt_load(m['loadavg_before'])}, "
-          f"after {fmt_load(m['loadavg_after'])}")
-    print("\n| triangles | size | first (ms) | ramp-only (ms) | background-only (ms) | "
-          "draft orbit (ms) | redraw (ms) | geometry (ms) | composite (ms) | pyrender (ms) | "
-          "pyrender / ramp-only | pyrender first (ms) |")
+    print(
+        f"\nload average before {fmt_load(m['loadavg_before'])}, "
+        f"after {fmt_load(m['loadavg_after'])}"
+    )
+    print(
+        "\n| triangles | size | first (ms) | ramp-only (ms) | background-only (ms) | "
+        "draft orbit (ms) | redraw (ms) | geometry (ms) | composite (ms) | pyrender (ms) | "
+        "pyrender / ramp-only | pyrender first (ms) |"
+    )
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for key, v in report["results"].items():
         _mname, size = key.split("/")
         pyr = v.get("pyr")
-        tail = (f"{pyr:.1f} | {pyr / v['ramp']:.2f} | {v['pyr_first']:.1f}" if pyr
-                else "n/a | n/a | n/a")
-        print(f"| {v['triangles']:,} | {size}² | {v['first']:.1f} | {v['ramp']:.1f} | "
-              f"{v['colour']:.1f} | {v['draft']:.1f} | {v['redraw']:.1f} | "
-              f"{v['redraw_geometry']:.1f} | {v['redraw_composite']:.1f} | "
-              f"{tail} |")
+        tail = (
+            f"{pyr:.1f} | {pyr / v['ramp']:.2f} | {v['pyr_first']:.1f}"
+            if pyr
+            else "n/a | n/a | n/a"
+        )
+        print(
+            f"| {v['triangles']:,} | {size}² | {v['first']:.1f} | {v['ramp']:.1f} | "
+            f"{v['colour']:.1f} | {v['draft']:.1f} | {v['redraw']:.1f} | "
+            f"{v['redraw_geometry']:.1f} | {v['redraw_composite']:.1f} | "
+            f"{tail} |"
+        )
     print("\n| mesh | triangles | no silhouette | edges | hull | backface |")
     print("|---|---:|---:|---:|---:|---:|")
     for name, row in report["silhouettes"].items():
-        print(f"| {name} | {row['triangles']:,} | {row['none']:.1f} | {row['edges']:.1f} | "
-              f"{row['hull']:.1f} | {row['backface']:.1f} |")
+        print(
+            f"| {name} | {row['triangles']:,} | {row['none']:.1f} | {row['edges']:.1f} | "
+            f"{row['hull']:.1f} | {row['backface']:.1f} |"
+        )
 
 
 def fmt_load(load):

@@ -41,10 +41,14 @@ def _mesh(path: Path):
     return load(path)
 
 
-def render_files(paths: Iterable[str | Path], ramp: Ramp, params: RenderParams | dict | None,
-                 out_dir: str | Path,
-                 progress: Callable[[int, int, BatchItem], None] | None = None,
-                 renderer=None) -> list[BatchItem]:
+def render_files(
+    paths: Iterable[str | Path],
+    ramp: Ramp,
+    params: RenderParams | dict | None,
+    out_dir: str | Path,
+    progress: Callable[[int, int, BatchItem], None] | None = None,
+    renderer=None,
+) -> list[BatchItem]:
     """Render each mesh file to ``out_dir/<stem>.png``; ``progress(done, total, item)`` after
     each. ``renderer``: a ``CelRenderer`` to reuse (one is created otherwise)."""
     from PIL import Image

@@ -20,13 +20,15 @@ LABEL_HEIGHT = 20
 GAP = 4
 
 
-def image_format(name: object, allowed: dict[str, str] = IMAGE_FORMATS,
-                 field: str = "format") -> str:
+def image_format(
+    name: object, allowed: dict[str, str] = IMAGE_FORMATS, field: str = "format"
+) -> str:
     """Normalise an image format name ('jpg' -> 'jpeg'); UnsupportedFormatError otherwise."""
     key = _ALIASES.get(str(name).lower(), str(name).lower()) if isinstance(name, str) else None
     if key not in allowed:
         raise UnsupportedFormatError(
-            f"image format must be one of {', '.join(allowed)}, got {name!r:.40}", field)
+            f"image format must be one of {', '.join(allowed)}, got {name!r:.40}", field
+        )
     return key
 
 
@@ -102,8 +104,7 @@ def contact_sheet(
     width = left + cols * w + (cols + 1) * GAP
     height = top + rows * h + (rows + 1) * GAP
     if width * height > MAX_SHEET_PIXELS:
-        raise LimitError(f"the sheet would be {width}×{height} pixels, over the limit",
-                         "ramps")
+        raise LimitError(f"the sheet would be {width}×{height} pixels, over the limit", "ramps")
     sheet = Image.new("RGBA", (width, height), tuple(background))
     draw = ImageDraw.Draw(sheet)
     for r, row in enumerate(cells):
@@ -121,13 +122,15 @@ def contact_sheet(
         for c, label in enumerate(column_labels[:cols]):
             x = left + GAP + c * (w + GAP)
             text = _fit(draw, label, font, w)
-            draw.text((x + w // 2, top // 2 + 1), text, fill=tuple(label_color), font=font,
-                      anchor="mm")
+            draw.text(
+                (x + w // 2, top // 2 + 1), text, fill=tuple(label_color), font=font, anchor="mm"
+            )
     return np.asarray(sheet, dtype=np.uint8).copy()
 
 
-def animate(frames: Sequence[np.ndarray], fmt: str = "webp", fps: float = 12.0,
-            loop: int = 0) -> bytes:
+def animate(
+    frames: Sequence[np.ndarray], fmt: str = "webp", fps: float = 12.0, loop: int = 0
+) -> bytes:
     """Frames (each (h, w, 4) uint8) -> an animated WebP (lossless) or GIF."""
     fmt = image_format(fmt, ANIMATION_FORMATS)
     if not frames:
@@ -136,13 +139,30 @@ def animate(frames: Sequence[np.ndarray], fmt: str = "webp", fps: float = 12.0,
     images = [_pil(f).convert("RGBA") for f in frames]
     buf = io.BytesIO()
     if fmt == "webp":
-        images[0].save(buf, "WEBP", save_all=True, append_images=images[1:], duration=duration,
-                       loop=loop, lossless=True, quality=80, method=1)
+        images[0].save(
+            buf,
+            "WEBP",
+            save_all=True,
+            append_images=images[1:],
+            duration=duration,
+            loop=loop,
+            lossless=True,
+            quality=80,
+            method=1,
+        )
     else:
         # GIF has 1-bit transparency and a 256-colour palette: a toon render fits easily.
         pal = [_to_gif_frame(im) for im in images]
-        pal[0].save(buf, "GIF", save_all=True, append_images=pal[1:], duration=duration,
-                    loop=loop, disposal=2, optimize=False)
+        pal[0].save(
+            buf,
+            "GIF",
+            save_all=True,
+            append_images=pal[1:],
+            duration=duration,
+            loop=loop,
+            disposal=2,
+            optimize=False,
+        )
     return buf.getvalue()
 
 

@@ -47,26 +47,38 @@ def cost(params: RenderParams, frames: int = 1) -> Cost:
     return Cost(frames, w * h, w * h * ss * ss * params.msaa)
 
 
-def check(params: RenderParams, limits: RenderLimits, frames: int = 1,
-          what: str = "render") -> Cost:
+def check(
+    params: RenderParams, limits: RenderLimits, frames: int = 1, what: str = "render"
+) -> Cost:
     """``cost(params, frames)``, or a LimitError naming the first limit it breaks."""
     c = cost(params, frames)
     w, h = params.size
     if max(w, h) > limits.max_side:
-        raise LimitError(f"{max(w, h)} pixels a side is over this server's limit of "
-                         f"{limits.max_side} (max_side)", "size")
+        raise LimitError(
+            f"{max(w, h)} pixels a side is over this server's limit of "
+            f"{limits.max_side} (max_side)",
+            "size",
+        )
     if c.samples > limits.max_frame_samples:
         raise LimitError(
             f"{w}×{h} × {params.msaa} MSAA samples × {params.supersample}² supersampling is "
             f"{c.samples:,} samples a frame ({c.gbuffer_bytes / 2**30:.1f} GiB of G-buffer), "
             f"over the limit of {limits.max_frame_samples:,} (max_frame_samples); lower the "
-            "size, antialias.msaa or antialias.supersample", "antialias")
+            "size, antialias.msaa or antialias.supersample",
+            "antialias",
+        )
     if frames * c.pixels > limits.max_request_pixels:
-        raise LimitError(f"this {what} makes {frames} × {w}×{h} = {frames * c.pixels:,} output "
-                         f"pixels, over the limit of {limits.max_request_pixels:,} "
-                         "(max_request_pixels)", "size")
+        raise LimitError(
+            f"this {what} makes {frames} × {w}×{h} = {frames * c.pixels:,} output "
+            f"pixels, over the limit of {limits.max_request_pixels:,} "
+            "(max_request_pixels)",
+            "size",
+        )
     if frames * c.samples > limits.max_request_samples:
-        raise LimitError(f"this {what} shades {frames} × {c.samples:,} = "
-                         f"{frames * c.samples:,} samples, over the limit of "
-                         f"{limits.max_request_samples:,} (max_request_samples)", "antialias")
+        raise LimitError(
+            f"this {what} shades {frames} × {c.samples:,} = "
+            f"{frames * c.samples:,} samples, over the limit of "
+            f"{limits.max_request_samples:,} (max_request_samples)",
+            "antialias",
+        )
     return c

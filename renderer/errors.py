@@ -81,17 +81,27 @@ class BusyError(ShadeTableError):
     code = "busy"
 
 
-def whole_number(value: object, field: str, lo: int, hi: int,
-                 error: type[ShadeTableError] = ShadeTableError, unit: str = "") -> int:
+def whole_number(
+    value: object,
+    field: str,
+    lo: int,
+    hi: int,
+    error: type[ShadeTableError] = ShadeTableError,
+    unit: str = "",
+) -> int:
     """A JSON number that must be a whole number in [lo, hi] (``2.0`` counts; ``2.5``, NaN,
     ±inf and booleans don't). Above ``hi`` is a LimitError, a limit a deployment could raise;
     anything else wrong is ``error``."""
-    if (isinstance(value, bool) or not isinstance(value, int | float)
-            or (isinstance(value, float) and not value.is_integer())):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or (isinstance(value, float) and not value.is_integer())
+    ):
         raise error(f"must be a whole number{unit}, got {value!r:.40}", field)
     if not lo <= value <= hi:
         shown = str(int(value))
         shown = shown if len(shown) <= 12 else f"{shown[:12]}… ({len(shown)} digits)"
         raise (LimitError if value > hi else error)(
-            f"must be between {lo} and {hi}{unit}, got {shown}", field)
+            f"must be between {lo} and {hi}{unit}, got {shown}", field
+        )
     return int(value)

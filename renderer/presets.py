@@ -55,8 +55,7 @@ def lander_table(
     lit_level = _level(lit_level, "lit_level")
     threshold = _level(threshold, "threshold")
     if isinstance(bands, bool) or not isinstance(bands, int) or not 2 <= bands <= MAX_BANDS:
-        raise RampError(f"must be a whole number from 2 to {MAX_BANDS}, got {bands!r:.40}",
-                        "bands")
+        raise RampError(f"must be a whole number from 2 to {MAX_BANDS}, got {bands!r:.40}", "bands")
     end = 1.0
     if highlight_level is not None:
         highlight_level = _level(highlight_level, "highlight_level")
@@ -73,68 +72,110 @@ def lander_table(
     for k in range(bands):
         f = k / (bands - 1)
         level = shadow_level + (lit_level - shadow_level) * f
-        r, g, b = (min(1.0, (s + (t - s) * f) * level)
-                   for s, t in zip(shadow[:3], lit[:3], strict=True))
+        r, g, b = (
+            min(1.0, (s + (t - s) * f) * level) for s, t in zip(shadow[:3], lit[:3], strict=True)
+        )
         alpha = shadow[3] + (lit[3] - shadow[3]) * f
         position = 0.0 if k == 0 else threshold + (end - threshold) * (k - 1) / (bands - 1)
         stops.append(Stop(position, (r, g, b, alpha)))
     if highlight_level is not None:
-        stops.append(Stop(highlight_threshold,
-                          _scaled(highlight_color, highlight_level, "highlight_color")))
+        stops.append(
+            Stop(highlight_threshold, _scaled(highlight_color, highlight_level, "highlight_color"))
+        )
     if name is None:
         name = f"Lander {bands}-band" + (" + highlight" if highlight_level is not None else "")
     return Ramp.create(stops, "constant", width=width, name=name)
 
 
-def _hex_ramp(name: str, stops: list[tuple[float, str]], interpolation: str = "constant",
-              color_space: str = "srgb") -> Ramp:
-    return Ramp.create([Stop(p, parse_hex(c)) for p, c in stops], interpolation, color_space,
-                       DEFAULT_WIDTH, name)
+def _hex_ramp(
+    name: str,
+    stops: list[tuple[float, str]],
+    interpolation: str = "constant",
+    color_space: str = "srgb",
+) -> Ramp:
+    return Ramp.create(
+        [Stop(p, parse_hex(c)) for p, c in stops], interpolation, color_space, DEFAULT_WIDTH, name
+    )
 
 
 _PRESETS: list[tuple[str, Ramp, str]] = [
-    ("lander-two-tone",
-     _hex_ramp("Lander two-tone", [(0.0, "#66667f"), (0.375, "#ffffff")]),
-     "Two bands, the edge at N·L = 0.375 (ε in the article): texels 0–11 dark, 12–31 lit."),
-    ("lander-default",
-     lander_table(shadow_level=0.4, lit_level=0.9, threshold=8 / 32, highlight_level=1.0,
-                  highlight_threshold=29 / 32, name="Lander default.shd"),
-     "Lander's sample default.shd: 0.4 ×8, 0.9 ×21, 1.0 ×3, a shadow, a lit band and a "
-     "narrow highlight."),
-    ("lander-oneshad",
-     lander_table(shadow_level=0.4, lit_level=1.0, threshold=14 / 32,
-                  name="Lander oneshad.shd"),
-     "Lander's sample oneshad.shd: 0.4 ×14 then 1.0 ×18, one hard shadow."),
-    ("three-band",
-     lander_table(shadow_level=0.35, lit_level=1.0, threshold=0.3, bands=3,
-                  name="Three bands"),
-     "Shadow, mid tone and light: levels 0.35, 0.675, 1.0, edges at 0.3 and 0.65."),
-    ("four-band",
-     lander_table(shadow_level=0.3, lit_level=1.0, threshold=0.25, bands=4, name="Four bands"),
-     "Four even steps of light from 0.3 to 1.0 above N·L = 0.25."),
-    ("highlight",
-     lander_table(shadow_level=0.45, lit_level=0.8, threshold=0.35, highlight_level=1.0,
-                  highlight_threshold=0.92, name="Two-tone + highlight"),
-     "Shadow, body colour at 0.8 and a white highlight band above N·L = 0.92."),
-    ("warm-shadow",
-     _hex_ramp("Warm lit, cool shadow", [(0.0, "#5b4e8c"), (0.4, "#fff4e0")]),
-     "Two tones with a violet shadow and a warm light, the anime-cel look."),
-    ("soft-two-tone",
-     _hex_ramp("Soft two-tone", [(0.0, "#66667f"), (0.33, "#66667f"), (0.42, "#ffffff")],
-               "smooth", "linear"),
-     "Lander two-tone with a smoothstep edge a tenth wide instead of a hard one."),
-    ("eight-step",
-     lander_table(shadow_level=0.2, lit_level=1.0, threshold=0.125, bands=8,
-                  name="Eight steps"),
-     "Posterised lighting: eight even bands, for a printed or pixel-art look."),
-    ("gooch",
-     _hex_ramp("Gooch warm/cool", [(0.0, "#4040cc"), (1.0, "#cccc40")], "linear", "oklab"),
-     "Gooch et al.'s technical-illustration shading: cool blue in shadow to warm yellow in "
-     "light, blended in Oklab so the middle stays bright."),
-    ("gouraud",
-     _hex_ramp("Gouraud (smooth)", [(0.0, "#000000"), (1.0, "#ffffff")], "linear", "linear"),
-     "The smooth baseline of the article's Figure 2: black to white, linear in light, i.e. "
-     "plain Lambert N·L."),
+    (
+        "lander-two-tone",
+        _hex_ramp("Lander two-tone", [(0.0, "#66667f"), (0.375, "#ffffff")]),
+        "Two bands, the edge at N·L = 0.375 (ε in the article): texels 0–11 dark, 12–31 lit.",
+    ),
+    (
+        "lander-default",
+        lander_table(
+            shadow_level=0.4,
+            lit_level=0.9,
+            threshold=8 / 32,
+            highlight_level=1.0,
+            highlight_threshold=29 / 32,
+            name="Lander default.shd",
+        ),
+        "Lander's sample default.shd: 0.4 ×8, 0.9 ×21, 1.0 ×3, a shadow, a lit band and a "
+        "narrow highlight.",
+    ),
+    (
+        "lander-oneshad",
+        lander_table(shadow_level=0.4, lit_level=1.0, threshold=14 / 32, name="Lander oneshad.shd"),
+        "Lander's sample oneshad.shd: 0.4 ×14 then 1.0 ×18, one hard shadow.",
+    ),
+    (
+        "three-band",
+        lander_table(shadow_level=0.35, lit_level=1.0, threshold=0.3, bands=3, name="Three bands"),
+        "Shadow, mid tone and light: levels 0.35, 0.675, 1.0, edges at 0.3 and 0.65.",
+    ),
+    (
+        "four-band",
+        lander_table(shadow_level=0.3, lit_level=1.0, threshold=0.25, bands=4, name="Four bands"),
+        "Four even steps of light from 0.3 to 1.0 above N·L = 0.25.",
+    ),
+    (
+        "highlight",
+        lander_table(
+            shadow_level=0.45,
+            lit_level=0.8,
+            threshold=0.35,
+            highlight_level=1.0,
+            highlight_threshold=0.92,
+            name="Two-tone + highlight",
+        ),
+        "Shadow, body colour at 0.8 and a white highlight band above N·L = 0.92.",
+    ),
+    (
+        "warm-shadow",
+        _hex_ramp("Warm lit, cool shadow", [(0.0, "#5b4e8c"), (0.4, "#fff4e0")]),
+        "Two tones with a violet shadow and a warm light, the anime-cel look.",
+    ),
+    (
+        "soft-two-tone",
+        _hex_ramp(
+            "Soft two-tone",
+            [(0.0, "#66667f"), (0.33, "#66667f"), (0.42, "#ffffff")],
+            "smooth",
+            "linear",
+        ),
+        "Lander two-tone with a smoothstep edge a tenth wide instead of a hard one.",
+    ),
+    (
+        "eight-step",
+        lander_table(shadow_level=0.2, lit_level=1.0, threshold=0.125, bands=8, name="Eight steps"),
+        "Posterised lighting: eight even bands, for a printed or pixel-art look.",
+    ),
+    (
+        "gooch",
+        _hex_ramp("Gooch warm/cool", [(0.0, "#4040cc"), (1.0, "#cccc40")], "linear", "oklab"),
+        "Gooch et al.'s technical-illustration shading: cool blue in shadow to warm yellow in "
+        "light, blended in Oklab so the middle stays bright.",
+    ),
+    (
+        "gouraud",
+        _hex_ramp("Gouraud (smooth)", [(0.0, "#000000"), (1.0, "#ffffff")], "linear", "linear"),
+        "The smooth baseline of the article's Figure 2: black to white, linear in light, i.e. "
+        "plain Lambert N·L.",
+    ),
 ]
 
 PRESETS: dict[str, Ramp] = {key: ramp for key, ramp, _ in _PRESETS}
@@ -150,5 +191,12 @@ def get_preset(name: object) -> Ramp:
 
 def describe() -> list[dict]:
     """Every preset as ``{"id", "name", "description", "ramp"}`` (the ramp as its document)."""
-    return [{"id": key, "name": PRESETS[key].name, "description": DESCRIPTIONS[key],
-             "ramp": PRESETS[key].to_dict()} for key in PRESETS]
+    return [
+        {
+            "id": key,
+            "name": PRESETS[key].name,
+            "description": DESCRIPTIONS[key],
+            "ramp": PRESETS[key].to_dict(),
+        }
+        for key in PRESETS
+    ]

@@ -54,8 +54,10 @@ class Stop:
             raise RampError("missing", f"{field}.position")
         if "color" not in data:
             raise RampError("missing", f"{field}.color")
-        return cls(_position(data["position"], f"{field}.position"),
-                   parse_hex(data["color"], f"{field}.color"))
+        return cls(
+            _position(data["position"], f"{field}.position"),
+            parse_hex(data["color"], f"{field}.color"),
+        )
 
     def to_dict(self) -> dict:
         return {"position": self.position, "color": format_hex(self.color)}
@@ -102,8 +104,9 @@ class Ramp:
             try:
                 name.encode("utf-8")
             except UnicodeEncodeError:  # a lone surrogate, e.g. from "\\ud800" in JSON
-                raise RampError("must be Unicode text; this holds an unpaired surrogate",
-                                "name") from None
+                raise RampError(
+                    "must be Unicode text; this holds an unpaired surrogate", "name"
+                ) from None
         # sorted() is stable, so stops sharing a position keep their order: the later one wins.
         stops = tuple(sorted(stops, key=lambda s: s.position))
         return cls(stops, interpolation, color_space, width, name)
@@ -118,8 +121,9 @@ class Ramp:
             raise RampError(f"unknown key {sorted(unknown)[0]!r}", sorted(unknown)[0])
         version = data.get("version", DOCUMENT_VERSION)
         if version != DOCUMENT_VERSION:
-            raise RampError(f"unsupported version {version!r}; this build reads version 1",
-                            "version")
+            raise RampError(
+                f"unsupported version {version!r}; this build reads version 1", "version"
+            )
         raw_stops = data.get("stops")
         if not isinstance(raw_stops, list):
             raise RampError("must be a list of {position, color} objects", "stops")
@@ -148,13 +152,15 @@ class Ramp:
     def with_width(self, width: int) -> "Ramp":
         return replace(self, width=_width(width))
 
-    def sample(self, width: int | None = None, mapping: str = "clamped",
-               encoding: str = "srgb") -> np.ndarray:
+    def sample(
+        self, width: int | None = None, mapping: str = "clamped", encoding: str = "srgb"
+    ) -> np.ndarray:
         return sample(self, width, mapping, encoding)
 
 
-def sample(ramp: Ramp, width: int | None = None, mapping: str = "clamped",
-           encoding: str = "srgb") -> np.ndarray:
+def sample(
+    ramp: Ramp, width: int | None = None, mapping: str = "clamped", encoding: str = "srgb"
+) -> np.ndarray:
     """The shade table: (W, 4) float32 RGBA in [0, 1].
 
     Texel i holds the ramp at the texel centre u = (i + 0.5) / W, so a GL_NEAREST,
@@ -262,8 +268,9 @@ def _stop_from_pair(pair) -> Stop:
         color = tuple(float(c) for c in color)
         position = float(position)
     except (TypeError, ValueError):
-        raise RampError("a stop must be a Stop or a (position, (r, g, b[, a])) pair",
-                        "stops") from None
+        raise RampError(
+            "a stop must be a Stop or a (position, (r, g, b[, a])) pair", "stops"
+        ) from None
     if len(color) == 3:
         color = (*color, 1.0)
     return Stop(position, color)

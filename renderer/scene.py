@@ -47,8 +47,9 @@ def distance(camera: Camera, radius: float, aspect: float, margin: float = FRAME
     return radius / math.sin(cone)
 
 
-def view_matrix(camera: Camera, center, radius: float, aspect: float,
-                margin: float = FRAME_MARGIN) -> np.ndarray:
+def view_matrix(
+    camera: Camera, center, radius: float, aspect: float, margin: float = FRAME_MARGIN
+) -> np.ndarray:
     """(4, 4) float64 world -> view."""
     rot = rotation(camera)
     d = distance(camera, radius, aspect, margin)
@@ -59,8 +60,9 @@ def view_matrix(camera: Camera, center, radius: float, aspect: float,
     return m
 
 
-def projection_matrix(camera: Camera, radius: float, aspect: float,
-                      margin: float = FRAME_MARGIN) -> np.ndarray:
+def projection_matrix(
+    camera: Camera, radius: float, aspect: float, margin: float = FRAME_MARGIN
+) -> np.ndarray:
     """(4, 4) float64 view -> clip, with near and far planes hugging the sphere."""
     radius = max(float(radius), 1e-12)
     d = distance(camera, radius, aspect, margin)
@@ -105,9 +107,14 @@ def frame(params: RenderParams, center, radius: float) -> Frame:
     margin = frame_margin(params)
     view = view_matrix(cam, center, radius, aspect, margin)
     proj = projection_matrix(cam, radius, aspect, margin)
-    return Frame(view.astype(np.float32), proj.astype(np.float32),
-                 light_direction(params.light, cam).astype(np.float32),
-                 cam.projection == "orthographic", radius, distance(cam, radius, aspect, margin))
+    return Frame(
+        view.astype(np.float32),
+        proj.astype(np.float32),
+        light_direction(params.light, cam).astype(np.float32),
+        cam.projection == "orthographic",
+        radius,
+        distance(cam, radius, aspect, margin),
+    )
 
 
 def frame_margin(params: RenderParams) -> float:
@@ -125,8 +132,10 @@ def project(frame_: Frame, points, size) -> np.ndarray:
     """World points (n, 3) -> pixel coordinates (n, 2), x right, y down, top-left origin,
     pixel centres at half integers. For tests and overlays."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    clip = np.c_[p, np.ones(len(p))] @ (frame_.projection.astype(np.float64)
-                                         @ frame_.view.astype(np.float64)).T
+    clip = (
+        np.c_[p, np.ones(len(p))]
+        @ (frame_.projection.astype(np.float64) @ frame_.view.astype(np.float64)).T
+    )
     ndc = clip[:, :3] / clip[:, 3:4]
     w, h = size
     return np.c_[(ndc[:, 0] + 1) * 0.5 * w, (1 - ndc[:, 1]) * 0.5 * h]

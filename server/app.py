@@ -44,8 +44,10 @@ def open_blobs(settings: Settings, engine: Engine) -> BlobStore:
     if settings.blob_store == "database":
         return DatabaseBlobStore(engine, local, cached_kinds={ARRAYS})
     if engine.dialect.name != "sqlite":
-        log.warning("the database is shared but uploads stay in this server's folder: set "
-                    "SHADE_TABLE_BLOB_STORE=database so every server sees them")
+        log.warning(
+            "the database is shared but uploads stay in this server's folder: set "
+            "SHADE_TABLE_BLOB_STORE=database so every server sees them"
+        )
     return local
 
 
@@ -55,8 +57,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-        engine = make_engine(settings.resolved_database_url,
-                             application_name=f"shade-table {settings.node}")
+        engine = make_engine(
+            settings.resolved_database_url, application_name=f"shade-table {settings.node}"
+        )
         blobs = open_blobs(settings, engine)
         # Uploads a killed process left half-written; live servers' in-flight files are kept.
         if stale := blobs.clean_temp():
@@ -96,12 +99,20 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     errors.install(app)
     # Innermost of the middleware, so a "draining" refusal still gets the CORS headers.
     app.add_middleware(RenderAdmission)
-    app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes,
-                       upload_limit=settings.max_upload_bytes, upload_paths=UPLOAD_PATHS)
+    app.add_middleware(
+        BodyLimitMiddleware,
+        default_limit=settings.max_body_bytes,
+        upload_limit=settings.max_upload_bytes,
+        upload_paths=UPLOAD_PATHS,
+    )
     if settings.cors_origins:
-        app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
-                           allow_methods=["*"], allow_headers=["*"],
-                           expose_headers=["Content-Disposition", "X-Render-Ms", "ETag"])
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["*"],
+            allow_headers=["*"],
+            expose_headers=["Content-Disposition", "X-Render-Ms", "ETag"],
+        )
     app.include_router(health.router)
     # Fixed /api/ramps/... paths before the library's /api/ramps/{id} ones.
     app.include_router(ramps.router)

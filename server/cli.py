@@ -74,8 +74,9 @@ def cmd_export(args) -> int:
         _write_output(atlas.write_atlas(ramps, **options), args.output)
         return 0
     if len(args.ramp) > 1:
-        raise ShadeTableError(f"give one ramp for -f {args.format} (several only for -f atlas)",
-                              "RAMP")
+        raise ShadeTableError(
+            f"give one ramp for -f {args.format} (several only for -f atlas)", "RAMP"
+        )
     ramp = load_ramp(args.ramp[0])
     if args.width:
         ramp = ramp.with_width(args.width)
@@ -119,13 +120,15 @@ def cmd_render(args) -> int:
         raise ShadeTableError("give mesh files or built-in names, or a mesh in --params", "MESH")
     ramp_spec = args.ramp if args.ramp is not None else request.get("ramp", DEFAULT_RAMP)
     if request.get("ramp_id") is not None:
-        raise ShadeTableError("ramp_id names a saved ramp on a server; give --ramp instead",
-                              "ramp_id")
+        raise ShadeTableError(
+            "ramp_id names a saved ramp on a server; give --ramp instead", "ramp_id"
+        )
     # The API's own request model checks it, so a file that the API refuses is refused here in
     # the same words; mesh and ramp are the CLI's own.
     try:
-        body = params.validate(params.RenderRequest,
-                               {**request, "mesh": meshes[0], "ramp": None, "ramp_id": None})
+        body = params.validate(
+            params.RenderRequest, {**request, "mesh": meshes[0], "ramp": None, "ramp_id": None}
+        )
     except ShadeTableError as exc:
         exc.field = flag_for(args, exc.field) or exc.field
         raise
@@ -153,8 +156,9 @@ def _read_params(path: str) -> dict:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ShadeTableError(f"not valid JSON: {exc.msg} at line {exc.lineno}",
-                              "--params") from None
+        raise ShadeTableError(
+            f"not valid JSON: {exc.msg} at line {exc.lineno}", "--params"
+        ) from None
     if not isinstance(doc, dict):
         raise ShadeTableError("must hold a JSON object (a render request body)", "--params")
     return doc
@@ -188,15 +192,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("export", help="write a ramp (file or preset name) in a format")
-    p.add_argument("ramp", metavar="RAMP", nargs="+",
-                   help="ramp file (.json, .shd, .ggr, ...) or preset; several for -f atlas")
+    p.add_argument(
+        "ramp",
+        metavar="RAMP",
+        nargs="+",
+        help="ramp file (.json, .shd, .ggr, ...) or preset; several for -f atlas",
+    )
     p.add_argument("-f", "--format", required=True, help="output format, e.g. png, shd, tres")
     p.add_argument("-o", "--output", required=True, help="output file, or - for stdout")
     p.add_argument("-w", "--width", type=int, help="resample to this many texels")
-    p.add_argument("-O", "--option", action="append", default=[], metavar="KEY=VALUE",
-                   help="format option, e.g. height=8 or encoding=linear")
-    p.add_argument("--target", help="-f bundle: the engine (godot, unity, three, blender, gl); "
-                   "the same as -O target=...")
+    p.add_argument(
+        "-O",
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="format option, e.g. height=8 or encoding=linear",
+    )
+    p.add_argument(
+        "--target",
+        help="-f bundle: the engine (godot, unity, three, blender, gl); the same as -O target=...",
+    )
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("convert", help="convert a ramp file; formats from the extensions")
@@ -212,15 +228,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the ramp documents")
     p.set_defaults(func=cmd_presets)
 
-    p = sub.add_parser("render", help="batch-render mesh files with a ramp to PNGs",
-                       description="Render each MESH (a file, or a built-in name such as "
-                       "torus) to DIR/<name>.png. --params takes the JSON body of POST "
-                       "/api/render; each flag below sets one of its fields on top.")
-    p.add_argument("meshes", nargs="*", metavar="MESH",
-                   help="mesh files or built-in names (default: the mesh in --params)")
+    p = sub.add_parser(
+        "render",
+        help="batch-render mesh files with a ramp to PNGs",
+        description="Render each MESH (a file, or a built-in name such as "
+        "torus) to DIR/<name>.png. --params takes the JSON body of POST "
+        "/api/render; each flag below sets one of its fields on top.",
+    )
+    p.add_argument(
+        "meshes",
+        nargs="*",
+        metavar="MESH",
+        help="mesh files or built-in names (default: the mesh in --params)",
+    )
     p.add_argument("--params", metavar="JSON", help="a render request body file (- for stdin)")
-    p.add_argument("--ramp", help="ramp file or preset name (default: the ramp in --params, "
-                   f"else {DEFAULT_RAMP})")
+    p.add_argument(
+        "--ramp",
+        help=f"ramp file or preset name (default: the ramp in --params, else {DEFAULT_RAMP})",
+    )
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_render_flags(p, RenderParams)

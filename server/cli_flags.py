@@ -18,12 +18,21 @@ from renderer.params import fields_of, is_model, unwrap
 
 #: short spellings kept from earlier versions of the CLI
 ALIASES = {
-    "size": ["--size"], "background": ["--background"], "shading": ["--shading"],
-    "mapping": ["--mapping"], "camera.yaw": ["--yaw"], "camera.pitch": ["--pitch"],
-    "camera.zoom": ["--zoom"], "camera.fov": ["--fov"], "camera.up": ["--up"],
-    "light.direction": ["--light"], "outline.silhouette.width": ["--silhouette"],
-    "outline.crease.width": ["--crease"], "outline.crease.angle": ["--crease-angle"],
-    "outline.material.width": ["--material-lines"], "quality": ["--quality"],
+    "size": ["--size"],
+    "background": ["--background"],
+    "shading": ["--shading"],
+    "mapping": ["--mapping"],
+    "camera.yaw": ["--yaw"],
+    "camera.pitch": ["--pitch"],
+    "camera.zoom": ["--zoom"],
+    "camera.fov": ["--fov"],
+    "camera.up": ["--up"],
+    "light.direction": ["--light"],
+    "outline.silhouette.width": ["--silhouette"],
+    "outline.crease.width": ["--crease"],
+    "outline.crease.angle": ["--crease-angle"],
+    "outline.material.width": ["--material-lines"],
+    "quality": ["--quality"],
 }
 LINE_KINDS = ("silhouette", "crease", "material", "boundary")
 
@@ -55,19 +64,38 @@ def add_render_flags(parser: argparse.ArgumentParser, model: type[BaseModel]) ->
     for path, info, annotation, is_part in fields_of(model):
         flag = "--" + path.replace(".", "-").replace("_", "-")
         if is_part:
-            group.add_argument(flag, dest=f"part:{path}", choices=["on", "off"],
-                               default=argparse.SUPPRESS,
-                               help=f"{info.description or path}; default "
-                                    f"{'off' if info.default is None else 'on'}")
+            group.add_argument(
+                flag,
+                dest=f"part:{path}",
+                choices=["on", "off"],
+                default=argparse.SUPPRESS,
+                help=f"{info.description or path}; default "
+                f"{'off' if info.default is None else 'on'}",
+            )
             continue
-        group.add_argument(flag, *ALIASES.get(path, []), dest=f"field:{path}",
-                           default=argparse.SUPPRESS, metavar=path.rsplit(".", 1)[-1].upper(),
-                           help=_help(info, annotation))
-    group.add_argument("--ortho", dest="field:camera.projection", action="store_const",
-                       const="orthographic", default=argparse.SUPPRESS,
-                       help="orthographic projection (same as --camera-projection orthographic)")
-    group.add_argument("--line-color", dest="line_color", default=argparse.SUPPRESS,
-                       metavar="HEX", help="the colour of every kind of line")
+        group.add_argument(
+            flag,
+            *ALIASES.get(path, []),
+            dest=f"field:{path}",
+            default=argparse.SUPPRESS,
+            metavar=path.rsplit(".", 1)[-1].upper(),
+            help=_help(info, annotation),
+        )
+    group.add_argument(
+        "--ortho",
+        dest="field:camera.projection",
+        action="store_const",
+        const="orthographic",
+        default=argparse.SUPPRESS,
+        help="orthographic projection (same as --camera-projection orthographic)",
+    )
+    group.add_argument(
+        "--line-color",
+        dest="line_color",
+        default=argparse.SUPPRESS,
+        metavar="HEX",
+        help="the colour of every kind of line",
+    )
 
 
 def _value(text: str) -> Any:

@@ -21,8 +21,12 @@ def parse_ramp(doc: object, prefix: str | None = None) -> Ramp:
 
 def sampled(ramp: Ramp, mapping: str = "clamped", encoding: str = "srgb") -> dict:
     table = sample(ramp, None, mapping, encoding)
-    return {"width": int(table.shape[0]), "encoding": encoding, "mapping": mapping,
-            "texels": table.tolist()}
+    return {
+        "width": int(table.shape[0]),
+        "encoding": encoding,
+        "mapping": mapping,
+        "texels": table.tolist(),
+    }
 
 
 def format_for_extension(ext: str, field: str = "format") -> str:

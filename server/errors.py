@@ -84,8 +84,13 @@ def error_body(code: str, message: str, field: str | None = None) -> dict:
     return {"error": {"code": code, "message": message, "field": field}}
 
 
-def error_response(status: int, code: str, message: str, field: str | None = None,
-                   headers: dict[str, str] | None = None) -> JSONResponse:
+def error_response(
+    status: int,
+    code: str,
+    message: str,
+    field: str | None = None,
+    headers: dict[str, str] | None = None,
+) -> JSONResponse:
     return JSONResponse(error_body(code, message, field), status_code=status, headers=headers)
 
 
@@ -116,16 +121,26 @@ def field_prefix(prefix: str) -> Iterator[None]:
 
 
 _HTTP_CODES = {
-    400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found",
-    405: "method_not_allowed", 406: "not_acceptable", 409: "conflict", 411: "length_required",
-    413: "too_large", 415: "unsupported_media_type", 422: "invalid_request",
-    429: "too_many_requests", 503: "unavailable",
+    400: "bad_request",
+    401: "unauthorized",
+    403: "forbidden",
+    404: "not_found",
+    405: "method_not_allowed",
+    406: "not_acceptable",
+    409: "conflict",
+    411: "length_required",
+    413: "too_large",
+    415: "unsupported_media_type",
+    422: "invalid_request",
+    429: "too_many_requests",
+    503: "unavailable",
 }
 
 
 def domain_error_response(exc: ShadeTableError, settings: Settings) -> JSONResponse:
-    return error_response(status_for(exc), exc.code, exc.message, exc.field,
-                          headers_for(exc, settings))
+    return error_response(
+        status_for(exc), exc.code, exc.message, exc.field, headers_for(exc, settings)
+    )
 
 
 _NOT_AN_OBJECT = {"missing", "model_attributes_type", "model_type", "dict_type"}
@@ -148,13 +163,18 @@ async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
     if first.get("type") == "json_invalid":
         ctx = first.get("ctx") or {}
         detail = ctx.get("error", "")
-        return error_response(400, "malformed_json",
-                              f"the body is not valid JSON{': ' + str(detail) if detail else ''}")
+        return error_response(
+            400,
+            "malformed_json",
+            f"the body is not valid JSON{': ' + str(detail) if detail else ''}",
+        )
     loc = tuple(first.get("loc", ()))
     if loc == ("body",) and first.get("type") in _NOT_AN_OBJECT:
-        msg = ("the request body is missing: send a JSON object (Content-Type: application/json)"
-               if first.get("type") == "missing" else
-               "the request body must be a JSON object (Content-Type: application/json)")
+        msg = (
+            "the request body is missing: send a JSON object (Content-Type: application/json)"
+            if first.get("type") == "missing"
+            else "the request body must be a JSON object (Content-Type: application/json)"
+        )
         return error_response(422, "invalid_request", msg)
     # The same words (and the same 413 for a number over its limit) as the CLI gets.
     error = params.describe({**first, "loc": loc[1:] if tuple(loc[:1]) in _PLACES else loc})

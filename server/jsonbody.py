@@ -26,7 +26,9 @@ def loads(body: bytes) -> object:
         except UnicodeEncodeError:
             raise json.JSONDecodeError(
                 "a string holds an unpaired UTF-16 surrogate, which is not Unicode text",
-                body.decode("utf-8", "replace"), hint.start()) from None
+                body.decode("utf-8", "replace"),
+                hint.start(),
+            ) from None
     return doc
 
 

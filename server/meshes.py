@@ -54,8 +54,14 @@ class MeshInfo:
     size_bytes: int | None = None
 
     def to_dict(self) -> dict:
-        return {"id": self.id, "name": self.name, "format": self.format,
-                "builtin": self.builtin, **self.stats, "size_bytes": self.size_bytes}
+        return {
+            "id": self.id,
+            "name": self.name,
+            "format": self.format,
+            "builtin": self.builtin,
+            **self.stats,
+            "size_bytes": self.size_bytes,
+        }
 
 
 class MeshLRU:
@@ -175,8 +181,7 @@ class MeshService:
             with self.blobs.local_file(UPLOADS, record.sha256) as raw:
                 mesh = self._parse(raw, record.filename)
         except FileNotFoundError:
-            raise GoneError(f"the stored data of mesh {record.id!r} is missing",
-                            "mesh") from None
+            raise GoneError(f"the stored data of mesh {record.id!r} is missing", "mesh") from None
         self.blobs.write_with(ARRAYS, record.id, ".npz", mesh.save_npz)
         return mesh
 
@@ -224,10 +229,16 @@ class MeshService:
                 self.blobs.adopt(tmp_path, UPLOADS, sha)
                 stats = mesh.stats()
                 record = MeshRecord(
-                    id=mesh_id, sha256=sha, name=mesh.name or Path(filename).stem or mesh_id,
+                    id=mesh_id,
+                    sha256=sha,
+                    name=mesh.name or Path(filename).stem or mesh_id,
                     filename=Path(filename).name or f"upload{suffix}",
-                    format=mesh.format or suffix.lstrip("."), size_bytes=size,
-                    content_hash=mesh.content_hash(), stats=stats, created_at=None)
+                    format=mesh.format or suffix.lstrip("."),
+                    size_bytes=size,
+                    content_hash=mesh.content_hash(),
+                    stats=stats,
+                    created_at=None,
+                )
                 record, created = self.store.add(record)
                 self.cache.put(mesh_id, mesh)
                 return self._info(record), created
@@ -243,4 +254,3 @@ class MeshService:
         self.cache.discard(mesh_id)
         self.blobs.delete(ARRAYS, record.id, ".npz")
         self.blobs.delete(UPLOADS, record.sha256)
-

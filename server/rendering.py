@@ -51,8 +51,10 @@ class RenderService:
     def admitted(self):
         """One render request, start to answer: refused while draining, else counted."""
         if self.draining:
-            raise Draining(f"server {self.settings.node} is shutting down and takes no new "
-                           "renders: send it again (another server will answer)")
+            raise Draining(
+                f"server {self.settings.node} is shutting down and takes no new "
+                "renders: send it again (another server will answer)"
+            )
         self.in_flight += 1
         try:
             yield
@@ -64,8 +66,9 @@ class RenderService:
             self.error = "the renderer is turned off (SHADE_TABLE_RENDERER=0)"
             return
         try:
-            self.worker = RenderWorker(max_queue=self.settings.max_queue,
-                                       gpu_cache_bytes=self.settings.gpu_cache_bytes)
+            self.worker = RenderWorker(
+                max_queue=self.settings.max_queue, gpu_cache_bytes=self.settings.gpu_cache_bytes
+            )
         except Exception as exc:  # no EGL, no GPU driver...: serve everything but renders
             self.error = f"{type(exc).__name__}: {exc}"
             log.warning("render worker not started: %s", self.error)
@@ -80,8 +83,7 @@ class RenderService:
     def info(self) -> dict:
         if self.worker is None:
             return {"renderer": None, "renderer_error": self.error}
-        return {**self.worker.info, "queued": self.worker.queued,
-                "stats": dict(self.worker.stats)}
+        return {**self.worker.info, "queued": self.worker.queued, "stats": dict(self.worker.stats)}
 
     async def render(self, mesh, key: str, table, params):
         """-> RenderResult, its timings filled in by the render process and the worker."""
@@ -104,5 +106,6 @@ class RenderService:
         except TimeoutError:
             self.worker.stop(future)
             raise RenderTimeoutError(
-                f"the render took longer than {self.settings.render_timeout_s:g} s") from None
+                f"the render took longer than {self.settings.render_timeout_s:g} s"
+            ) from None
         return result

@@ -20,29 +20,41 @@ TWO_TONE: dict[str, Any] = {
 
 RENDER_EXAMPLE = {
     "mesh": "torus",
-    "ramp": {"stops": [{"position": 0, "color": "#404060"},
-                       {"position": 0.375, "color": "#ffffff"}],
-             "interpolation": "constant", "width": 32},
+    "ramp": {
+        "stops": [{"position": 0, "color": "#404060"}, {"position": 0.375, "color": "#ffffff"}],
+        "interpolation": "constant",
+        "width": 32,
+    },
     "size": [512, 512],
     "format": "png",
     "background": "#ffffff",
     "shading": "pixel",
     "mapping": "clamped",
     "light": {"direction": [0.5, 0.6, 0.62], "color": "#ffffff", "space": "view"},
-    "camera": {"yaw": 30, "pitch": 20, "zoom": 1.0, "fov": 35, "projection": "perspective",
-               "up": "y"},
-    "outline": {"silhouette": {"width": 2, "color": "#000000"},
-                "crease": {"width": 1, "color": "#000000", "angle": 40},
-                "material": {"width": 1, "color": "#000000"}},
+    "camera": {
+        "yaw": 30,
+        "pitch": 20,
+        "zoom": 1.0,
+        "fov": 35,
+        "projection": "perspective",
+        "up": "y",
+    },
+    "outline": {
+        "silhouette": {"width": 2, "color": "#000000"},
+        "crease": {"width": 1, "color": "#000000", "angle": 40},
+        "material": {"width": 1, "color": "#000000"},
+    },
     "base_color": None,
 }
+
 
 class SampleRequest(RampDocument):
     """A ramp document plus how to sample it."""
 
     model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [TWO_TONE]})
     mapping: Literal["clamped", "half_lambert"] = Field(
-        "clamped", description="clamped max(N·L, 0), or half_lambert 0.5·N·L + 0.5")
+        "clamped", description="clamped max(N·L, 0), or half_lambert 0.5·N·L + 0.5"
+    )
     encoding: Literal["srgb", "linear"] = "srgb"
 
 
@@ -65,8 +77,9 @@ class SavedRampOut(BaseModel):
 
 
 class CreatedRamp(SavedRampOut):
-    edit_token: str = Field(description="returned only here: PUT and DELETE need it in "
-                            "X-Edit-Token")
+    edit_token: str = Field(
+        description="returned only here: PUT and DELETE need it in X-Edit-Token"
+    )
 
 
 class RampPage(BaseModel):
@@ -96,17 +109,30 @@ class MeshList(BaseModel):
 
 SHEET_EXAMPLE = {
     "mesh": "torus",
-    "ramps": [TWO_TONE, {"stops": [{"position": 0, "color": "#202040"},
-                                   {"position": 0.5, "color": "#8080c0"},
-                                   {"position": 0.9, "color": "#ffffff"}]}],
+    "ramps": [
+        TWO_TONE,
+        {
+            "stops": [
+                {"position": 0, "color": "#202040"},
+                {"position": 0.5, "color": "#8080c0"},
+                {"position": 0.9, "color": "#ffffff"},
+            ]
+        },
+    ],
     "views": [{"yaw": 0, "pitch": 10}, {"yaw": 90, "pitch": 30}],
     "size": [256, 256],
     "labels": True,
 }
 
 
-TURNTABLE_EXAMPLE = {"mesh": "knot", "ramp": TWO_TONE, "frames": 24, "size": [256, 256],
-                     "format": "webp", "fps": 12}
+TURNTABLE_EXAMPLE = {
+    "mesh": "knot",
+    "ramp": TWO_TONE,
+    "frames": 24,
+    "size": [256, 256],
+    "format": "webp",
+    "fps": 12,
+}
 
 
 class ErrorDetail(BaseModel):

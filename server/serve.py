@@ -32,8 +32,13 @@ def editor_url(host: str, port: int) -> str:
     return f"http://{shown}:{port}/"
 
 
-def serve(host: str = "127.0.0.1", port: int = 8000, data_dir: str | Path | None = None,
-          workers: int = 1, log_level: str = "info") -> None:
+def serve(
+    host: str = "127.0.0.1",
+    port: int = 8000,
+    data_dir: str | Path | None = None,
+    workers: int = 1,
+    log_level: str = "info",
+) -> None:
     """Serve until interrupted. ``data_dir`` overrides SHADE_TABLE_DATA_DIR."""
     if data_dir is not None:
         # Through the environment, so worker processes (which re-import) see it too.

@@ -61,8 +61,11 @@ class LiveServer:
 
     @property
     def env(self) -> dict[str, str]:
-        env = {k: v for k, v in os.environ.items() if not k.startswith("SHADE_TABLE_")
-               or k in ("SHADE_TABLE_CORPUS",)}
+        env = {
+            k: v
+            for k, v in os.environ.items()
+            if not k.startswith("SHADE_TABLE_") or k in ("SHADE_TABLE_CORPUS",)
+        }
         env["SHADE_TABLE_DATA_DIR"] = str(self.data_dir)
         if self.database_url:
             env["SHADE_TABLE_DATABASE_URL"] = self.database_url
@@ -75,10 +78,26 @@ class LiveServer:
         self.data_dir.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, "ab") as log:
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "uvicorn", "server.serve:app_factory", "--factory",
-                 "--host", self.host, "--port", str(self.port), "--log-level", "warning",
-                 "--no-access-log", "--timeout-graceful-shutdown", "10"],
-                cwd=ROOT, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                [
+                    sys.executable,
+                    "-m",
+                    "uvicorn",
+                    "server.serve:app_factory",
+                    "--factory",
+                    "--host",
+                    self.host,
+                    "--port",
+                    str(self.port),
+                    "--log-level",
+                    "warning",
+                    "--no-access-log",
+                    "--timeout-graceful-shutdown",
+                    "10",
+                ],
+                cwd=ROOT,
+                env=self.env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
                 preexec_fn=_die_with_parent if sys.platform == "linux" else None,
             )
         deadline = time.monotonic() + timeout
@@ -142,8 +161,11 @@ class LiveServer:
         """The blobs of one kind this server stores (``uploads``: sha256 names; ``meshes``:
         ``<id>.npz``), from its folder or from PostgreSQL, whichever it uses."""
         if self.settings.get("blob_store") != "database":
-            return sorted(p.name for p in (self.data_dir / "blobs" / kind).glob("*/*")
-                          if p.is_file() and not p.name.startswith("."))
+            return sorted(
+                p.name
+                for p in (self.data_dir / "blobs" / kind).glob("*/*")
+                if p.is_file() and not p.name.startswith(".")
+            )
         from sqlalchemy import create_engine, select
 
         from server.storage.db import BlobRow
@@ -151,8 +173,9 @@ class LiveServer:
         engine = create_engine(self.database_url)
         try:
             with engine.connect() as conn:
-                return sorted(conn.execute(select(BlobRow.key).where(BlobRow.kind == kind))
-                              .scalars())
+                return sorted(
+                    conn.execute(select(BlobRow.key).where(BlobRow.kind == kind)).scalars()
+                )
         finally:
             engine.dispose()
 
@@ -199,8 +222,9 @@ def pg_url() -> str:
 @pytest.fixture(scope="session")
 def pg_server(pg_url):
     reset_database(pg_url)
-    server = LiveServer(_tmp("shade-table-pg-"), database_url=pg_url, blob_store="database",
-                        node_name="pg").start()
+    server = LiveServer(
+        _tmp("shade-table-pg-"), database_url=pg_url, blob_store="database", node_name="pg"
+    ).start()
     try:
         yield server
     finally:
@@ -223,8 +247,7 @@ def start_server(tmp_path):
     started = []
 
     def start(data_dir: Path | None = None, database_url: str | None = None, **settings):
-        server = LiveServer(data_dir or tmp_path / f"data{len(started)}", database_url,
-                            **settings)
+        server = LiveServer(data_dir or tmp_path / f"data{len(started)}", database_url, **settings)
         started.append(server)
         return server.start()
 

@@ -37,6 +37,14 @@ def squares_mesh(n: int, seed: int = 0):
 
     positions, faces = squares(n, seed)
     normals = np.tile(np.array([[0.0, 0.0, 1.0]], np.float32), (len(positions), 1))
-    return Mesh(positions, normals, None, None, faces, np.zeros(len(faces), np.uint16),
-                [Material("white", np.ones(4, np.float32), None)], name="squares",
-                format="builtin")
+    return Mesh(
+        positions,
+        normals,
+        None,
+        None,
+        faces,
+        np.zeros(len(faces), np.uint16),
+        [Material("white", np.ones(4, np.float32), None)],
+        name="squares",
+        format="builtin",
+    )

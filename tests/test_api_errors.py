@@ -21,31 +21,45 @@ def client(live_server):
         assert c.get("api/health").json()["status"] == "ok"  # still up after all of it
 
 
-@pytest.mark.parametrize("path", ["api/ramps/sample", "api/ramps", "api/render",
-                                  "api/ramps/export?format=png", "api/render/sheet"])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "api/ramps/sample",
+        "api/ramps",
+        "api/render",
+        "api/ramps/export?format=png",
+        "api/render/sheet",
+    ],
+)
 @pytest.mark.parametrize("body", [b"{", b'{"stops": [', b"\xff\xfe", b"{'a': 1}"])
 def test_malformed_json_is_400(client, path, body):
     err = _error(client.post(path, content=body, headers=JSON), 400)
     assert err["code"] == "malformed_json"
 
 
-@pytest.mark.parametrize("body,status,field", [
-    (b'{"stops": [{"position": NaN, "color": "#ffffff"}]}', 422, "stops[0].position"),
-    (b'{"stops": [{"position": Infinity, "color": "#ffffff"}]}', 422, "stops[0].position"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": -3}', 422, "width"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 1e12}', 413, "width"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 2.5}', 422, "width"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": "32"}', 422, "width"),
-    (b'{"stops": [{"position": 0, "color": 16777215}]}', 422, "stops[0].color"),
-    (b'{"stops": [{"position": true, "color": "#ffffff"}]}', 422, "stops[0].position"),
-    (b'{"stops": [5]}', 422, "stops[0]"),
-    (b'{"stops": {}}', 422, "stops"),
-    (b'{"stops": []}', 422, "stops"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "color_space": "cmyk"}', 422,
-     "color_space"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "version": 7}', 422, "version"),
-    (b'{"stops": [{"position": 0, "color": "#ffffff"}], "mapping": "x"}', 422, "mapping"),
-])
+@pytest.mark.parametrize(
+    "body,status,field",
+    [
+        (b'{"stops": [{"position": NaN, "color": "#ffffff"}]}', 422, "stops[0].position"),
+        (b'{"stops": [{"position": Infinity, "color": "#ffffff"}]}', 422, "stops[0].position"),
+        (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": -3}', 422, "width"),
+        (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 1e12}', 413, "width"),
+        (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": 2.5}', 422, "width"),
+        (b'{"stops": [{"position": 0, "color": "#ffffff"}], "width": "32"}', 422, "width"),
+        (b'{"stops": [{"position": 0, "color": 16777215}]}', 422, "stops[0].color"),
+        (b'{"stops": [{"position": true, "color": "#ffffff"}]}', 422, "stops[0].position"),
+        (b'{"stops": [5]}', 422, "stops[0]"),
+        (b'{"stops": {}}', 422, "stops"),
+        (b'{"stops": []}', 422, "stops"),
+        (
+            b'{"stops": [{"position": 0, "color": "#ffffff"}], "color_space": "cmyk"}',
+            422,
+            "color_space",
+        ),
+        (b'{"stops": [{"position": 0, "color": "#ffffff"}], "version": 7}', 422, "version"),
+        (b'{"stops": [{"position": 0, "color": "#ffffff"}], "mapping": "x"}', 422, "mapping"),
+    ],
+)
 def test_hostile_ramps(client, body, status, field):
     err = _error(client.post("api/ramps/sample", content=body, headers=JSON), status)
     assert err["field"] == field
@@ -63,23 +77,34 @@ def test_oversized_json_body(client):
     assert err["code"] == "too_large"
 
 
-@pytest.mark.parametrize("extra,status,field", [
-    ({"size": [100000, 100000]}, 413, "size[0]"),
-    ({"size": [-5, 10]}, 422, "size[0]"),
-    ({"size": "big"}, 422, "size"),
-    ({"camera": {"fov": float("inf")}}, None, "camera.fov"),
-    ({"camera": {"yaw": "left"}}, 422, "camera.yaw"),
-    ({"camera": "front"}, 422, "camera"),
-    ({"light": {"direction": [0, 0, 0]}}, 422, "light.direction"),
-    ({"outline": {"crease": {"angle": 500}}}, 422, "outline.crease.angle"),
-    ({"background": "#12"}, 422, "background"),
-    ({"format": "tiff"}, 415, "format"),
-    ({"zoom": 2}, 422, "zoom"),
-    ({"ramp": {"stops": [{"position": -1, "color": "#ffffff"}]}}, 422, "ramp.stops[0].position"),
-    ({"ramp": {"stops": [{"position": 0, "color": "#ffffff"}], "width": 99999}}, 413, "ramp.width"),
-    ({"mesh": 5}, 422, "mesh"),
-    ({"mesh": "nope"}, 404, "mesh"),
-])
+@pytest.mark.parametrize(
+    "extra,status,field",
+    [
+        ({"size": [100000, 100000]}, 413, "size[0]"),
+        ({"size": [-5, 10]}, 422, "size[0]"),
+        ({"size": "big"}, 422, "size"),
+        ({"camera": {"fov": float("inf")}}, None, "camera.fov"),
+        ({"camera": {"yaw": "left"}}, 422, "camera.yaw"),
+        ({"camera": "front"}, 422, "camera"),
+        ({"light": {"direction": [0, 0, 0]}}, 422, "light.direction"),
+        ({"outline": {"crease": {"angle": 500}}}, 422, "outline.crease.angle"),
+        ({"background": "#12"}, 422, "background"),
+        ({"format": "tiff"}, 415, "format"),
+        ({"zoom": 2}, 422, "zoom"),
+        (
+            {"ramp": {"stops": [{"position": -1, "color": "#ffffff"}]}},
+            422,
+            "ramp.stops[0].position",
+        ),
+        (
+            {"ramp": {"stops": [{"position": 0, "color": "#ffffff"}], "width": 99999}},
+            413,
+            "ramp.width",
+        ),
+        ({"mesh": 5}, 422, "mesh"),
+        ({"mesh": "nope"}, 404, "mesh"),
+    ],
+)
 def test_hostile_render_params(client, extra, status, field):
     import json
 
@@ -125,38 +150,95 @@ def test_editor_is_served(client):
 BIG = "1" + "0" * 400  # a JSON integer past the float range (BIG in a body below)
 
 
-@pytest.mark.parametrize("path,body,status,code,field", [
-    # an integer too big for a float: OverflowError in the renderer's number checks
-    ("api/ramps/sample", '{"stops": [{"position": 0, "color": "#ffffff"}], "width": BIG}',
-     413, "too_large", "width"),
-    ("api/ramps", '{"stops": [{"position": BIG, "color": "#ffffff"}]}',
-     422, "invalid_ramp", "stops[0].position"),
-    ("api/render", '{"mesh": "sphere", "camera": {"zoom": BIG}}',
-     422, "invalid_params", "camera.zoom"),
-    ("api/render", '{"mesh": "sphere", "light": {"direction": [BIG, 0, 0]}}',
-     422, "invalid_params", "light.direction[0]"),
-    ("api/render/turntable", '{"mesh": "sphere", "soften": -BIG}',
-     422, "invalid_params", "soften"),
-    # a size of Infinity or NaN: int() of it raised
-    ("api/render", '{"mesh": "sphere", "size": [Infinity, 64]}',
-     422, "invalid_params", "size[0]"),
-    ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "size": [64, NaN]}',
-     422, "invalid_params", "size[1]"),
-    # the sheet's shared camera merged into each view with ** before anyone checked it
-    ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "views": [{}], '
-     '"camera": "front"}', 422, "invalid_params", "camera"),
-    ("api/render/sheet", '{"mesh": "sphere", "ramps": ["gooch"], "views": [{"yaw": 1}], '
-     '"camera": [1, 2]}', 422, "invalid_params", "camera"),
-    # a lone UTF-16 surrogate: no UTF-8 encoder writes it (database, error body, PNG text)
-    ("api/ramps", '{"stops": [{"position": 0, "color": "#ffffff"}], "name": "\\ud800"}',
-     400, "malformed_json", None),
-    ("api/render", '{"mesh": "\\ud800"}', 400, "malformed_json", None),
-    ("api/render", '{"mesh": "sphere", "ramp_id": "\\udbff"}', 400, "malformed_json", None),
-    ("api/render", '{"mesh": "sphere", "camera": {"\\udfff": 1}}', 400, "malformed_json", None),
-    ("api/ramps/export?format=png",
-     b'{"stops": [{"position": 0, "color": "#ffffff"}], "name": "\xed\xa0\x80"}',
-     400, "malformed_json", None),
-])
+@pytest.mark.parametrize(
+    "path,body,status,code,field",
+    [
+        # an integer too big for a float: OverflowError in the renderer's number checks
+        (
+            "api/ramps/sample",
+            '{"stops": [{"position": 0, "color": "#ffffff"}], "width": BIG}',
+            413,
+            "too_large",
+            "width",
+        ),
+        (
+            "api/ramps",
+            '{"stops": [{"position": BIG, "color": "#ffffff"}]}',
+            422,
+            "invalid_ramp",
+            "stops[0].position",
+        ),
+        (
+            "api/render",
+            '{"mesh": "sphere", "camera": {"zoom": BIG}}',
+            422,
+            "invalid_params",
+            "camera.zoom",
+        ),
+        (
+            "api/render",
+            '{"mesh": "sphere", "light": {"direction": [BIG, 0, 0]}}',
+            422,
+            "invalid_params",
+            "light.direction[0]",
+        ),
+        (
+            "api/render/turntable",
+            '{"mesh": "sphere", "soften": -BIG}',
+            422,
+            "invalid_params",
+            "soften",
+        ),
+        # a size of Infinity or NaN: int() of it raised
+        (
+            "api/render",
+            '{"mesh": "sphere", "size": [Infinity, 64]}',
+            422,
+            "invalid_params",
+            "size[0]",
+        ),
+        (
+            "api/render/sheet",
+            '{"mesh": "sphere", "ramps": ["gooch"], "size": [64, NaN]}',
+            422,
+            "invalid_params",
+            "size[1]",
+        ),
+        # the sheet's shared camera merged into each view with ** before anyone checked it
+        (
+            "api/render/sheet",
+            '{"mesh": "sphere", "ramps": ["gooch"], "views": [{}], "camera": "front"}',
+            422,
+            "invalid_params",
+            "camera",
+        ),
+        (
+            "api/render/sheet",
+            '{"mesh": "sphere", "ramps": ["gooch"], "views": [{"yaw": 1}], "camera": [1, 2]}',
+            422,
+            "invalid_params",
+            "camera",
+        ),
+        # a lone UTF-16 surrogate: no UTF-8 encoder writes it (database, error body, PNG text)
+        (
+            "api/ramps",
+            '{"stops": [{"position": 0, "color": "#ffffff"}], "name": "\\ud800"}',
+            400,
+            "malformed_json",
+            None,
+        ),
+        ("api/render", '{"mesh": "\\ud800"}', 400, "malformed_json", None),
+        ("api/render", '{"mesh": "sphere", "ramp_id": "\\udbff"}', 400, "malformed_json", None),
+        ("api/render", '{"mesh": "sphere", "camera": {"\\udfff": 1}}', 400, "malformed_json", None),
+        (
+            "api/ramps/export?format=png",
+            b'{"stops": [{"position": 0, "color": "#ffffff"}], "name": "\xed\xa0\x80"}',
+            400,
+            "malformed_json",
+            None,
+        ),
+    ],
+)
 def test_fuzzed_bodies(client, path, body, status, code, field):
     content = body.replace("BIG", BIG).encode() if isinstance(body, str) else body
     err = _error(client.post(path, content=content, headers=JSON), status)
@@ -164,12 +246,15 @@ def test_fuzzed_bodies(client, path, body, status, code, field):
     assert client.post("api/ramps/sample", json=RAMP).status_code == 200  # serving on
 
 
-@pytest.mark.parametrize("query,status,code,field", [
-    ({"format": "png", "width": "²"}, 422, "invalid_file", "width"),  # "²".isdigit()
-    ({"format": "bin", "width": BIG}, 413, "too_large", "width"),
-    ({"format": "png", "height": "-" + BIG}, 422, "invalid_file", "height"),
-    ({"format": "css", "width": "9" * 5000}, 422, "invalid_file", "width"),  # int() refuses
-])
+@pytest.mark.parametrize(
+    "query,status,code,field",
+    [
+        ({"format": "png", "width": "²"}, 422, "invalid_file", "width"),  # "²".isdigit()
+        ({"format": "bin", "width": BIG}, 413, "too_large", "width"),
+        ({"format": "png", "height": "-" + BIG}, 422, "invalid_file", "height"),
+        ({"format": "css", "width": "9" * 5000}, 422, "invalid_file", "width"),  # int() refuses
+    ],
+)
 def test_fuzzed_writer_options(client, query, status, code, field):
     err = _error(client.post("api/ramps/export", params=query, json=RAMP), status)
     assert (err["code"], err["field"]) == (code, field)
@@ -182,8 +267,11 @@ def test_fuzzed_writer_options(client, query, status, code, field):
 @pytest.mark.parametrize("if_match", [b"\xb2", b'W/"\xb2"', b"9" * 5000, b"9" * 20])
 def test_fuzzed_if_match(client, if_match):
     made = client.post("api/ramps", json=RAMP).json()
-    r = client.put(f"api/ramps/{made['id']}", json=RAMP,
-                   headers={"X-Edit-Token": made["edit_token"], "If-Match": if_match})
+    r = client.put(
+        f"api/ramps/{made['id']}",
+        json=RAMP,
+        headers={"X-Edit-Token": made["edit_token"], "If-Match": if_match},
+    )
     assert _error(r, 400)["field"] == "If-Match"
 
 

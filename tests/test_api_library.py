@@ -5,8 +5,10 @@ import threading
 import httpx
 import pytest
 
-DOC = {"name": "Lander two-tone",
-       "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}]}
+DOC = {
+    "name": "Lander two-tone",
+    "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
+}
 
 
 def test_create_read_update_delete(any_server):
@@ -31,11 +33,9 @@ def test_create_read_update_delete(any_server):
         assert c.get(f"api/ramps/{rid}").json()["ramp"]["width"] == 16
 
         # If-Match: an edit based on version 1 is refused now that the ramp is at 2.
-        r = c.put(f"api/ramps/{rid}", json=DOC,
-                  headers={"X-Edit-Token": token, "If-Match": '"1"'})
+        r = c.put(f"api/ramps/{rid}", json=DOC, headers={"X-Edit-Token": token, "If-Match": '"1"'})
         assert r.status_code == 409 and r.headers["etag"] == '"2"'
-        r = c.put(f"api/ramps/{rid}", json=DOC,
-                  headers={"X-Edit-Token": token, "If-Match": '"2"'})
+        r = c.put(f"api/ramps/{rid}", json=DOC, headers={"X-Edit-Token": token, "If-Match": '"2"'})
         assert r.status_code == 200 and r.json()["version"] == 3
 
         bad = c.put(f"api/ramps/{rid}", json={**DOC, "width": 1}, headers={"X-Edit-Token": token})
@@ -52,8 +52,21 @@ def test_create_read_update_delete(any_server):
 def test_texture_by_url(any_server):
     with any_server.client() as c:
         rid = c.post("api/ramps", json=DOC).json()["id"]
-        for ext in ("png", "json", "shd", "ggr", "tres", "bin", "npy", "css", "glsl", "hlsl",
-                    "h", "three.png", "png16"):
+        for ext in (
+            "png",
+            "json",
+            "shd",
+            "ggr",
+            "tres",
+            "bin",
+            "npy",
+            "css",
+            "glsl",
+            "hlsl",
+            "h",
+            "three.png",
+            "png16",
+        ):
             r = c.get(f"api/ramps/{rid}/texture.{ext}")
             assert r.status_code == 200, f"{ext}: {r.text}"
             assert "lander-two-tone." in r.headers["content-disposition"]
@@ -65,8 +78,9 @@ def test_texture_by_url(any_server):
 def test_list_search_and_page(any_server):
     tag = "zq" + str(id(any_server))[-6:]
     with any_server.client() as c:
-        ids = [c.post("api/ramps", json={**DOC, "name": f"{tag} {i}"}).json()["id"]
-               for i in range(5)]
+        ids = [
+            c.post("api/ramps", json={**DOC, "name": f"{tag} {i}"}).json()["id"] for i in range(5)
+        ]
         page = c.get("api/ramps", params={"q": tag.upper(), "limit": 3}).json()
         assert page["total"] == 5 and [i["id"] for i in page["items"]] == ids[::-1][:3]
         page2 = c.get("api/ramps", params={"q": tag, "limit": 3, "offset": 3}).json()
@@ -90,8 +104,11 @@ def test_concurrent_updates_lose_nothing(any_server):
 
     def put(i):
         with httpx.Client(base_url=any_server.url, timeout=60) as c:
-            r = c.put(f"api/ramps/{rid}", json={**DOC, "name": f"w{i}", "width": 2 + i},
-                      headers={"X-Edit-Token": token})
+            r = c.put(
+                f"api/ramps/{rid}",
+                json={**DOC, "name": f"w{i}", "width": 2 + i},
+                headers={"X-Edit-Token": token},
+            )
             results.append(r.status_code)
 
     threads = [threading.Thread(target=put, args=(i,)) for i in range(n)]
@@ -113,8 +130,7 @@ def test_survives_restart(any_server):
     with any_server.client() as c:
         got = c.get(f"api/ramps/{made['id']}")
         assert got.status_code == 200 and got.json()["name"] == "keep me"
-        r = c.put(f"api/ramps/{made['id']}", json=DOC,
-                  headers={"X-Edit-Token": made["edit_token"]})
+        r = c.put(f"api/ramps/{made['id']}", json=DOC, headers={"X-Edit-Token": made["edit_token"]})
         assert r.status_code == 200
 
 
@@ -122,8 +138,11 @@ def test_every_acknowledged_write_survives_a_crash(any_server):
     """What the server answered 201/200 for is on disk: SIGKILL right after, nothing lost."""
     with any_server.client() as c:
         made = [c.post("api/ramps", json={**DOC, "name": f"crash {i}"}).json() for i in range(20)]
-        edited = c.put(f"api/ramps/{made[0]['id']}", json={**DOC, "name": "edited", "width": 64},
-                       headers={"X-Edit-Token": made[0]["edit_token"]})
+        edited = c.put(
+            f"api/ramps/{made[0]['id']}",
+            json={**DOC, "name": "edited", "width": 64},
+            headers={"X-Edit-Token": made[0]["edit_token"]},
+        )
         assert edited.status_code == 200
     any_server.crash()
     with any_server.client() as c:
@@ -144,13 +163,16 @@ def test_api_key_for_writes(start_server):
         assert c.get("api/health").json()["writes_need_api_key"] is True
 
 
-@pytest.mark.parametrize("body", [
-    {"stops": "x"},
-    {"stops": [{"position": 2, "color": "#ffffff"}]},
-    {"stops": [{"position": 0, "color": "red"}]},
-    {"stops": [{"position": 0, "color": "#ffffff"}], "interpolation": "wobbly"},
-    {"stops": [{"position": 0, "color": "#ffffff"}], "bogus": 1},
-])
+@pytest.mark.parametrize(
+    "body",
+    [
+        {"stops": "x"},
+        {"stops": [{"position": 2, "color": "#ffffff"}]},
+        {"stops": [{"position": 0, "color": "red"}]},
+        {"stops": [{"position": 0, "color": "#ffffff"}], "interpolation": "wobbly"},
+        {"stops": [{"position": 0, "color": "#ffffff"}], "bogus": 1},
+    ],
+)
 def test_create_refuses_bad_documents(live_server, body):
     with live_server.client() as c:
         r = c.post("api/ramps", json=body)

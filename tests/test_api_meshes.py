@@ -32,8 +32,16 @@ def test_upload_is_content_addressed(any_server):
         r = c.post("api/meshes", files={"file": ("tetra.obj", OBJ, "model/obj")})
         assert r.status_code in (200, 201), r.text
         body = r.json()
-        assert set(body) >= {"id", "name", "format", "triangles", "vertices", "bounds",
-                             "materials", "warnings"}
+        assert set(body) >= {
+            "id",
+            "name",
+            "format",
+            "triangles",
+            "vertices",
+            "bounds",
+            "materials",
+            "warnings",
+        }
         assert body["triangles"] == 4 and body["format"] == "obj"
         assert r.headers["location"].endswith(body["id"])
         again = c.post("api/meshes", files={"file": ("other-name.obj", OBJ)})
@@ -69,9 +77,11 @@ def test_unknown_mesh_404(live_server):
     with live_server.client() as c:
         r = c.get("api/meshes/0123456789abcdef0123456789abcdef")
         assert r.status_code == 404
-        assert r.json()["error"] == {"code": "not_found", "field": "mesh",
-                                     "message": "no mesh with id "
-                                     "'0123456789abcdef0123456789abcdef'"}
+        assert r.json()["error"] == {
+            "code": "not_found",
+            "field": "mesh",
+            "message": "no mesh with id '0123456789abcdef0123456789abcdef'",
+        }
 
 
 def test_corpus_ok_files_upload(any_server, corpus):
@@ -82,17 +92,30 @@ def test_corpus_ok_files_upload(any_server, corpus):
             assert r.json()["triangles"] > 0
 
 
-@pytest.mark.parametrize("name", ["BoxWithInfinites.glb", "IndexOutOfRange.gltf",
-                                  "IndexOutOfRange.bin", "OutOfMemory.off", "empty.ply",
-                                  "integer-out-of-bounds.gltf", "malformed.obj",
-                                  "simpleTriangle.bin"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "BoxWithInfinites.glb",
+        "IndexOutOfRange.gltf",
+        "IndexOutOfRange.bin",
+        "OutOfMemory.off",
+        "empty.ply",
+        "integer-out-of-bounds.gltf",
+        "malformed.obj",
+        "simpleTriangle.bin",
+    ],
+)
 def test_corpus_bad_files_refused(live_server, corpus, name):
     data = (corpus / "bad" / name).read_bytes()
     uploads = [(name, data)]
     if name in CORPUS_PAIRS:
         other = CORPUS_PAIRS[name]
-        uploads.append((name.rsplit(".", 1)[0] + ".zip",
-                        _zip({name: data, other: (corpus / "bad" / other).read_bytes()})))
+        uploads.append(
+            (
+                name.rsplit(".", 1)[0] + ".zip",
+                _zip({name: data, other: (corpus / "bad" / other).read_bytes()}),
+            )
+        )
     with live_server.client() as c:
         for filename, payload in uploads:
             r = c.post("api/meshes", files={"file": (filename, payload)})
@@ -113,6 +136,7 @@ def test_empty_and_missing_file(live_server):
 
 
 # --- size limits: 413 before the body is sent --------------------------------------------
+
 
 def _connect(server) -> socket.socket:
     s = socket.create_connection((server.host, server.port), timeout=10)
@@ -141,16 +165,20 @@ def _read_response(s: socket.socket, timeout: float = 10.0) -> tuple[int, dict, 
     return status, headers, rest
 
 
-MULTIPART_HEAD = (b"--XyZ\r\nContent-Disposition: form-data; name=\"file\"; "
-                  b"filename=\"big.obj\"\r\nContent-Type: application/octet-stream\r\n\r\n")
+MULTIPART_HEAD = (
+    b'--XyZ\r\nContent-Disposition: form-data; name="file"; '
+    b'filename="big.obj"\r\nContent-Type: application/octet-stream\r\n\r\n'
+)
 
 
 def test_declared_oversize_refused_before_the_body(live_server):
     """Content-Length over the limit: 413 at once, having sent 1 KiB of a 'GiB' body."""
     with _connect(live_server) as s:
-        s.sendall(b"POST /api/meshes HTTP/1.1\r\nHost: x\r\n"
-                  b"Content-Type: multipart/form-data; boundary=XyZ\r\n"
-                  b"Content-Length: 1073741824\r\n\r\n" + MULTIPART_HEAD + b"v 0 0 0\n" * 100)
+        s.sendall(
+            b"POST /api/meshes HTTP/1.1\r\nHost: x\r\n"
+            b"Content-Type: multipart/form-data; boundary=XyZ\r\n"
+            b"Content-Length: 1073741824\r\n\r\n" + MULTIPART_HEAD + b"v 0 0 0\n" * 100
+        )
         t0 = time.monotonic()
         status, _, body = _read_response(s)
     assert status == 413 and time.monotonic() - t0 < 5
@@ -163,9 +191,11 @@ def test_chunked_oversize_cut_off_while_streaming(live_server):
     chunk = b"v 0 0 0\n" * (64 * 1024 // 8)
     sent = 0
     with _connect(live_server) as s:
-        s.sendall(b"POST /api/meshes HTTP/1.1\r\nHost: x\r\n"
-                  b"Content-Type: multipart/form-data; boundary=XyZ\r\n"
-                  b"Transfer-Encoding: chunked\r\n\r\n")
+        s.sendall(
+            b"POST /api/meshes HTTP/1.1\r\nHost: x\r\n"
+            b"Content-Type: multipart/form-data; boundary=XyZ\r\n"
+            b"Transfer-Encoding: chunked\r\n\r\n"
+        )
         s.sendall(b"%x\r\n%s\r\n" % (len(MULTIPART_HEAD), MULTIPART_HEAD))
         while sent <= TEST_UPLOAD_LIMIT + len(chunk):
             s.sendall(b"%x\r\n%s\r\n" % (len(chunk), chunk))
@@ -197,8 +227,11 @@ def test_slow_honest_upload_over_limit(live_server):
 
     with live_server.client() as c:
         try:
-            r = c.post("api/meshes", content=body(),
-                       headers={"Content-Type": "multipart/form-data; boundary=XyZ"})
+            r = c.post(
+                "api/meshes",
+                content=body(),
+                headers={"Content-Type": "multipart/form-data; boundary=XyZ"},
+            )
             assert r.status_code == 413
         except httpx.TransportError:
             pass  # the server closed the connection after its 413: also a cut-off

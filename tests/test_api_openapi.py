@@ -105,11 +105,19 @@ def _field(schema, model, dotted):
 def test_nested_render_fields_are_typed_with_ranges_and_defaults(schema):
     width = _field(schema, "RenderRequest", "outline.silhouette.width")
     assert (width["type"], width["minimum"], width["maximum"], width["default"]) == (
-        "number", 0, 64.0, 2.0)
+        "number",
+        0,
+        64.0,
+        2.0,
+    )
     assert width["description"]
     yaw = _field(schema, "RenderRequest", "camera.yaw")
     assert (yaw["type"], yaw["default"], yaw["minimum"], yaw["maximum"]) == (
-        "number", 30.0, -3600, 3600)
+        "number",
+        30.0,
+        -3600,
+        3600,
+    )
     msaa = _field(schema, "RenderRequest", "antialias.msaa")
     assert msaa["enum"] == [1, 2, 4, 8, 16] and msaa["default"] == 4
     assert _field(schema, "RenderRequest", "quality")["enum"] == ["full", "draft"]

@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 from PIL import Image
 
-TWO_TONE = {"name": "Lander two-tone",
-            "stops": [{"position": 0.0, "color": "#66667f"},
-                      {"position": 0.375, "color": "#ffffff"}],
-            "interpolation": "constant", "color_space": "srgb", "width": 32}
+TWO_TONE = {
+    "name": "Lander two-tone",
+    "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
+    "interpolation": "constant",
+    "color_space": "srgb",
+    "width": 32,
+}
 DARK = [0x66 / 255, 0x66 / 255, 0x7F / 255, 1.0]
 
 
@@ -30,16 +33,34 @@ def test_sample_two_tone_exact(client):
 
 
 def test_sample_options(client):
-    r = client.post("api/ramps/sample", json={**TWO_TONE, "width": 8, "encoding": "linear",
-                                              "mapping": "half_lambert"})
+    r = client.post(
+        "api/ramps/sample",
+        json={**TWO_TONE, "width": 8, "encoding": "linear", "mapping": "half_lambert"},
+    )
     body = r.json()
     assert body["width"] == 8 and body["encoding"] == "linear"
     assert body["mapping"] == "half_lambert"
     assert np.allclose(body["texels"][0][:2], (0.4 / 1.055 + 0.055 / 1.055) ** 2.4, atol=0.01)
 
 
-@pytest.mark.parametrize("fmt", ["json", "png", "png16", "bin", "npy", "shd", "ggr", "tres",
-                                 "css", "glsl", "hlsl", "h", "three"])
+@pytest.mark.parametrize(
+    "fmt",
+    [
+        "json",
+        "png",
+        "png16",
+        "bin",
+        "npy",
+        "shd",
+        "ggr",
+        "tres",
+        "css",
+        "glsl",
+        "hlsl",
+        "h",
+        "three",
+    ],
+)
 def test_export_every_format(client, fmt):
     r = client.post(f"api/ramps/export?format={fmt}", json=TWO_TONE)
     assert r.status_code == 200, r.text
@@ -67,8 +88,10 @@ def test_export_errors(client):
 @pytest.mark.parametrize("fmt", ["json", "png", "shd", "ggr", "tres"])
 def test_import_round_trip(client, fmt):
     # Grey, so .shd (one grey value per texel) keeps it too.
-    grey = {**TWO_TONE, "stops": [{"position": 0.0, "color": "#666666"},
-                                  {"position": 0.375, "color": "#ffffff"}]}
+    grey = {
+        **TWO_TONE,
+        "stops": [{"position": 0.0, "color": "#666666"}, {"position": 0.375, "color": "#ffffff"}],
+    }
     exported = client.post(f"api/ramps/export?format={fmt}", json=grey).content
     r = client.post("api/ramps/import", files={"file": (f"toon.{fmt}", exported)})
     assert r.status_code == 200, r.text

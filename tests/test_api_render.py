@@ -10,10 +10,15 @@ from PIL import Image
 
 from tests.conftest import corpus_files, skip_or_fail
 
-BLACK_WHITE = {"stops": [{"position": 0, "color": "#000000"},
-                         {"position": 0.5, "color": "#ffffff"}], "width": 32}
-TWO_TONE = {"stops": [{"position": 0, "color": "#404060"}, {"position": 0.375, "color": "#ffffff"}],
-            "interpolation": "constant", "width": 32}
+BLACK_WHITE = {
+    "stops": [{"position": 0, "color": "#000000"}, {"position": 0.5, "color": "#ffffff"}],
+    "width": 32,
+}
+TWO_TONE = {
+    "stops": [{"position": 0, "color": "#404060"}, {"position": 0.375, "color": "#ffffff"}],
+    "interpolation": "constant",
+    "width": 32,
+}
 NO_AA = {"outline": False, "antialias": "none", "background": "#ff0000"}
 
 
@@ -30,8 +35,9 @@ def _pixels(data: bytes) -> np.ndarray:
 
 
 def test_render_png_shows_the_bands(client):
-    r = client.post("api/render", json={"mesh": "sphere", "ramp": BLACK_WHITE,
-                                        "size": [96, 96], **NO_AA})
+    r = client.post(
+        "api/render", json={"mesh": "sphere", "ramp": BLACK_WHITE, "size": [96, 96], **NO_AA}
+    )
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == "image/png"
     assert float(r.headers["x-render-ms"]) > 0
@@ -47,16 +53,19 @@ def test_render_png_shows_the_bands(client):
 def test_ramp_change_changes_only_colours(client):
     base = {"mesh": "torus", "size": [64, 64], **NO_AA}
     a = _pixels(client.post("api/render", json={**base, "ramp": BLACK_WHITE}).content)
-    inverted = {**BLACK_WHITE, "stops": [{"position": 0, "color": "#ffffff"},
-                                         {"position": 0.5, "color": "#000000"}]}
+    inverted = {
+        **BLACK_WHITE,
+        "stops": [{"position": 0, "color": "#ffffff"}, {"position": 0.5, "color": "#000000"}],
+    }
     b = _pixels(client.post("api/render", json={**base, "ramp": inverted}).content)
     on_mesh = a[..., 1] == a[..., 0]  # not the red background
     assert on_mesh.any()
     assert np.array_equal(255 - a[on_mesh, :3], b[on_mesh, :3])
 
 
-@pytest.mark.parametrize("fmt,mime", [("webp", "image/webp"), ("jpeg", "image/jpeg"),
-                                      ("jpg", "image/jpeg")])
+@pytest.mark.parametrize(
+    "fmt,mime", [("webp", "image/webp"), ("jpeg", "image/jpeg"), ("jpg", "image/jpeg")]
+)
 def test_formats(client, fmt, mime):
     r = client.post("api/render", json={"mesh": "cube", "size": [48, 48], "format": fmt})
     assert r.status_code == 200 and r.headers["content-type"] == mime
@@ -64,17 +73,29 @@ def test_formats(client, fmt, mime):
 
 
 def test_json_render_matches_sample(client):
-    r = client.post("api/render", json={"mesh": "knot", "ramp": TWO_TONE, "size": [64, 48]},
-                    headers={"Accept": "application/json"})
+    r = client.post(
+        "api/render",
+        json={"mesh": "knot", "ramp": TWO_TONE, "size": [64, 48]},
+        headers={"Accept": "application/json"},
+    )
     assert r.status_code == 200 and r.headers["content-type"] == "application/json"
     body = r.json()
     sample = client.post("api/ramps/sample", json=TWO_TONE).json()
     assert body["ramp"]["texels"] == sample["texels"] and body["ramp"]["width"] == 32
     assert body["mesh"]["triangles"] > 0 and body["size"] == [64, 48]
     timings = body["timings"]
-    assert set(timings) == {"upload_ms", "geometry_ms", "composite_ms", "readback_ms",
-                            "render_ms", "ipc_ms", "queue_ms", "total_ms", "encode_ms",
-                            "request_ms"}
+    assert set(timings) == {
+        "upload_ms",
+        "geometry_ms",
+        "composite_ms",
+        "readback_ms",
+        "render_ms",
+        "ipc_ms",
+        "queue_ms",
+        "total_ms",
+        "encode_ms",
+        "request_ms",
+    }
     assert timings["geometry_ms"] > 0 and timings["composite_ms"] > 0
     # The same names, less the unit, in the standard Server-Timing header.
     phases = dict(p.split(";dur=") for p in r.headers["server-timing"].split(", "))
@@ -87,26 +108,31 @@ def test_a_colour_only_change_shows_no_geometry_pass(client):
     body = {"mesh": "knot", "ramp": TWO_TONE, "size": [64, 48], "background": "#102030"}
     json_ = {"Accept": "application/json"}
     assert client.post("api/render", json=body, headers=json_).status_code == 200
-    again = client.post("api/render", json={**body, "background": "#ffffff",
-                                            "outline": {"silhouette": {"color": "#ff0000"}}},
-                        headers=json_).json()["timings"]
+    again = client.post(
+        "api/render",
+        json={**body, "background": "#ffffff", "outline": {"silhouette": {"color": "#ff0000"}}},
+        headers=json_,
+    ).json()["timings"]
     assert again["geometry_ms"] == 0.0 and again["composite_ms"] > 0
 
 
 def test_ramp_id_and_preset(client):
     made = client.post("api/ramps", json={**TWO_TONE, "name": "saved"}).json()
-    by_id = client.post("api/render", json={"mesh": "sphere", "ramp_id": made["id"],
-                                            "size": [32, 32]})
-    inline = client.post("api/render", json={"mesh": "sphere", "ramp": TWO_TONE,
-                                             "size": [32, 32]})
+    by_id = client.post(
+        "api/render", json={"mesh": "sphere", "ramp_id": made["id"], "size": [32, 32]}
+    )
+    inline = client.post("api/render", json={"mesh": "sphere", "ramp": TWO_TONE, "size": [32, 32]})
     assert by_id.status_code == 200 and by_id.content == inline.content
     preset = client.get("api/presets").json()["presets"][0]["id"]
-    assert client.post("api/render", json={"mesh": "sphere", "ramp": preset,
-                                           "size": [32, 32]}).status_code == 200
+    assert (
+        client.post(
+            "api/render", json={"mesh": "sphere", "ramp": preset, "size": [32, 32]}
+        ).status_code
+        == 200
+    )
     r = client.post("api/render", json={"mesh": "sphere", "ramp_id": "nope"})
     assert r.status_code == 404 and r.json()["error"]["field"] == "ramp_id"
-    r = client.post("api/render", json={"mesh": "sphere", "ramp": TWO_TONE,
-                                        "ramp_id": made["id"]})
+    r = client.post("api/render", json={"mesh": "sphere", "ramp": TWO_TONE, "ramp_id": made["id"]})
     assert r.status_code == 422
 
 
@@ -116,10 +142,12 @@ def test_uploaded_mesh_renders_and_is_reused(client):
     obj = f"v -1 -1 {z}\nv 1 -1 {z}\nv 1 1 {z}\nv -1 1 {z}\nf 1 2 3\nf 1 3 4\n".encode()
     mesh = client.post("api/meshes", files={"file": ("quad.obj", obj)}).json()
     req = {"mesh": mesh["id"], "size": [32, 32], "camera": {"yaw": 0, "pitch": 0}}
-    first = client.post("api/render", json={**req, "ramp": TWO_TONE},
-                        headers={"Accept": "application/json"}).json()
-    second = client.post("api/render", json={**req, "ramp": BLACK_WHITE},
-                         headers={"Accept": "application/json"}).json()
+    first = client.post(
+        "api/render", json={**req, "ramp": TWO_TONE}, headers={"Accept": "application/json"}
+    ).json()
+    second = client.post(
+        "api/render", json={**req, "ramp": BLACK_WHITE}, headers={"Accept": "application/json"}
+    ).json()
     assert first["mesh"]["triangles"] == 2
     # The first render uploads the mesh to the GPU; the second changes only the table and
     # reuses the GPU copy, so it reports no upload at all.
@@ -130,8 +158,10 @@ def test_uploaded_mesh_renders_and_is_reused(client):
 def test_corpus_ok_files_render(client, corpus):
     for path in corpus_files(corpus / "ok"):
         mesh = client.post("api/meshes", files={"file": (path.name, path.read_bytes())}).json()
-        r = client.post("api/render", json={"mesh": mesh["id"], "ramp": TWO_TONE,
-                                            "size": [64, 64], "background": "#ff00ff"})
+        r = client.post(
+            "api/render",
+            json={"mesh": mesh["id"], "ramp": TWO_TONE, "size": [64, 64], "background": "#ff00ff"},
+        )
         assert r.status_code == 200, f"{path.name}: {r.text}"
         px = _pixels(r.content)
         assert (px[..., :3] != (255, 0, 255)).any(axis=-1).sum() > 20, path.name
@@ -143,14 +173,21 @@ def test_unknown_mesh(client):
 
 
 def test_sheet(client):
-    r = client.post("api/render/sheet", json={
-        "mesh": "torus", "ramps": [TWO_TONE, BLACK_WHITE, "gooch"],
-        "views": [{"yaw": 0}, {"yaw": 90, "pitch": 40}], "size": [64, 64]})
+    r = client.post(
+        "api/render/sheet",
+        json={
+            "mesh": "torus",
+            "ramps": [TWO_TONE, BLACK_WHITE, "gooch"],
+            "views": [{"yaw": 0}, {"yaw": 90, "pitch": 40}],
+            "size": [64, 64],
+        },
+    )
     assert r.status_code == 200, r.text
     px = _pixels(r.content)
     assert px.shape[0] > 3 * 64 and px.shape[1] > 2 * 64
-    r = client.post("api/render/sheet", json={"mesh": "torus", "ramps": [TWO_TONE],
-                                              "views": [{"yaw": "left"}]})
+    r = client.post(
+        "api/render/sheet", json={"mesh": "torus", "ramps": [TWO_TONE], "views": [{"yaw": "left"}]}
+    )
     assert r.status_code == 422 and r.json()["error"]["field"] == "views[0].yaw"
     r = client.post("api/render/sheet", json={"mesh": "torus", "ramps": [TWO_TONE] * 100})
     assert r.status_code == 413
@@ -158,8 +195,10 @@ def test_sheet(client):
 
 @pytest.mark.parametrize("fmt", ["webp", "gif"])
 def test_turntable(client, fmt):
-    r = client.post("api/render/turntable", json={"mesh": "knot", "ramp": TWO_TONE,
-                                                  "frames": 4, "size": [48, 48], "format": fmt})
+    r = client.post(
+        "api/render/turntable",
+        json={"mesh": "knot", "ramp": TWO_TONE, "frames": 4, "size": [48, 48], "format": fmt},
+    )
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == f"image/{fmt}"
     im = Image.open(io.BytesIO(r.content))

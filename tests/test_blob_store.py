@@ -56,8 +56,13 @@ def test_a_large_blob_streams_in_and_out_in_chunks(store, tmp_path):
     with store.engine.connect() as conn:
         from sqlalchemy import text
 
-        chunks = conn.execute(text("SELECT count(*), max(length(data)) FROM blob_chunks "
-                                   "WHERE kind = 'uploads' AND key = :k"), {"k": sha}).one()
+        chunks = conn.execute(
+            text(
+                "SELECT count(*), max(length(data)) FROM blob_chunks "
+                "WHERE kind = 'uploads' AND key = :k"
+            ),
+            {"k": sha},
+        ).one()
     assert tuple(chunks) == (49, CHUNK)
     store.delete("uploads", sha)
     assert not store.exists("uploads", sha)

@@ -72,5 +72,6 @@ def test_two_material_shares_an_edge():
     shared = by_mat[0] & by_mat[1]
     assert shared and np.allclose(mesh.positions[sorted(shared), 1], 0.0)
 
+
 def test_registry_entries_are_callable():
     assert BUILTINS["cube"]() is builtin("cube")

@@ -137,8 +137,18 @@ def test_render_batch_skips_bad_file_and_renders_the_rest(corpus, tmp_path):
     good = corpus / "lander" / "Donut.obj"
     bad = corpus / "bad" / "malformed.obj"
     out = tmp_path / "previews"
-    result = run_cli("render", str(good), str(bad), "--ramp", "lander-oneshad", "-o", str(out),
-                     "--size", "128x128", "-q")
+    result = run_cli(
+        "render",
+        str(good),
+        str(bad),
+        "--ramp",
+        "lander-oneshad",
+        "-o",
+        str(out),
+        "--size",
+        "128x128",
+        "-q",
+    )
     assert result.returncode == 1
     assert "malformed.obj" in result.stderr
     assert "rendered 1 of 2" in result.stderr
@@ -158,9 +168,22 @@ def test_serve_with_two_workers_prints_the_url_and_renders(tmp_path):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     proc = subprocess.Popen(
-        [sys.executable, "-c", "import sys; from server.cli import main; sys.exit(main())",
-         "serve", "--port", str(port), "--data-dir", str(tmp_path), "--workers", "2"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        [
+            sys.executable,
+            "-c",
+            "import sys; from server.cli import main; sys.exit(main())",
+            "serve",
+            "--port",
+            str(port),
+            "--data-dir",
+            str(tmp_path),
+            "--workers",
+            "2",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         assert proc.stdout.readline().strip() == f"shade-table editor: http://127.0.0.1:{port}/"
         deadline = time.monotonic() + 60
@@ -178,8 +201,7 @@ def test_serve_with_two_workers_prints_the_url_and_renders(tmp_path):
 
             skip_or_fail("no EGL renderer in the served process")
         children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
-        workers = [c for c in children
-                   if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+        workers = [c for c in children if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
         assert len(workers) == 2, "one process per worker, each with its own GL context"
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client:
             assert "<ramp-editor" in client.get("/").text

@@ -22,15 +22,18 @@ from tests.fixtures_server import ROOT, LiveServer
 from tests.procmem import tree
 
 MiB = 1024 * 1024
-RAMP = {"name": "cluster two-tone",
-        "stops": [{"position": 0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}]}
+RAMP = {
+    "name": "cluster two-tone",
+    "stops": [{"position": 0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
+}
 SMALL = {"size": [64, 64]}
 
 
 def _obj(tag: str) -> bytes:
     """A tetrahedron whose bytes (so whose id) no other test shares."""
-    return (f"# {tag}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
-            "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n").encode()
+    return (
+        f"# {tag}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    ).encode()
 
 
 def _pixels(png: bytes) -> np.ndarray:
@@ -56,8 +59,16 @@ def _npz(server: LiveServer, mesh_id: str) -> list:
 @pytest.fixture(scope="module")
 def pair(pg_url, tmp_path_factory):
     """Servers "a" and "b": separate data folders, one PostgreSQL, blobs in the database."""
-    servers = [LiveServer(tmp_path_factory.mktemp(f"node-{name}"), pg_url, blob_store="database",
-                          node_name=name, max_upload_bytes=64 * MiB) for name in "ab"]
+    servers = [
+        LiveServer(
+            tmp_path_factory.mktemp(f"node-{name}"),
+            pg_url,
+            blob_store="database",
+            node_name=name,
+            max_upload_bytes=64 * MiB,
+        )
+        for name in "ab"
+    ]
     try:
         for server in servers:
             server.start()
@@ -75,8 +86,11 @@ def test_what_one_server_stores_the_other_serves_and_a_delete_reaches_both(pair)
     with a.client() as ca, b.client() as cb:
         for c, name in ((ca, "a"), (cb, "b")):
             health = c.get("api/health").json()
-            assert (health["node"], health["ready"], health["blob_store"]) == (name, True,
-                                                                               "database")
+            assert (health["node"], health["ready"], health["blob_store"]) == (
+                name,
+                True,
+                "database",
+            )
         r = ca.post("api/meshes", files={"file": ("tetra.obj", _obj(uuid.uuid4().hex))})
         assert r.status_code == 201, r.text
         mesh_id = r.json()["id"]
@@ -86,8 +100,9 @@ def test_what_one_server_stores_the_other_serves_and_a_delete_reaches_both(pair)
         body = {"mesh": mesh_id, **SMALL}
         on_b = cb.post("api/render", json=body)
         assert on_b.status_code == 200, on_b.text
-        assert np.array_equal(_pixels(on_b.content), _pixels(ca.post("api/render",
-                                                                     json=body).content))
+        assert np.array_equal(
+            _pixels(on_b.content), _pixels(ca.post("api/render", json=body).content)
+        )
         # B parsed nothing: its arrays came from the database into its own cache folder, and
         # neither server keeps the upload itself on disk.
         assert len(_npz(b, mesh_id)) == 1
@@ -104,8 +119,11 @@ def test_what_one_server_stores_the_other_serves_and_a_delete_reaches_both(pair)
         assert ca.delete(f"api/meshes/{mesh_id}").status_code == 204
         r = cb.post("api/render", json=body)
         assert r.status_code == 404, r.text
-        assert r.json()["error"] == {"code": "not_found", "field": "mesh",
-                                     "message": f"no mesh with id {mesh_id!r}"}
+        assert r.json()["error"] == {
+            "code": "not_found",
+            "field": "mesh",
+            "message": f"no mesh with id {mesh_id!r}",
+        }
         assert _npz(b, mesh_id) == []
         assert cb.get(f"api/meshes/{mesh_id}").status_code == 404
         assert mesh_id not in [m["id"] for m in ca.get("api/meshes").json()["items"]]
@@ -117,6 +135,7 @@ def test_a_client_alternating_between_servers_drives_the_editors_flow(pair):
     clients = [s.client() for s in pair]
     nxt = itertools.cycle(clients).__next__
     try:
+
         def ok(r: httpx.Response, status: int = 200) -> httpx.Response:
             assert r.status_code == status, (r.request.method, r.request.url, r.text)
             return r
@@ -126,8 +145,9 @@ def test_a_client_alternating_between_servers_drives_the_editors_flow(pair):
         presets = ok(nxt().get("api/presets")).json()["presets"]
         assert "lander-two-tone" in [p["id"] for p in presets]
         assert "torus" in [m["id"] for m in ok(nxt().get("api/meshes")).json()["items"]]
-        mesh = ok(nxt().post("api/meshes", files={"file": ("t.obj", _obj(uuid.uuid4().hex))}),
-                  201).json()
+        mesh = ok(
+            nxt().post("api/meshes", files={"file": ("t.obj", _obj(uuid.uuid4().hex))}), 201
+        ).json()
         assert mesh["id"] in [m["id"] for m in ok(nxt().get("api/meshes")).json()["items"]]
         view = {**defaults, "mesh": mesh["id"], **SMALL}
         shown = ok(nxt().post("api/render", json=view, headers={"Accept": "application/json"}))
@@ -137,10 +157,18 @@ def test_a_client_alternating_between_servers_drives_the_editors_flow(pair):
         ramp_id, token = created["id"], created["edit_token"]
         assert ok(nxt().get("api/ramps", params={"q": "cluster"})).json()["total"] >= 1
         current = ok(nxt().get(f"api/ramps/{ramp_id}"))
-        edited = {**RAMP, "name": "cluster edited",
-                  "stops": [*RAMP["stops"], {"position": 0.8, "color": "#ffeedd"}]}
-        updated = ok(nxt().put(f"api/ramps/{ramp_id}", json=edited, headers={
-            "X-Edit-Token": token, "If-Match": current.headers["etag"]})).json()
+        edited = {
+            **RAMP,
+            "name": "cluster edited",
+            "stops": [*RAMP["stops"], {"position": 0.8, "color": "#ffeedd"}],
+        }
+        updated = ok(
+            nxt().put(
+                f"api/ramps/{ramp_id}",
+                json=edited,
+                headers={"X-Edit-Token": token, "If-Match": current.headers["etag"]},
+            )
+        ).json()
         assert updated["version"] == 2
         assert ok(nxt().get(f"api/ramps/{ramp_id}")).json()["name"] == "cluster edited"
         ok(nxt().post("api/render", json={**view, "ramp_id": ramp_id}))
@@ -159,16 +187,20 @@ def _pg_sessions(conn, app: str, query_like: str = "%") -> int:
     transaction, whose latest statement is like ``query_like``."""
     return conn.execute(
         "SELECT count(*) FROM pg_stat_activity WHERE application_name = %s AND query LIKE %s "
-        "AND state <> 'idle'", (app, query_like)).fetchone()[0]
+        "AND state <> 'idle'",
+        (app, query_like),
+    ).fetchone()[0]
 
 
 def _whole_blobs(conn, keys: tuple[str, ...]) -> list[str]:
     """The kinds of the blobs stored under ``keys``; each must hold all its bytes."""
     kinds = []
     for kind, key, size, chunks, stored, count in conn.execute(
-            "SELECT b.kind, b.key, b.size, b.chunks, coalesce(sum(length(c.data)), 0), "
-            "count(c.seq) FROM blobs b LEFT JOIN blob_chunks c USING (kind, key) "
-            "WHERE b.key = ANY(%s) GROUP BY b.kind, b.key", (list(keys),)):
+        "SELECT b.kind, b.key, b.size, b.chunks, coalesce(sum(length(c.data)), 0), "
+        "count(c.seq) FROM blobs b LEFT JOIN blob_chunks c USING (kind, key) "
+        "WHERE b.key = ANY(%s) GROUP BY b.kind, b.key",
+        (list(keys),),
+    ):
         assert (stored, count) == (size, chunks), f"{kind}/{key} is partial"
         kinds.append(kind)
     return kinds
@@ -232,8 +264,9 @@ def test_a_kill_mid_upload_leaves_no_partial_mesh_and_the_retry_completes(pair, 
             time.sleep(0.05)
         # Whatever blob is there is whole; the upload (stored last) is not there at all.
         assert "uploads" not in _whole_blobs(pg, keys)
-        assert pg.execute("SELECT count(*) FROM meshes WHERE id = %s",
-                          (mesh_id,)).fetchone()[0] == 0
+        assert (
+            pg.execute("SELECT count(*) FROM meshes WHERE id = %s", (mesh_id,)).fetchone()[0] == 0
+        )
 
     _not_visible(b, mesh_id)
     with b.client() as cb:
@@ -317,17 +350,26 @@ def test_health_names_the_node_and_says_what_is_not_ready(start_server):
         r = c.get("api/health/ready")
         assert r.status_code == 503 and r.headers["retry-after"] == "2"
         assert r.json()["error"] == {
-            "code": "not_ready", "field": None,
-            "message": "server no-gl is not ready: its GL render process is not running"}
+            "code": "not_ready",
+            "field": None,
+            "message": "server no-gl is not ready: its GL render process is not running",
+        }
 
 
 def test_a_database_blob_store_without_postgresql_is_refused_in_words(tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith("SHADE_TABLE_")}
     env.update(SHADE_TABLE_BLOB_STORE="database", SHADE_TABLE_DATA_DIR=str(tmp_path))
-    proc = subprocess.run([sys.executable, "-m", "server.cli", "serve", "--port", "0"],
-                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "server.cli", "serve", "--port", "0"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip() == (
         "error: SHADE_TABLE_BLOB_STORE=database keeps blobs in PostgreSQL: set "
         "SHADE_TABLE_DATABASE_URL to a postgresql+psycopg://... URL, or use "
-        "SHADE_TABLE_BLOB_STORE=folder")
+        "SHADE_TABLE_BLOB_STORE=folder"
+    )

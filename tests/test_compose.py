@@ -50,8 +50,8 @@ def test_contact_sheet_layout():
     assert tuple(sheet[y0 + 5, x0 + 5, :3]) == (255, 0, 0)
     assert tuple(sheet[y0 + 5, x0 + 24 + compose.GAP + 5, :3]) == (0, 0, 255)
     # The labels are drawn: some dark pixels in the label column and the top strip.
-    assert sheet[y0:y0 + 32, :left, :3].min() < 128
-    assert sheet[:compose.LABEL_HEIGHT, left:, :3].min() < 128
+    assert sheet[y0 : y0 + 32, :left, :3].min() < 128
+    assert sheet[: compose.LABEL_HEIGHT, left:, :3].min() < 128
 
 
 def test_contact_sheet_without_labels():

@@ -102,11 +102,15 @@ def test_start_up_removes_only_temp_files_whose_process_is_gone(start_server, tm
     data_dir = tmp_path / "data"
     blobs = FolderBlobStore(data_dir / "blobs")
     dead, live = _dead_pid(), os.getpid()  # this test process stands in for a live server
-    stale = [blobs.tmp / f".tmp-{_HOST}-{dead}-abc.glb",
-             blobs.root / "meshes" / "ab" / f".tmp-{_HOST}-{dead}-def.npz",
-             blobs.tmp / "tmpq1w2e3.obj"]  # an unowned name, from before names carried a pid
-    in_flight = [blobs.tmp / f".tmp-{_HOST}-{live}-ghi.stl",
-                 blobs.root / "meshes" / "cd" / f".tmp-{_HOST}-{live}-jkl.npz"]
+    stale = [
+        blobs.tmp / f".tmp-{_HOST}-{dead}-abc.glb",
+        blobs.root / "meshes" / "ab" / f".tmp-{_HOST}-{dead}-def.npz",
+        blobs.tmp / "tmpq1w2e3.obj",
+    ]  # an unowned name, from before names carried a pid
+    in_flight = [
+        blobs.tmp / f".tmp-{_HOST}-{live}-ghi.stl",
+        blobs.root / "meshes" / "cd" / f".tmp-{_HOST}-{live}-jkl.npz",
+    ]
     for p in stale + in_flight:
         p.parent.mkdir(parents=True, exist_ok=True)
         p.write_bytes(b"half-written")
@@ -136,4 +140,3 @@ def test_sqlite_commits_are_durable(tmp_path):
             assert conn.exec_driver_sql("PRAGMA synchronous").scalar() == 2  # FULL
     finally:
         engine.dispose()
-

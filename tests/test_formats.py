@@ -24,29 +24,42 @@ LANDER_DEFAULT = [0.4] * 8 + [0.9] * 21 + [1.0] * 3
 
 
 def hexramp(stops, interpolation="constant", color_space="srgb", width=32, name="t"):
-    return Ramp.create([Stop(p, parse_hex(c)) for p, c in stops], interpolation, color_space,
-                       width, name)
+    return Ramp.create(
+        [Stop(p, parse_hex(c)) for p, c in stops], interpolation, color_space, width, name
+    )
 
 
 HEX_RAMPS = {
     "two-tone": hexramp([(0, "#66667f"), (0.375, "#ffffff")]),
-    "bands-alpha": hexramp([(0.1, "#20304080"), (0.3, "#ff0000"), (0.3, "#00ff00"),
-                            (0.77, "#0000ffcc"), (1.0, "#ffffff")], width=57),
+    "bands-alpha": hexramp(
+        [
+            (0.1, "#20304080"),
+            (0.3, "#ff0000"),
+            (0.3, "#00ff00"),
+            (0.77, "#0000ffcc"),
+            (1.0, "#ffffff"),
+        ],
+        width=57,
+    ),
     "linear": hexramp([(0, "#000000"), (0.5, "#ff8800"), (1, "#ffffff")], "linear", width=16),
-    "linear-hard-edge": hexramp([(0.2, "#000000"), (0.5, "#ff0000"), (0.5, "#0000ff"),
-                                 (0.9, "#ffffff")], "linear", width=40),
+    "linear-hard-edge": hexramp(
+        [(0.2, "#000000"), (0.5, "#ff0000"), (0.5, "#0000ff"), (0.9, "#ffffff")], "linear", width=40
+    ),
     "smooth": hexramp([(0, "#101010"), (0.6, "#eeeeee")], "smooth", width=32),
-    "cubic-oklab": hexramp([(0, "#2040c0"), (0.3, "#ffffff"), (1, "#c04020")], "cubic",
-                           "oklab", width=24),
+    "cubic-oklab": hexramp(
+        [(0, "#2040c0"), (0.3, "#ffffff"), (1, "#c04020")], "cubic", "oklab", width=24
+    ),
     "linear-light": hexramp([(0, "#000000"), (1, "#ffffff")], "linear", "linear", width=256),
 }
 GREY_RAMPS = {
     "lander-default": PRESETS["lander-default"],
     "lander-oneshad": PRESETS["lander-oneshad"],
-    "grey-alpha": Ramp.create([Stop(0, (0.25, 0.25, 0.25, 0.0)), Stop(0.6, (0.75,) * 3 + (1,))],
-                              width=20),
-    "grey-linear": Ramp.create([Stop(0, (0.1, 0.1, 0.1, 1)), Stop(1, (0.9, 0.9, 0.9, 1))],
-                               "linear", width=33),
+    "grey-alpha": Ramp.create(
+        [Stop(0, (0.25, 0.25, 0.25, 0.0)), Stop(0.6, (0.75,) * 3 + (1,))], width=20
+    ),
+    "grey-linear": Ramp.create(
+        [Stop(0, (0.1, 0.1, 0.1, 1)), Stop(1, (0.9, 0.9, 0.9, 1))], "linear", width=33
+    ),
 }
 ALL = {**HEX_RAMPS, **GREY_RAMPS, **{f"preset-{k}": v for k, v in PRESETS.items()}}
 
@@ -57,21 +70,51 @@ def round_trip(ramp, name, **options):
 
 # --- registry ------------------------------------------------------------------------------
 
+
 def test_registry():
-    assert set(formats.names()) == {"json", "png", "png16", "bin", "npy", "shd", "ggr", "tres",
-                                    "css", "glsl", "hlsl", "h", "three", "matcap", "blender",
-                                    "bundle", "atlas"}
+    assert set(formats.names()) == {
+        "json",
+        "png",
+        "png16",
+        "bin",
+        "npy",
+        "shd",
+        "ggr",
+        "tres",
+        "css",
+        "glsl",
+        "hlsl",
+        "h",
+        "three",
+        "matcap",
+        "blender",
+        "bundle",
+        "atlas",
+    }
     assert set(formats.readable()) == {"json", "png", "shd", "ggr", "tres"}
     for name, fmt in formats.FORMATS.items():
         assert fmt.name == name and fmt.extension.startswith(".") and fmt.description
         assert formats.FORMATS[name].describe()["readable"] == (fmt.read is not None)
 
 
-@pytest.mark.parametrize(("path", "name"), [
-    ("a.ggr", "ggr"), ("dir/Toon.TRES", "tres"), ("x.shd", "shd"), ("x.png", "png"),
-    ("x.three.png", "three"), ("x.16.png", "png16"), ("x.json", "json"), ("x.bin", "bin"),
-    ("x.npy", "npy"), ("x.css", "css"), ("x.glsl", "glsl"), ("x.hlsl", "hlsl"), ("x.h", "h"),
-])
+@pytest.mark.parametrize(
+    ("path", "name"),
+    [
+        ("a.ggr", "ggr"),
+        ("dir/Toon.TRES", "tres"),
+        ("x.shd", "shd"),
+        ("x.png", "png"),
+        ("x.three.png", "three"),
+        ("x.16.png", "png16"),
+        ("x.json", "json"),
+        ("x.bin", "bin"),
+        ("x.npy", "npy"),
+        ("x.css", "css"),
+        ("x.glsl", "glsl"),
+        ("x.hlsl", "hlsl"),
+        ("x.h", "h"),
+    ],
+)
 def test_format_for_path(path, name):
     assert formats.format_for_path(path) == name
 
@@ -103,6 +146,7 @@ def test_options():
 
 
 # --- exact round trips ---------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("key", sorted(HEX_RAMPS))
 @pytest.mark.parametrize("name", ["json", "png", "ggr", "tres"])
@@ -163,11 +207,13 @@ def test_png_height():
     assert image.size == (16, 8) and image.mode == "RGBA"
     rows = np.asarray(image)
     assert np.all(rows == rows[0])
-    assert np.array_equal(_levels(sample(formats.read(data, "png"))),
-                          _levels(sample(HEX_RAMPS["linear"])))
+    assert np.array_equal(
+        _levels(sample(formats.read(data, "png"))), _levels(sample(HEX_RAMPS["linear"]))
+    )
 
 
 # --- Lander's numbers and the corpus -------------------------------------------------------
+
 
 def test_lander_default_numbers():
     text = "\n".join(str(v) for v in LANDER_DEFAULT) + "\n"
@@ -224,7 +270,7 @@ def test_shd_writer_numbers():
     assert shortest_level(1.0) == "1.0" and shortest_level(0.0) == "0.0"
     assert shortest_level(np.float32(0.05)) == "0.05"
     assert shortest_level(np.float32(0.123456)) == "0.123456"
-    assert shortest_level(128 / 255) == "0.5"    # round(127.5) == 128, as format_hex rounds
+    assert shortest_level(128 / 255) == "0.5"  # round(127.5) == 128, as format_hex rounds
     assert shortest_level(127 / 255) == "0.498"
     # A coloured ramp is written as its luminance; an opaque one has one column.
     text = formats.write(hexramp([(0, "#ff0000"), (0.5, "#ffffff")], width=4), "shd").decode()
@@ -232,6 +278,7 @@ def test_shd_writer_numbers():
 
 
 # --- structure of tres and ggr -------------------------------------------------------------
+
 
 def test_tres_structure():
     text = formats.write(HEX_RAMPS["two-tone"], "tres").decode()
@@ -245,8 +292,8 @@ def test_tres_structure():
     assert props["interpolation_color_space"] == "0"
     assert props["gradient"] == f'SubResource("{sub_id}")'
     assert props["width"] == "32"
-    offsets = [float(v) for v in props["offsets"][len("PackedFloat32Array("):-1].split(",")]
-    colors = [float(v) for v in props["colors"][len("PackedColorArray("):-1].split(",")]
+    offsets = [float(v) for v in props["offsets"][len("PackedFloat32Array(") : -1].split(",")]
+    colors = [float(v) for v in props["colors"][len("PackedColorArray(") : -1].split(",")]
     assert len(colors) == 4 * len(offsets) == 8
     # Godot samples texel i at i / 31: the edge sits halfway between samples 11 and 12.
     assert offsets == [0.0, pytest.approx(11.5 / 31, abs=1e-7)]
@@ -257,19 +304,27 @@ def test_tres_structure():
 
 
 def test_tres_modes_and_spaces():
-    for ramp, mode, space in [(HEX_RAMPS["linear"], "0", "0"),
-                              (HEX_RAMPS["cubic-oklab"], "2", "2"),
-                              (HEX_RAMPS["linear-light"], "0", "1")]:
-        props = dict(line.split(" = ", 1)
-                     for line in formats.write(ramp, "tres").decode().splitlines() if " = " in line)
+    for ramp, mode, space in [
+        (HEX_RAMPS["linear"], "0", "0"),
+        (HEX_RAMPS["cubic-oklab"], "2", "2"),
+        (HEX_RAMPS["linear-light"], "0", "1"),
+    ]:
+        props = dict(
+            line.split(" = ", 1)
+            for line in formats.write(ramp, "tres").decode().splitlines()
+            if " = " in line
+        )
         assert (props["interpolation_mode"], props["interpolation_color_space"]) == (mode, space)
 
 
 def test_tres_linear_offsets_match_godot_sampling():
     # Godot's texel i at offset i / (W - 1) must see what our texel centre (i + 0.5) / W sees.
     ramp = HEX_RAMPS["linear"]
-    props = dict(line.split(" = ", 1)
-                 for line in formats.write(ramp, "tres").decode().splitlines() if " = " in line)
+    props = dict(
+        line.split(" = ", 1)
+        for line in formats.write(ramp, "tres").decode().splitlines()
+        if " = " in line
+    )
     offsets = np.array([float(v) for v in props["offsets"][19:-1].split(",")])
     reds = np.array([float(v) for v in props["colors"][17:-1].split(",")])[0::4]
     godot = np.interp(np.arange(16) / 15, offsets, reds)
@@ -317,14 +372,16 @@ def test_ggr_structure():
     segs = [line.split() for line in lines[3:5]]
     assert all(len(s) == 15 for s in segs)
     left, middle, right = (float(v) for v in segs[0][:3])
-    assert (left, middle, right) == (0.0, 0.25, 0.5)   # step on the edge, meets mid-band
+    assert (left, middle, right) == (0.0, 0.25, 0.5)  # step on the edge, meets mid-band
     assert [float(v) for v in segs[1][:3]] == [0.5, 0.75, 1.0]
-    assert segs[0][11:13] == ["5", "0"]                  # step blending, RGB
+    assert segs[0][11:13] == ["5", "0"]  # step blending, RGB
     assert lines[5].startswith("# shade-table {")
     # Linear: one linear segment per pair of stops, flat ends.
     lines = formats.write(HEX_RAMPS["linear-hard-edge"], "ggr").decode().splitlines()
-    kinds = [(float(s.split()[0]), float(s.split()[2]), s.split()[11])
-             for s in lines[3:3 + int(lines[2])]]
+    kinds = [
+        (float(s.split()[0]), float(s.split()[2]), s.split()[11])
+        for s in lines[3 : 3 + int(lines[2])]
+    ]
     assert kinds == [(0.0, 0.2, "0"), (0.2, 0.5, "0"), (0.5, 0.9, "0"), (0.9, 1.0, "0")]
 
 
@@ -343,7 +400,10 @@ Name: From GIMP
     ramp = formats.read(steps.encode(), "ggr")
     assert ramp.interpolation == "constant"
     assert [(s.position, s.color[:3]) for s in ramp.stops] == [
-        (0.0, (0, 0, 0)), (0.25, (1, 0, 0)), (0.75, (1, 1, 1))]
+        (0.0, (0, 0, 0)),
+        (0.25, (1, 0, 0)),
+        (0.75, (1, 1, 1)),
+    ]
     sine = text.replace(" 0 0 0 0\n", " 2 0\n")
     assert formats.read(sine.encode(), "ggr").interpolation == "smooth"
     curved = text.replace(" 0 0 0 0\n", " 1 1\n")
@@ -358,6 +418,7 @@ def test_ggr_trailer_ignored_when_segments_changed():
 
 
 # --- write-only formats --------------------------------------------------------------------
+
 
 def test_bin_and_npy():
     ramp = HEX_RAMPS["bands-alpha"]
@@ -378,9 +439,9 @@ def test_png16():
     assert data.startswith(b"\x89PNG\r\n\x1a\n")
     chunks, pos = {}, 8
     while pos < len(data):
-        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        payload = data[pos + 8:pos + 8 + length]
-        crc = struct.unpack(">I", data[pos + 8 + length:pos + 12 + length])[0]
+        length, kind = struct.unpack(">I4s", data[pos : pos + 8])
+        payload = data[pos + 8 : pos + 8 + length]
+        crc = struct.unpack(">I", data[pos + 8 + length : pos + 12 + length])[0]
         assert crc == zlib.crc32(kind + payload)
         chunks.setdefault(kind, b"")
         chunks[kind] += payload
@@ -388,7 +449,7 @@ def test_png16():
     w, h, depth, colour = struct.unpack(">IIBB", chunks[b"IHDR"][:10])
     assert (w, h, depth, colour) == (32, 2, 16, 6)
     raw = zlib.decompress(chunks[b"IDAT"])
-    row = np.frombuffer(raw[1:1 + 32 * 8], ">u2").reshape(32, 4)
+    row = np.frombuffer(raw[1 : 1 + 32 * 8], ">u2").reshape(32, 4)
     assert np.array_equal(row, np.round(sample(ramp).astype(np.float64) * 65535))
     assert Image.open(io.BytesIO(data)).size == (32, 2)  # Pillow reads it too
 
@@ -412,8 +473,9 @@ def test_three():
 
 def test_css():
     text = formats.write(HEX_RAMPS["two-tone"], "css").decode()
-    assert "linear-gradient(to right,\n    #66667f 0%,\n    #66667f 37.5%,\n    #ffffff 37.5%," \
-        in text
+    assert (
+        "linear-gradient(to right,\n    #66667f 0%,\n    #66667f 37.5%,\n    #ffffff 37.5%," in text
+    )
     assert "in oklab" in formats.write(PRESETS["gooch"], "css").decode()
 
 
@@ -439,15 +501,21 @@ def test_glsl_hlsl_h_tables():
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 def test_h_compiles(tmp_path):
     (tmp_path / "t.h").write_bytes(formats.write(PRESETS["gooch"], "h"))
-    (tmp_path / "t.c").write_text('#include "t.h"\nint main(void) { return '
-                                  'shade_table_index(0.99f) == 31 && shade_table_index(-1.0f) == 0'
-                                  ' && shade_table_color(1.0f)[3] == 1.0f ? 0 : 1; }\n')
-    subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "t"),
-                    str(tmp_path / "t.c")], check=True, capture_output=True)
+    (tmp_path / "t.c").write_text(
+        '#include "t.h"\nint main(void) { return '
+        "shade_table_index(0.99f) == 31 && shade_table_index(-1.0f) == 0"
+        " && shade_table_color(1.0f)[3] == 1.0f ? 0 : 1; }\n"
+    )
+    subprocess.run(
+        ["cc", "-std=c99", "-Wall", "-Werror", "-o", str(tmp_path / "t"), str(tmp_path / "t.c")],
+        check=True,
+        capture_output=True,
+    )
     subprocess.run([str(tmp_path / "t")], check=True)
 
 
 # --- damaged input -------------------------------------------------------------------------
+
 
 def _good(name):
     return formats.write(HEX_RAMPS["bands-alpha"], name)
@@ -484,16 +552,19 @@ def test_garbage_input(name):
         formats.read(b"hello world\n", name)
 
 
-@pytest.mark.parametrize(("text", "where", "words"), [
-    ("0.4\n0.4\nabc\n", "line 3", "one or two numbers"),
-    ("0.4\n0.4 0.5 0.6\n", "line 2", "one or two numbers"),
-    ("0.4\nnan\n", "line 2", "NaN"),
-    ("0.4\ninf\n", "line 2", "NaN"),
-    ("0.4\n1.5\n", "line 2", "[0, 1]"),
-    ("0.4\n0.4 -1\n", "line 2", "[0, 1]"),
-    ("0.4\n\n0.5\n", "line 2", "blank"),
-    ("0.4\n", "file", "at least 2"),
-])
+@pytest.mark.parametrize(
+    ("text", "where", "words"),
+    [
+        ("0.4\n0.4\nabc\n", "line 3", "one or two numbers"),
+        ("0.4\n0.4 0.5 0.6\n", "line 2", "one or two numbers"),
+        ("0.4\nnan\n", "line 2", "NaN"),
+        ("0.4\ninf\n", "line 2", "NaN"),
+        ("0.4\n1.5\n", "line 2", "[0, 1]"),
+        ("0.4\n0.4 -1\n", "line 2", "[0, 1]"),
+        ("0.4\n\n0.5\n", "line 2", "blank"),
+        ("0.4\n", "file", "at least 2"),
+    ],
+)
 def test_shd_errors_name_the_line(text, where, words):
     with pytest.raises(FormatError) as info:
         formats.read(text.encode(), "shd")
@@ -530,6 +601,7 @@ def test_png_limits():
         out = io.BytesIO()
         Image.new("RGBA", (w, h)).save(out, format="PNG")
         return out.getvalue()
+
     with pytest.raises(LimitError):
         formats.read(png(4097, 1), "png")
     with pytest.raises(FormatError):
@@ -545,16 +617,19 @@ def test_png_limits():
         assert formats.read(out.getvalue(), "png").width == 4
 
 
-@pytest.mark.parametrize(("edit", "words"), [
-    (lambda t: t.replace("GIMP Gradient", "GIMP Palette"), "GIMP Gradient"),
-    (lambda t: t.replace("\n2\n", "\nzwei\n"), "number of segments"),
-    (lambda t: t.replace("\n2\n", "\n3\n"), "segment 3 of 3"),
-    (lambda t: t.replace("\n2\n", "\n999\n"), "limit"),
-    (lambda t: t.replace(" 5 0 0 0", " 9 0 0 0", 1), "blending type"),
-    (lambda t: t.replace("0.5 0.75", "0.6 0.75", 1), "tile"),
-    (lambda t: t.replace("0.0 0.25", "nan 0.25", 1), "NaN"),
-    (lambda t: t.replace(" 5 0 0 0", " 5", 1), "fields"),
-])
+@pytest.mark.parametrize(
+    ("edit", "words"),
+    [
+        (lambda t: t.replace("GIMP Gradient", "GIMP Palette"), "GIMP Gradient"),
+        (lambda t: t.replace("\n2\n", "\nzwei\n"), "number of segments"),
+        (lambda t: t.replace("\n2\n", "\n3\n"), "segment 3 of 3"),
+        (lambda t: t.replace("\n2\n", "\n999\n"), "limit"),
+        (lambda t: t.replace(" 5 0 0 0", " 9 0 0 0", 1), "blending type"),
+        (lambda t: t.replace("0.5 0.75", "0.6 0.75", 1), "tile"),
+        (lambda t: t.replace("0.0 0.25", "nan 0.25", 1), "NaN"),
+        (lambda t: t.replace(" 5 0 0 0", " 5", 1), "fields"),
+    ],
+)
 def test_ggr_errors(edit, words):
     ramp = hexramp([(0, "#000000"), (0.25, "#808080"), (0.75, "#ffffff")])
     text = edit(formats.write(ramp, "ggr").decode())
@@ -564,18 +639,25 @@ def test_ggr_errors(edit, words):
     assert words in info.value.message and info.value.field
 
 
-@pytest.mark.parametrize(("edit", "field"), [
-    (lambda t: t.replace("[gd_resource", "[gd_scene"), "line 1"),
-    (lambda t: t.replace("interpolation_mode = 1", "interpolation_mode = 7"),
-     "interpolation_mode"),
-    (lambda t: t.replace("interpolation_mode = 1", "interpolation_mode = one"),
-     "interpolation_mode"),
-    (lambda t: t.replace("PackedColorArray(0.4, ", "PackedColorArray("), "colors"),
-    (lambda t: t.replace("PackedFloat32Array(0, ", "PackedFloat32Array(nan, "), "line 6"),
-    (lambda t: t.replace('SubResource("', 'SubResource("x'), "line 11"),
-    (lambda t: t.replace("width = 32", "width = 1"), "width"),
-    (lambda t: t.replace("[resource]", "[nothing]"), "file"),
-])
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (lambda t: t.replace("[gd_resource", "[gd_scene"), "line 1"),
+        (
+            lambda t: t.replace("interpolation_mode = 1", "interpolation_mode = 7"),
+            "interpolation_mode",
+        ),
+        (
+            lambda t: t.replace("interpolation_mode = 1", "interpolation_mode = one"),
+            "interpolation_mode",
+        ),
+        (lambda t: t.replace("PackedColorArray(0.4, ", "PackedColorArray("), "colors"),
+        (lambda t: t.replace("PackedFloat32Array(0, ", "PackedFloat32Array(nan, "), "line 6"),
+        (lambda t: t.replace('SubResource("', 'SubResource("x'), "line 11"),
+        (lambda t: t.replace("width = 32", "width = 1"), "width"),
+        (lambda t: t.replace("[resource]", "[nothing]"), "file"),
+    ],
+)
 def test_tres_errors(edit, field):
     ramp = hexramp([(0, "#66667f"), (0.375, "#ffffff")])
     text = edit(formats.write(ramp, "tres").decode())

@@ -66,8 +66,13 @@ def _written_table(ramp: Ramp, name: str, **options) -> np.ndarray:
     if name == "hlsl":
         return _code_floats(text, "float4")
     rgba = text.split("_rgba[SHADE_TABLE_WIDTH][4] = {", 1)[1].split("};", 1)[0]
-    return np.array([[float(v.rstrip("f")) for v in row.split(",")]
-                     for row in re.findall(r"\{([^{}]*)\}", rgba)], dtype=np.float32)
+    return np.array(
+        [
+            [float(v.rstrip("f")) for v in row.split(",")]
+            for row in re.findall(r"\{([^{}]*)\}", rgba)
+        ],
+        dtype=np.float32,
+    )
 
 
 def test_reference_texels_by_hand():
@@ -112,8 +117,9 @@ def test_default_is_clamped_and_strings_are_accepted():
     for name in TEXEL_FORMATS:
         assert formats.write(TWO_TONE, name) == formats.write(TWO_TONE, name, mapping="clamped")
     # Query strings give strings: width, channels, mapping all together.
-    data = formats.write(TWO_TONE, "bin", width="64", channels="3", mapping="half_lambert",
-                         encoding="linear")
+    data = formats.write(
+        TWO_TONE, "bin", width="64", channels="3", mapping="half_lambert", encoding="linear"
+    )
     got = np.frombuffer(data, dtype="<f4").reshape(64, 3)
     want = sample(TWO_TONE, 64, mapping="half_lambert", encoding="linear")[:, :3]
     assert np.array_equal(got, want)
@@ -136,8 +142,10 @@ def test_half_lambert_smooth_ramp_texels():
     want = evaluate(ramp, u).astype(np.float32)
     got = np.load(io.BytesIO(formats.write(ramp, "npy", mapping="half_lambert")))
     assert np.array_equal(got, want)
-    assert np.array_equal(_png16_rows(formats.write(ramp, "png16", mapping="half_lambert"))[0],
-                          np.round(want.astype(np.float64) * 65535))
+    assert np.array_equal(
+        _png16_rows(formats.write(ramp, "png16", mapping="half_lambert"))[0],
+        np.round(want.astype(np.float64) * 65535),
+    )
 
 
 def test_png_half_lambert_round_trip():
@@ -145,8 +153,9 @@ def test_png_half_lambert_round_trip():
     back = formats.read(formats.write(TWO_TONE, "png", mapping="half_lambert", height=4), "png")
     assert back.interpolation == "constant"
     assert [s.position for s in back.stops] == [0.0, HALF_LAMBERT_DARK / 32]
-    assert np.array_equal(np.round(sample(back) * 255),
-                          np.round(sample(TWO_TONE, mapping="half_lambert") * 255))
+    assert np.array_equal(
+        np.round(sample(back) * 255), np.round(sample(TWO_TONE, mapping="half_lambert") * 255)
+    )
 
 
 def test_shd_half_lambert_numbers():
@@ -162,16 +171,23 @@ def test_css_half_lambert():
         body = text.split("linear-gradient(", 1)[1].split(");", 1)[0]
         return [p.strip() for p in body.split(",")[1:]]
 
-    assert stops(TWO_TONE) == ["#66667f 0%", "#66667f 37.5%", "#ffffff 37.5%",
-                               "#ffffff 100%"]
+    assert stops(TWO_TONE) == ["#66667f 0%", "#66667f 37.5%", "#ffffff 37.5%", "#ffffff 100%"]
     assert stops(TWO_TONE, mapping="half_lambert") == [
-        "#66667f 0%", "#66667f 68.75%", "#ffffff 68.75%", "#ffffff 100%"]
+        "#66667f 0%",
+        "#66667f 68.75%",
+        "#ffffff 68.75%",
+        "#ffffff 100%",
+    ]
     gooch = PRESETS["gooch"]
-    assert stops(gooch, mapping="half_lambert") == [
-        "#4040cc 0%", "#4040cc 50%", "#cccc40 100%"]
+    assert stops(gooch, mapping="half_lambert") == ["#4040cc 0%", "#4040cc 50%", "#cccc40 100%"]
     hard = Ramp.create([Stop(0, DARK), Stop(0, LIGHT), Stop(1, DARK)], "linear")
     assert stops(hard, mapping="half_lambert") == [
-        "#ffffff 0%", "#ffffff 50%", "#66667f 50%", "#ffffff 50%", "#66667f 100%"]
+        "#ffffff 0%",
+        "#ffffff 50%",
+        "#66667f 50%",
+        "#ffffff 50%",
+        "#66667f 100%",
+    ]
     assert "half-Lambert" in formats.write(gooch, "css", mapping="half_lambert").decode()
 
 
@@ -203,14 +219,19 @@ def test_read_names_an_unnamed_file_after_its_stem():
 
 
 def test_a_name_in_the_file_wins():
-    assert formats.read(formats.write(TWO_TONE, "png"), "png",
-                        filename="x.png").name == "Lander two-tone"
+    assert (
+        formats.read(formats.write(TWO_TONE, "png"), "png", filename="x.png").name
+        == "Lander two-tone"
+    )
     for name in ("json", "ggr", "tres"):
-        assert formats.read(formats.write(TWO_TONE, name), name,
-                            filename=f"x.{name}").name == "Lander two-tone"
+        assert (
+            formats.read(formats.write(TWO_TONE, name), name, filename=f"x.{name}").name
+            == "Lander two-tone"
+        )
         unnamed = Ramp.create(TWO_TONE.stops, width=32)
-        assert formats.read(formats.write(unnamed, name), name,
-                            filename=f"dir/x.{name}").name == "x"
+        assert (
+            formats.read(formats.write(unnamed, name), name, filename=f"dir/x.{name}").name == "x"
+        )
 
 
 def test_png_title_names_the_ramp():

@@ -99,8 +99,10 @@ def test_lander_donut_is_two_tone_purple_with_black_silhouettes(corpus, render):
     if os.environ.get("SHADE_TABLE_SCREENSHOTS"):  # docs/images/donut.png, on request only
         Image.fromarray(res.image).save(Path(os.environ["SHADE_TABLE_SCREENSHOTS"]) / "donut.png")
     kd = np.array([0.7, 0.0, 0.7])  # Donut.mtl Kd, sRGB
-    want = [np.round(linear_to_srgb(srgb_to_linear(np.array([g] * 3)) * srgb_to_linear(kd)) * 255)
-            for g in (0.4, 1.0)]
+    want = [
+        np.round(linear_to_srgb(srgb_to_linear(np.array([g] * 3)) * srgb_to_linear(kd)) * 255)
+        for g in (0.4, 1.0)
+    ]
     px = res.image[..., :3].reshape(-1, 3).astype(int)
     counts = {}
     for i, w in enumerate(want):

@@ -11,30 +11,54 @@ from renderer.ramp import Ramp
 pytestmark = pytest.mark.gl
 
 A = Ramp.create([(0.0, (0.25, 0.25, 0.35)), (0.375, (1.0, 1.0, 1.0))])
-B = Ramp.create([(0.0, (0.5, 0.1, 0.1)), (0.3, (0.9, 0.5, 0.2)), (0.7, (1.0, 0.95, 0.7))],
-                width=64)
-SMOOTH = Ramp.from_dict({"stops": [{"position": 0.0, "color": "#1b2a4a"},
-                                   {"position": 1.0, "color": "#ffffff"}],
-                         "interpolation": "smooth", "width": 16})
+B = Ramp.create([(0.0, (0.5, 0.1, 0.1)), (0.3, (0.9, 0.5, 0.2)), (0.7, (1.0, 0.95, 0.7))], width=64)
+SMOOTH = Ramp.from_dict(
+    {
+        "stops": [{"position": 0.0, "color": "#1b2a4a"}, {"position": 1.0, "color": "#ffffff"}],
+        "interpolation": "smooth",
+        "width": 16,
+    }
+)
 
 SCENES = {
     "defaults_msaa4_lines": ("torus", {}),
     "msaa_off": ("knot", {"antialias": 1}),
-    "supersample2_msaa": ("two_material", {
-        "antialias": {"msaa": 4, "supersample": 2},
-        "outline": {"material": {"width": 2, "color": "#00ff00"},
-                    "crease": {"width": 1.5, "color": "#202020"}}}),
-    "transparent_ortho": ("cube", {"background": "transparent",
-                                   "camera": {"projection": "orthographic", "yaw": 20}}),
+    "supersample2_msaa": (
+        "two_material",
+        {
+            "antialias": {"msaa": 4, "supersample": 2},
+            "outline": {
+                "material": {"width": 2, "color": "#00ff00"},
+                "crease": {"width": 1.5, "color": "#202020"},
+            },
+        },
+    ),
+    "transparent_ortho": (
+        "cube",
+        {"background": "transparent", "camera": {"projection": "orthographic", "yaw": 20}},
+    ),
     "vertex_half_lambert": ("sphere", {"shading": "vertex", "mapping": "half_lambert"}),
     "soften": ("knot", {"soften": 1.5}),
-    "specular_rim": ("torus", {"base_color": "#ffd27f", "light": {"color": "#ffe0c0"},
-                               "specular": {"threshold": 0.9},
-                               "rim": {"color": "#404080", "width": 0.3, "lit_only": False}}),
-    "hull_boundary": ("capsule", {"outline": {"silhouette": {"method": "hull", "width": 3},
-                                              "boundary": {"width": 2}}}),
-    "backface_no_msaa": ("knot", {"antialias": 1, "outline": {
-        "silhouette": {"method": "backface", "width": 2, "color": "#ff0000"}}}),
+    "specular_rim": (
+        "torus",
+        {
+            "base_color": "#ffd27f",
+            "light": {"color": "#ffe0c0"},
+            "specular": {"threshold": 0.9},
+            "rim": {"color": "#404080", "width": 0.3, "lit_only": False},
+        },
+    ),
+    "hull_boundary": (
+        "capsule",
+        {"outline": {"silhouette": {"method": "hull", "width": 3}, "boundary": {"width": 2}}},
+    ),
+    "backface_no_msaa": (
+        "knot",
+        {
+            "antialias": 1,
+            "outline": {"silhouette": {"method": "backface", "width": 2, "color": "#ff0000"}},
+        },
+    ),
 }
 
 
@@ -112,8 +136,9 @@ COMPOSITE_CHANGES = {
     "transparent": {"background": "transparent"},
     "soften": {"soften": 1.0},
     "light_color": {"light": {"color": "#ffd0a0"}},
-    "line_color": {"outline": {"silhouette": {"color": "#ff0000"},
-                               "material": {"color": "#00ff00"}}},
+    "line_color": {
+        "outline": {"silhouette": {"color": "#ff0000"}, "material": {"color": "#00ff00"}}
+    },
     "specular_color": {"specular": {"color": "#ff00ff"}},
     "rim_color": {"rim": {"color": "#00ffff"}},
 }
@@ -141,8 +166,7 @@ def test_any_other_change_redraws_the_geometry(renderer, change):
     assert renderer.geometry_passes == passes + 1
     # ... and it is right: the same as a render with an empty G-buffer cache.
     renderer.gbuffers.clear()
-    _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B),
-                                            other).image)
+    _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B), other).image)
 
 
 @pytest.mark.parametrize("change", sorted(COMPOSITE_CHANGES))
@@ -152,12 +176,12 @@ def test_a_colour_soften_or_background_change_runs_only_the_composite(renderer, 
     assert res.info["gbuffer_hit"] is True and res.timings.geometry_ms == 0.0
     assert renderer.geometry_passes == passes
     # ... and the picture changed, and is the one a cold cache draws.
-    before = renderer.render(mesh, "gbuffer-test/torus", _table(B),
-                             RenderParams.from_dict(base)).image
+    before = renderer.render(
+        mesh, "gbuffer-test/torus", _table(B), RenderParams.from_dict(base)
+    ).image
     assert np.abs(res.image.astype(int) - before.astype(int)).max() > 8
     renderer.gbuffers.clear()
-    _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B),
-                                            other).image)
+    _assert_same(res.image, renderer.render(mesh, "gbuffer-test/torus", _table(B), other).image)
 
 
 def test_another_mesh_misses_and_both_stay_cached(renderer):
@@ -175,8 +199,7 @@ def test_gbuffer_cache_is_bounded_and_recycles(gl_ctx, renderer):
 
     size = (64, 48)
     one = size[0] * size[1] * 4 * BYTES_PER_SAMPLE
-    cache = GBufferCache(gl_ctx, max_bytes=2 * one, max_entries=4,
-                         before_release=renderer._unbind)
+    cache = GBufferCache(gl_ctx, max_bytes=2 * one, max_entries=4, before_release=renderer._unbind)
     for i in range(6):  # an orbit: a new key every frame
         g, hit = cache.get(("mesh", i), size, 4)
         assert not hit and g.nbytes == one
@@ -196,23 +219,29 @@ def test_gbuffer_cache_is_bounded_and_recycles(gl_ctx, renderer):
 def test_session_renderer_keeps_the_gbuffer_cache_bounded(renderer):
     mesh = builtins.cube()
     for yaw in range(0, 60, 10):
-        renderer.render(mesh, "g/cube", _table(A),
-                        RenderParams.from_dict({"size": [64, 64], "camera": {"yaw": yaw}}))
+        renderer.render(
+            mesh,
+            "g/cube",
+            _table(A),
+            RenderParams.from_dict({"size": [64, 64], "camera": {"yaw": yaw}}),
+        )
     assert len(renderer.gbuffers) <= renderer.gbuffers.max_entries
     assert renderer.gbuffers.nbytes <= renderer.gbuffers.max_bytes
 
 
-@pytest.mark.parametrize("antialias", [{"msaa": 4, "supersample": 2},
-                                       {"msaa": 1, "supersample": 3}])
+@pytest.mark.parametrize(
+    "antialias", [{"msaa": 4, "supersample": 2}, {"msaa": 1, "supersample": 3}]
+)
 def test_the_uniform_pixel_shortcut_is_exact(renderer, antialias):
     """Supersampled, a pixel whose samples are all alike is shaded once (shaders/uniform.frag);
     the picture is the one shading every sample gives, bit for bit."""
     mesh = builtins.knot()
-    params = RenderParams.from_dict({"size": [96, 80], "antialias": antialias,
-                                     "specular": True, "rim": True})
+    params = RenderParams.from_dict(
+        {"size": [96, 80], "antialias": antialias, "specular": True, "rim": True}
+    )
     fast = renderer.render(mesh, "uniform-test/knot", _table(A), params)
     gb = next(g for g in renderer.gbuffers._entries.values() if g.factor > 1)
-    uniform = (np.frombuffer(gb.uniform.read(), np.float32).reshape(80, 96, 4)[..., 3])
+    uniform = np.frombuffer(gb.uniform.read(), np.float32).reshape(80, 96, 4)[..., 3]
     assert 0.02 < (uniform < -2.5).mean() < 0.5  # edges mixed, most of the picture not
     kept, gb.uniform = gb.uniform, None
     try:

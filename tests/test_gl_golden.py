@@ -23,42 +23,78 @@ MAX_LEVELS = 8
 MAX_SHARE = 0.005
 
 
-
 def _doc(*stops, **kw):
     return {"stops": [{"position": p, "color": c} for p, c in stops], **kw}
 
 
 LANDER = _doc((0.0, "#66667f"), (0.375, "#ffffff"))
 BANDS = _doc((0.0, "#2a2140"), (0.2, "#6b4f8a"), (0.5, "#c49bd6"), (0.85, "#fff3ff"))
-SMOOTH = _doc((0.0, "#1b2a4a"), (0.5, "#7fa7d9"), (1.0, "#ffffff"),
-              interpolation="smooth", color_space="oklab", width=64)
-
+SMOOTH = _doc(
+    (0.0, "#1b2a4a"),
+    (0.5, "#7fa7d9"),
+    (1.0, "#ffffff"),
+    interpolation="smooth",
+    color_space="oklab",
+    width=64,
+)
 
 
 SCENES = {
     "torus_default": ("torus", LANDER, {}),
-    "knot_bands_spec_rim": ("knot", BANDS, {
-        "base_color": "#ffd27f", "soften": 1.0,
-        "specular": {"threshold": 0.97}, "rim": {"color": "#404080", "width": 0.2}}),
-    "two_material_lines": ("two_material", LANDER, {
-        "camera": {"yaw": -35, "pitch": 30},
-        "outline": {"material": {"width": 2, "color": "#000000"},
-                    "crease": {"width": 1.5, "color": "#202020"}}}),
-    "cube_ortho_zup_transparent": ("cube", BANDS, {
-        "camera": {"projection": "orthographic", "up": "z", "yaw": 20, "pitch": 30},
-        "background": "transparent", "light": {"azimuth": 40, "elevation": 50}}),
-    "sphere_vertex_half_lambert": ("sphere", SMOOTH, {
-        "shading": "vertex", "mapping": "half_lambert", "size": [200, 160],
-        "antialias": {"msaa": 1, "supersample": 2},
-        "light": {"direction": [1, 1, 0.2], "space": "world"}}),
+    "knot_bands_spec_rim": (
+        "knot",
+        BANDS,
+        {
+            "base_color": "#ffd27f",
+            "soften": 1.0,
+            "specular": {"threshold": 0.97},
+            "rim": {"color": "#404080", "width": 0.2},
+        },
+    ),
+    "two_material_lines": (
+        "two_material",
+        LANDER,
+        {
+            "camera": {"yaw": -35, "pitch": 30},
+            "outline": {
+                "material": {"width": 2, "color": "#000000"},
+                "crease": {"width": 1.5, "color": "#202020"},
+            },
+        },
+    ),
+    "cube_ortho_zup_transparent": (
+        "cube",
+        BANDS,
+        {
+            "camera": {"projection": "orthographic", "up": "z", "yaw": 20, "pitch": 30},
+            "background": "transparent",
+            "light": {"azimuth": 40, "elevation": 50},
+        },
+    ),
+    "sphere_vertex_half_lambert": (
+        "sphere",
+        SMOOTH,
+        {
+            "shading": "vertex",
+            "mapping": "half_lambert",
+            "size": [200, 160],
+            "antialias": {"msaa": 1, "supersample": 2},
+            "light": {"direction": [1, 1, 0.2], "space": "world"},
+        },
+    ),
     # The styles of issue 10, each reading the BANDS ramp (same tolerance).
     "style_halftone_torus": ("torus", BANDS, {"style": {"kind": "halftone", "cell": 6}}),
     "style_hatching_knot": ("knot", BANDS, {"style": {"kind": "hatching", "tones": 6}}),
-    "style_hatching_uv_sphere": ("sphere", BANDS, {
-        "style": {"kind": "hatching", "space": "texture", "scale": 3, "angle": 0}}),
-    "style_textured_torus": ("torus", _doc((0.0, "#8080a0ff"), (0.0, "#8080a000"),
-                                           (0.4, "#ffffffff")),
-                             {"style": {"kind": "textured", "pattern": "crosshatch"}}),
+    "style_hatching_uv_sphere": (
+        "sphere",
+        BANDS,
+        {"style": {"kind": "hatching", "space": "texture", "scale": 3, "angle": 0}},
+    ),
+    "style_textured_torus": (
+        "torus",
+        _doc((0.0, "#8080a0ff"), (0.0, "#8080a000"), (0.4, "#ffffffff")),
+        {"style": {"kind": "textured", "pattern": "crosshatch"}},
+    ),
     "style_matcap_torus": ("torus", BANDS, {"style": "matcap"}),
 }
 
@@ -87,5 +123,7 @@ def test_golden(render, name):
     share = (diff > MAX_LEVELS).mean()
     if share > MAX_SHARE:
         Image.fromarray(res.image, "RGBA").save(GOLDEN / f"{name}.actual.png")
-    assert share <= MAX_SHARE, (f"{share:.2%} of pixels differ by more than {MAX_LEVELS} levels "
-                                f"(actual image saved as {name}.actual.png)")
+    assert share <= MAX_SHARE, (
+        f"{share:.2%} of pixels differ by more than {MAX_LEVELS} levels "
+        f"(actual image saved as {name}.actual.png)"
+    )

@@ -51,9 +51,16 @@ def classify(image, colors):
 
 
 def band_params(size=240, shading="pixel", msaa=1):
-    return {"size": [size, size], "camera": {"projection": "orthographic"},
-            "light": {"direction": LIGHT_DIR}, "base_color": "#ffffff", "outline": NO_LINES,
-            "antialias": msaa, "shading": shading, "background": "#000000"}
+    return {
+        "size": [size, size],
+        "camera": {"projection": "orthographic"},
+        "light": {"direction": LIGHT_DIR},
+        "base_color": "#ffffff",
+        "outline": NO_LINES,
+        "antialias": msaa,
+        "shading": shading,
+        "background": "#000000",
+    }
 
 
 def test_ortho_sphere_bands_match_the_analytic_prediction(render, fine_sphere):
@@ -70,8 +77,9 @@ def test_ortho_sphere_bands_match_the_analytic_prediction(render, fine_sphere):
     # Away from band edges: every predicted band (at least 99.5%).
     pad = np.pad(predicted, 1, mode="edge")
     h, w = predicted.shape
-    neigh = np.stack([pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
-                      for dy in (-1, 0, 1) for dx in (-1, 0, 1)])
+    neigh = np.stack(
+        [pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+    )
     edge_zone = neigh.min(0) != neigh.max(0)
     away = interior & ~edge_zone
     assert (got[away] == predicted[away]).mean() >= 0.995
@@ -182,12 +190,16 @@ def radial_runs(image, center, radius_px, is_line, angles=72):
 
 @pytest.mark.parametrize("width", [1, 2, 4])
 @pytest.mark.parametrize("method", ["edges", "hull"])
-def test_silhouette_surrounds_the_outline_at_the_requested_width(render, fine_sphere, width,
-                                                                 method):
+def test_silhouette_surrounds_the_outline_at_the_requested_width(
+    render, fine_sphere, width, method
+):
     body = band_params(msaa=4) | {
         "background": "#0000ff",
-        "outline": {"silhouette": {"width": width, "color": "#ff0000", "method": method},
-                    "crease": None, "material": None},
+        "outline": {
+            "silhouette": {"width": width, "color": "#ff0000", "method": method},
+            "crease": None,
+            "material": None,
+        },
     }
     res = render(fine_sphere, Ramp.create([(0.0, LIGHT)]), **body)
     # Red line over a white disc and a blue background: blue is 0 only where the line is, so
@@ -209,8 +221,11 @@ def test_silhouette_surrounds_the_outline_at_the_requested_width(render, fine_sp
 def test_backface_silhouette_is_present_all_round(render, fine_sphere):
     body = band_params(msaa=1) | {
         "background": "#0000ff",
-        "outline": {"silhouette": {"width": 2, "color": "#ff0000", "method": "backface"},
-                    "crease": None, "material": None},
+        "outline": {
+            "silhouette": {"width": 2, "color": "#ff0000", "method": "backface"},
+            "crease": None,
+            "material": None,
+        },
     }
     res = render(fine_sphere, Ramp.create([(0.0, LIGHT)]), **body)
     img = res.image[..., :3].astype(int)
@@ -232,11 +247,19 @@ def _visible_edges(mesh, fr, pairs):
 
 def test_crease_lines_on_cube_edges_not_across_faces(render):
     cube = builtins.cube()
-    body = {"size": [256, 256], "antialias": 1, "base_color": "#ffffff",
-            "background": "#0000ff", "camera": {"yaw": 30, "pitch": 25},
-            "light": {"direction": [0, 0, 1]},
-            "outline": {"silhouette": None, "material": None,
-                        "crease": {"width": 2, "color": "#ff0000", "angle": 40}}}
+    body = {
+        "size": [256, 256],
+        "antialias": 1,
+        "base_color": "#ffffff",
+        "background": "#0000ff",
+        "camera": {"yaw": 30, "pitch": 25},
+        "light": {"direction": [0, 0, 1]},
+        "outline": {
+            "silhouette": None,
+            "material": None,
+            "crease": {"width": 2, "color": "#ff0000", "angle": 40},
+        },
+    }
     res = render(cube, Ramp.create([(0.0, LIGHT)]), **body)
     img = res.image[..., :3].astype(int)
     red = (img[..., 0] > 200) & (img[..., 1] < 80) & (img[..., 2] < 80)
@@ -246,8 +269,12 @@ def test_crease_lines_on_cube_edges_not_across_faces(render):
     eye = np.linalg.inv(fr.view.astype(np.float64))[:3, 3]
     # The three faces towards the eye and their edges (a cube corner seen from (+x, +y, +z)).
     corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-    edges = [(a, b) for a in range(8) for b in range(a + 1, 8)
-             if np.abs(corners[a] - corners[b]).sum() == 1.0]
+    edges = [
+        (a, b)
+        for a in range(8)
+        for b in range(a + 1, 8)
+        if np.abs(corners[a] - corners[b]).sum() == 1.0
+    ]
     visible = 0
     for a, b in edges:
         mid = (corners[a] + corners[b]) / 2
@@ -278,12 +305,23 @@ def test_crease_lines_on_cube_edges_not_across_faces(render):
 
 def test_crease_threshold_selects_edges(render):
     cube = builtins.cube()
-    base = {"size": [128, 128], "antialias": 1, "base_color": "#ffffff",
-            "background": "#0000ff", "outline": {"silhouette": None, "material": None}}
-    on = render(cube, TWO_TONE, **base | {"outline": base["outline"] | {
-        "crease": {"color": "#ff0000", "angle": 89}}})
-    off = render(cube, TWO_TONE, **base | {"outline": base["outline"] | {
-        "crease": {"color": "#ff0000", "angle": 91}}})
+    base = {
+        "size": [128, 128],
+        "antialias": 1,
+        "base_color": "#ffffff",
+        "background": "#0000ff",
+        "outline": {"silhouette": None, "material": None},
+    }
+    on = render(
+        cube,
+        TWO_TONE,
+        **base | {"outline": base["outline"] | {"crease": {"color": "#ff0000", "angle": 89}}},
+    )
+    off = render(
+        cube,
+        TWO_TONE,
+        **base | {"outline": base["outline"] | {"crease": {"color": "#ff0000", "angle": 91}}},
+    )
 
     def n_red(img):
         return int(((img[..., 0] > 200) & (img[..., 1] < 80)).sum())
@@ -295,9 +333,16 @@ def test_material_lines_separate_the_two_materials(render):
     mesh = builtins.two_material()
     e = edges_of(mesh)
     assert len(e.material) > 0 and len(e.boundary) == 0
-    body = {"size": [256, 256], "antialias": 1, "background": "#ffffff",
-            "outline": {"silhouette": None, "crease": None,
-                        "material": {"width": 2, "color": "#00ff00"}}}
+    body = {
+        "size": [256, 256],
+        "antialias": 1,
+        "background": "#ffffff",
+        "outline": {
+            "silhouette": None,
+            "crease": None,
+            "material": {"width": 2, "color": "#00ff00"},
+        },
+    }
     res = render(mesh, Ramp.create([(0.0, LIGHT)]), **body)
     img = res.image[..., :3].astype(int)
     green = (img[..., 1] > 200) & (img[..., 0] < 60) & (img[..., 2] < 60)
@@ -320,10 +365,22 @@ def test_line_widths_hold_regardless_of_mesh_scale(render):
     from renderer.mesh import Mesh
 
     small = builtins.sphere(96, 48)
-    big = Mesh(small.positions * 1000.0, small.normals, small.uv, None, small.indices,
-               small.face_materials, small.materials)
-    body = {"size": [160, 160], "antialias": 1, "background": "#0000ff", "base_color": "#ffffff",
-            "outline": {"silhouette": {"width": 3, "color": "#ff0000"}}}
+    big = Mesh(
+        small.positions * 1000.0,
+        small.normals,
+        small.uv,
+        None,
+        small.indices,
+        small.face_materials,
+        small.materials,
+    )
+    body = {
+        "size": [160, 160],
+        "antialias": 1,
+        "background": "#0000ff",
+        "base_color": "#ffffff",
+        "outline": {"silhouette": {"width": 3, "color": "#ff0000"}},
+    }
     a = render(small, TWO_TONE, **body).image
     b = render(big, TWO_TONE, **body).image
     assert np.abs(a.astype(int) - b.astype(int)).max() <= 2

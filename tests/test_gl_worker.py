@@ -28,8 +28,11 @@ def test_ramp_change_rewrites_only_the_table(renderer):
     key = mesh.content_hash()
     first = renderer.render(mesh, key, A.sample(), SMALL)
     gm, _ = renderer.cache.get(mesh, key)
-    vbo, ibo, uploads = gm.buffers["position"].glo, gm.buffers["triangles"].glo, \
-        renderer.cache.uploads
+    vbo, ibo, uploads = (
+        gm.buffers["position"].glo,
+        gm.buffers["triangles"].glo,
+        renderer.cache.uploads,
+    )
     writes = renderer.table_writes
     second = renderer.render(mesh, key, B.sample(), SMALL)
     assert renderer.cache.uploads == uploads, "no re-upload"
@@ -94,8 +97,9 @@ def test_worker_ramp_drag_takes_the_gbuffer_fast_path(worker):
     res = worker.render(mesh, "drag", B.sample(), SMALL).result(timeout=60)
     assert res.info["gbuffer_hit"] is True
     assert res.timings.geometry_ms == 0.0 and res.timings.composite_ms > 0.0
-    moved = worker.render(mesh, "drag", B.sample(),
-                          RenderParams.from_dict({"size": [96, 96], "camera": {"yaw": 50}}))
+    moved = worker.render(
+        mesh, "drag", B.sample(), RenderParams.from_dict({"size": [96, 96], "camera": {"yaw": 50}})
+    )
     assert moved.result(timeout=60).info["gbuffer_hit"] is False
 
 
@@ -210,8 +214,9 @@ def test_timeout_kills_the_render_and_queued_jobs_run_on_a_new_process(fresh_wor
     slow = squares_mesh(4000)  # several seconds of fill at 512² x 4 samples on llvmpipe
     first_pid = fresh_worker.pid
     t0 = time.perf_counter()
-    doomed = fresh_worker.render(slow, None, A.sample(),
-                                 RenderParams.from_dict({"size": [512, 512]}), timeout=1.0)
+    doomed = fresh_worker.render(
+        slow, None, A.sample(), RenderParams.from_dict({"size": [512, 512]}), timeout=1.0
+    )
     behind = fresh_worker.render(builtins.cube(), None, A.sample(), SMALL, timeout=60)
     with pytest.raises(RenderTimeoutError, match="longer than its 1 s limit"):
         doomed.result(timeout=30)
@@ -228,8 +233,9 @@ def test_stop_gives_up_a_running_job_and_drops_a_queued_one(fresh_worker, render
     from tests.slow_mesh import squares_mesh
 
     expected = renderer.render(builtins.cube(), None, A.sample(), SMALL).image
-    running = fresh_worker.render(squares_mesh(4000), None, A.sample(),
-                                  RenderParams.from_dict({"size": [512, 512]}))
+    running = fresh_worker.render(
+        squares_mesh(4000), None, A.sample(), RenderParams.from_dict({"size": [512, 512]})
+    )
     queued = fresh_worker.render(builtins.cube(), None, A.sample(), SMALL)
     time.sleep(0.5)
     t0 = time.perf_counter()
@@ -240,7 +246,8 @@ def test_stop_gives_up_a_running_job_and_drops_a_queued_one(fresh_worker, render
     assert time.perf_counter() - t0 < 1.0
     assert queued.cancelled()
     assert np.array_equal(
-        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
+        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected
+    )
     assert fresh_worker.stats["restarts"] == 1
 
 
@@ -254,17 +261,20 @@ def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
     os.kill(first, signal.SIGKILL)
     time.sleep(0.2)
     assert np.array_equal(
-        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
+        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected
+    )
     # Killed while drawing: that job fails as "try again" (503), the next one renders.
-    slow = fresh_worker.render(squares_mesh(4000), None, A.sample(),
-                               RenderParams.from_dict({"size": [512, 512]}))
+    slow = fresh_worker.render(
+        squares_mesh(4000), None, A.sample(), RenderParams.from_dict({"size": [512, 512]})
+    )
     time.sleep(0.5)
     second = fresh_worker.pid
     os.kill(second, signal.SIGKILL)
     with pytest.raises(RendererCrashedError, match="killed by signal 9"):
         slow.result(timeout=30)
     assert np.array_equal(
-        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected)
+        fresh_worker.render(builtins.cube(), None, A.sample(), SMALL).result(60).image, expected
+    )
     assert fresh_worker.stats["restarts"] == 2
     assert fresh_worker.pid not in (first, second)
     for pid in (first, second):  # reaped, not left as zombies
@@ -306,11 +316,19 @@ def test_a_target_over_the_driver_limit_is_refused_before_allocating(renderer):
     limit = renderer.gbuffers.max_side
     renderer.gbuffers.max_side = 128  # as a driver with a 128-pixel GL_MAX_TEXTURE_SIZE would
     try:
-        with pytest.raises(GpuAllocationError, match=r"192×192×4 render target .* over this "
-                                                     r"GPU's largest render target of 128"):
-            renderer.render(builtins.cube(), None, A.sample(),
-                            RenderParams.from_dict({"size": [96, 96],
-                                                    "antialias": {"msaa": 4, "supersample": 2}}))
+        with pytest.raises(
+            GpuAllocationError,
+            match=r"192×192×4 render target .* over this "
+            r"GPU's largest render target of 128",
+        ):
+            renderer.render(
+                builtins.cube(),
+                None,
+                A.sample(),
+                RenderParams.from_dict(
+                    {"size": [96, 96], "antialias": {"msaa": 4, "supersample": 2}}
+                ),
+            )
     finally:
         renderer.gbuffers.max_side = limit
     assert renderer.render(builtins.cube(), None, A.sample(), SMALL).image.shape == (96, 96, 4)
@@ -351,9 +369,14 @@ def test_batch_renders_files_and_skips_bad_ones(tmp_path, renderer):
     bad.write_text("v 0 0 0\nf 1 2 3\n")
     missing = tmp_path / "missing.ply"
     seen = []
-    out = render_files([good, bad, missing], A, {"size": [64, 64]}, tmp_path / "out",
-                       progress=lambda i, n, item: seen.append((i, n, item.ok)),
-                       renderer=renderer)
+    out = render_files(
+        [good, bad, missing],
+        A,
+        {"size": [64, 64]},
+        tmp_path / "out",
+        progress=lambda i, n, item: seen.append((i, n, item.ok)),
+        renderer=renderer,
+    )
     assert [r.ok for r in out] == [True, False, False]
     assert out[0].output == tmp_path / "out" / "box.png" and out[0].output.exists()
     assert out[1].error and out[2].error

@@ -11,8 +11,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize(
-    "module", ["renderer", "renderer.ramp", "renderer.formats", "renderer.presets",
-               "renderer.mesh", "renderer.scene"]
+    "module",
+    [
+        "renderer",
+        "renderer.ramp",
+        "renderer.formats",
+        "renderer.presets",
+        "renderer.mesh",
+        "renderer.scene",
+    ],
 )
 def test_renderer_import_creates_no_gl(module):
     code = f"import sys, {module}; print('moderngl' in sys.modules, 'glcontext' in sys.modules)"

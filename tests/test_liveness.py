@@ -90,7 +90,8 @@ def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
         err = r.json()["error"]
         assert err["code"] == "gpu_out_of_memory" and err["field"] == "size"
         assert err["message"].startswith(
-            "the GPU could not allocate a 8192×8192×4 render target (5888 MiB)")
+            "the GPU could not allocate a 8192×8192×4 render target (5888 MiB)"
+        )
         assert elapsed < 5.0
         assert grew.kib < 300 * 1024, f"a process peaked {grew.kib // 1024} MiB above its RSS"
         # The next client gets the same picture as before: nothing of the failure is left.
@@ -171,8 +172,9 @@ def test_the_timeout_is_for_the_whole_turntable_not_each_frame(tmp_path_factory)
         with s.client() as c:
             before = _pixels(c.post("api/render", json=SMALL))
             t0 = time.perf_counter()
-            r = c.post("api/render/turntable", json={"mesh": "knot", "size": [512, 512],
-                                                     "frames": 120})
+            r = c.post(
+                "api/render/turntable", json={"mesh": "knot", "size": [512, 512], "frames": 120}
+            )
             elapsed = time.perf_counter() - t0
             assert r.status_code == 503, r.text
             err = r.json()["error"]

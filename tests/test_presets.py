@@ -10,8 +10,16 @@ from renderer.ramp import Ramp
 
 
 def test_ids_are_kebab_case_and_described():
-    assert {"lander-two-tone", "lander-default", "lander-oneshad", "three-band", "four-band",
-            "highlight", "gooch", "gouraud"} <= set(PRESETS)
+    assert {
+        "lander-two-tone",
+        "lander-default",
+        "lander-oneshad",
+        "three-band",
+        "four-band",
+        "highlight",
+        "gooch",
+        "gouraud",
+    } <= set(PRESETS)
     for key, ramp in PRESETS.items():
         assert re.fullmatch(r"[a-z0-9]+(-[a-z0-9]+)*", key)
         assert ramp.name and DESCRIPTIONS[key]
@@ -43,23 +51,32 @@ def test_bands():
 
 
 def test_highlight_and_colours():
-    r = lander_table(shadow_color="#ff0000", lit_color="#0000ff", highlight_level=1.0,
-                     highlight_threshold=0.9, highlight_color="#ffff00", bands=3)
+    r = lander_table(
+        shadow_color="#ff0000",
+        lit_color="#0000ff",
+        highlight_level=1.0,
+        highlight_threshold=0.9,
+        highlight_color="#ffff00",
+        bands=3,
+    )
     assert [s.position for s in r.stops] == pytest.approx([0, 0.375, 0.6375, 0.9])
     assert r.stops[0].color == pytest.approx((0.4, 0, 0, 1))
     assert r.stops[2].color == pytest.approx((0, 0, 1, 1))
     assert r.stops[-1].color == (1.0, 1.0, 0.0, 1.0)
 
 
-@pytest.mark.parametrize(("kwargs", "field"), [
-    ({"threshold": 0}, "threshold"),
-    ({"threshold": 1.5}, "threshold"),
-    ({"bands": 1}, "bands"),
-    ({"bands": 99}, "bands"),
-    ({"shadow_level": -1}, "shadow_level"),
-    ({"highlight_level": 1.0, "highlight_threshold": 0.2}, "highlight_threshold"),
-    ({"shadow_color": "grey"}, "shadow_color"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"threshold": 0}, "threshold"),
+        ({"threshold": 1.5}, "threshold"),
+        ({"bands": 1}, "bands"),
+        ({"bands": 99}, "bands"),
+        ({"shadow_level": -1}, "shadow_level"),
+        ({"highlight_level": 1.0, "highlight_threshold": 0.2}, "highlight_threshold"),
+        ({"shadow_color": "grey"}, "shadow_color"),
+    ],
+)
 def test_bad_arguments(kwargs, field):
     with pytest.raises(RampError) as info:
         lander_table(**kwargs)

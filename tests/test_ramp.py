@@ -18,8 +18,15 @@ def ramp(stops, interpolation="constant", color_space="srgb", width=32):
 
 def test_two_tone_reference():
     dark = parse_hex("#66667f")
-    r = Ramp.from_dict({"stops": [{"position": 0.0, "color": "#66667f"},
-                                  {"position": 0.375, "color": "#ffffff"}], "width": 32})
+    r = Ramp.from_dict(
+        {
+            "stops": [
+                {"position": 0.0, "color": "#66667f"},
+                {"position": 0.375, "color": "#ffffff"},
+            ],
+            "width": 32,
+        }
+    )
     t = sample(r)
     assert t.shape == (32, 4) and t.dtype == np.float32
     assert np.array_equal(t[:12], np.tile(np.float32(dark), (12, 1)))
@@ -104,7 +111,7 @@ def test_duplicate_position_later_wins():
     at = evaluate(r, np.array([0.5]))[0]
     assert tuple(at) == blue
     before = evaluate(r, np.array([0.49999]))[0]
-    assert before[0] == pytest.approx(1.0, abs=1e-4)   # approaching red from the left
+    assert before[0] == pytest.approx(1.0, abs=1e-4)  # approaching red from the left
     c = ramp([(0, BLACK), (0.5, red), (0.5, blue)])
     assert tuple(evaluate(c, np.array([0.5]))[0]) == blue
 
@@ -145,37 +152,54 @@ def test_linear_encoding():
 
 
 def test_document_round_trip():
-    doc = {"version": 1, "name": "x", "stops": [{"position": 0.0, "color": "#102030"},
-                                                 {"position": 0.5, "color": "#ffffff80"}],
-           "interpolation": "smooth", "color_space": "oklab", "width": 64}
+    doc = {
+        "version": 1,
+        "name": "x",
+        "stops": [{"position": 0.0, "color": "#102030"}, {"position": 0.5, "color": "#ffffff80"}],
+        "interpolation": "smooth",
+        "color_space": "oklab",
+        "width": 64,
+    }
     assert Ramp.from_dict(doc).to_dict() == doc
     assert format_hex((1, 1, 1, 1)) == "#ffffff"
 
 
-@pytest.mark.parametrize(("doc", "error", "field"), [
-    ({"stops": [{"position": 1.5, "color": "#000000"}]}, RampError, "stops[0].position"),
-    ({"stops": [{"position": -0.1, "color": "#000000"}]}, RampError, "stops[0].position"),
-    ({"stops": [{"position": math.nan, "color": "#000000"}]}, RampError, "stops[0].position"),
-    ({"stops": [{"position": "0", "color": "#000000"}]}, RampError, "stops[0].position"),
-    ({"stops": [{"position": 0, "color": "#00000"}]}, RampError, "stops[0].color"),
-    ({"stops": [{"position": 0, "color": "red"}]}, RampError, "stops[0].color"),
-    ({"stops": [{"position": 0, "color": "#gg0000"}]}, RampError, "stops[0].color"),
-    ({"stops": [{"position": 0}]}, RampError, "stops[0].color"),
-    ({"stops": []}, RampError, "stops"),
-    ({"stops": "no"}, RampError, "stops"),
-    ({"stops": [{"position": i / 9999, "color": "#000000"} for i in range(10000)]},
-     LimitError, "stops"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "width": 1}, RampError, "width"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "width": 10000}, LimitError, "width"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "width": math.nan}, RampError, "width"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "width": 3.5}, RampError, "width"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "interpolation": "step"}, RampError,
-     "interpolation"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "color_space": "hsv"}, RampError,
-     "color_space"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "version": 2}, RampError, "version"),
-    ({"stops": [{"position": 0, "color": "#000000"}], "bogus": 1}, RampError, "bogus"),
-])
+@pytest.mark.parametrize(
+    ("doc", "error", "field"),
+    [
+        ({"stops": [{"position": 1.5, "color": "#000000"}]}, RampError, "stops[0].position"),
+        ({"stops": [{"position": -0.1, "color": "#000000"}]}, RampError, "stops[0].position"),
+        ({"stops": [{"position": math.nan, "color": "#000000"}]}, RampError, "stops[0].position"),
+        ({"stops": [{"position": "0", "color": "#000000"}]}, RampError, "stops[0].position"),
+        ({"stops": [{"position": 0, "color": "#00000"}]}, RampError, "stops[0].color"),
+        ({"stops": [{"position": 0, "color": "red"}]}, RampError, "stops[0].color"),
+        ({"stops": [{"position": 0, "color": "#gg0000"}]}, RampError, "stops[0].color"),
+        ({"stops": [{"position": 0}]}, RampError, "stops[0].color"),
+        ({"stops": []}, RampError, "stops"),
+        ({"stops": "no"}, RampError, "stops"),
+        (
+            {"stops": [{"position": i / 9999, "color": "#000000"} for i in range(10000)]},
+            LimitError,
+            "stops",
+        ),
+        ({"stops": [{"position": 0, "color": "#000000"}], "width": 1}, RampError, "width"),
+        ({"stops": [{"position": 0, "color": "#000000"}], "width": 10000}, LimitError, "width"),
+        ({"stops": [{"position": 0, "color": "#000000"}], "width": math.nan}, RampError, "width"),
+        ({"stops": [{"position": 0, "color": "#000000"}], "width": 3.5}, RampError, "width"),
+        (
+            {"stops": [{"position": 0, "color": "#000000"}], "interpolation": "step"},
+            RampError,
+            "interpolation",
+        ),
+        (
+            {"stops": [{"position": 0, "color": "#000000"}], "color_space": "hsv"},
+            RampError,
+            "color_space",
+        ),
+        ({"stops": [{"position": 0, "color": "#000000"}], "version": 2}, RampError, "version"),
+        ({"stops": [{"position": 0, "color": "#000000"}], "bogus": 1}, RampError, "bogus"),
+    ],
+)
 def test_bad_documents(doc, error, field):
     with pytest.raises(error) as info:
         Ramp.from_dict(doc)

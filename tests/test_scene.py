@@ -14,8 +14,9 @@ def test_defaults_match_the_design():
     p = RenderParams.from_dict({})
     assert p.size == (512, 512)
     # The design's example says y-up; "auto" keeps that for glTF/OBJ and turns STL (CAD) z-up.
-    assert p.camera == Camera(yaw=30, pitch=20, zoom=1.0, fov=35, projection="perspective",
-                              up="auto")
+    assert p.camera == Camera(
+        yaw=30, pitch=20, zoom=1.0, fov=35, projection="perspective", up="auto"
+    )
     assert p.camera.for_mesh("glb").up == "y"
     assert p.light.direction == (0.5, 0.6, 0.62) and p.light.space == "view"
     assert p.outline.silhouette.width == 2 and p.outline.crease.width == 1
@@ -28,14 +29,26 @@ def test_defaults_match_the_design():
 
 def test_design_example_parses_and_round_trips():
     body = {
-        "mesh": "torus", "format": "png",
-        "size": [512, 512], "background": "#ffffff", "shading": "pixel", "mapping": "clamped",
+        "mesh": "torus",
+        "format": "png",
+        "size": [512, 512],
+        "background": "#ffffff",
+        "shading": "pixel",
+        "mapping": "clamped",
         "light": {"direction": [0.5, 0.6, 0.62], "color": "#ffffff", "space": "view"},
-        "camera": {"yaw": 30, "pitch": 20, "zoom": 1.0, "fov": 35, "projection": "perspective",
-                   "up": "y"},
-        "outline": {"silhouette": {"width": 2, "color": "#000000"},
-                    "crease": {"width": 1, "color": "#000000", "angle": 40},
-                    "material": {"width": 1, "color": "#000000"}},
+        "camera": {
+            "yaw": 30,
+            "pitch": 20,
+            "zoom": 1.0,
+            "fov": 35,
+            "projection": "perspective",
+            "up": "y",
+        },
+        "outline": {
+            "silhouette": {"width": 2, "color": "#000000"},
+            "crease": {"width": 1, "color": "#000000", "angle": 40},
+            "material": {"width": 1, "color": "#000000"},
+        },
         "base_color": None,
     }
     body = {k: v for k, v in body.items() if k not in ("mesh", "format")}
@@ -45,38 +58,41 @@ def test_design_example_parses_and_round_trips():
     assert RenderParams.from_dict(p.to_dict()) == p
 
 
-@pytest.mark.parametrize("body, field", [
-    ({"camera": {"fov": 0}}, "camera.fov"),
-    ({"camera": {"fov": "wide"}}, "camera.fov"),
-    ({"camera": {"pitch": 91}}, "camera.pitch"),
-    ({"camera": {"projection": "fisheye"}}, "camera.projection"),
-    ({"camera": {"up": "x"}}, "camera.up"),
-    ({"camera": {"zoom": float("nan")}}, "camera.zoom"),
-    ({"camera": {"yaww": 3}}, "camera.yaww"),
-    ({"camera": []}, "camera"),
-    ({"size": [0, 10]}, "size[0]"),
-    ({"size": [10, 10.5]}, "size[1]"),
-    ({"size": "big"}, "size"),
-    ({"background": "red"}, "background"),
-    ({"light": {"direction": [0, 0, 0]}}, "light.direction"),
-    ({"light": {"direction": [0, 1]}}, "light.direction[2]"),
-    ({"light": {"direction": [0, 1, 1], "azimuth": 3}}, "light.direction"),
-    ({"light": {"space": "model"}}, "light.space"),
-    ({"light": {"color": "#12"}}, "light.color"),
-    ({"outline": {"silhouette": {"width": -1}}}, "outline.silhouette.width"),
-    ({"outline": {"silhouette": {"method": "magic"}}}, "outline.silhouette.method"),
-    ({"outline": {"crease": {"angle": 200}}}, "outline.crease.angle"),
-    ({"outline": {"glow": {}}}, "outline.glow"),
-    ({"shading": "flat"}, "shading"),
-    ({"mapping": "lambert"}, "mapping"),
-    ({"antialias": 3}, "antialias.msaa"),
-    ({"antialias": {"supersample": 5}}, "antialias.supersample"),
-    ({"soften": -1}, "soften"),
-    ({"specular": {"threshold": 2}}, "specular.threshold"),
-    ({"rim": {"lit_only": "yes"}}, "rim.lit_only"),
-    ({"base_color": 7}, "base_color"),
-    ({"sizee": [1, 1]}, "sizee"),
-])
+@pytest.mark.parametrize(
+    "body, field",
+    [
+        ({"camera": {"fov": 0}}, "camera.fov"),
+        ({"camera": {"fov": "wide"}}, "camera.fov"),
+        ({"camera": {"pitch": 91}}, "camera.pitch"),
+        ({"camera": {"projection": "fisheye"}}, "camera.projection"),
+        ({"camera": {"up": "x"}}, "camera.up"),
+        ({"camera": {"zoom": float("nan")}}, "camera.zoom"),
+        ({"camera": {"yaww": 3}}, "camera.yaww"),
+        ({"camera": []}, "camera"),
+        ({"size": [0, 10]}, "size[0]"),
+        ({"size": [10, 10.5]}, "size[1]"),
+        ({"size": "big"}, "size"),
+        ({"background": "red"}, "background"),
+        ({"light": {"direction": [0, 0, 0]}}, "light.direction"),
+        ({"light": {"direction": [0, 1]}}, "light.direction[2]"),
+        ({"light": {"direction": [0, 1, 1], "azimuth": 3}}, "light.direction"),
+        ({"light": {"space": "model"}}, "light.space"),
+        ({"light": {"color": "#12"}}, "light.color"),
+        ({"outline": {"silhouette": {"width": -1}}}, "outline.silhouette.width"),
+        ({"outline": {"silhouette": {"method": "magic"}}}, "outline.silhouette.method"),
+        ({"outline": {"crease": {"angle": 200}}}, "outline.crease.angle"),
+        ({"outline": {"glow": {}}}, "outline.glow"),
+        ({"shading": "flat"}, "shading"),
+        ({"mapping": "lambert"}, "mapping"),
+        ({"antialias": 3}, "antialias.msaa"),
+        ({"antialias": {"supersample": 5}}, "antialias.supersample"),
+        ({"soften": -1}, "soften"),
+        ({"specular": {"threshold": 2}}, "specular.threshold"),
+        ({"rim": {"lit_only": "yes"}}, "rim.lit_only"),
+        ({"base_color": 7}, "base_color"),
+        ({"sizee": [1, 1]}, "sizee"),
+    ],
+)
 def test_bad_params_name_the_field(body, field):
     with pytest.raises(ShadeTableError) as e:
         RenderParams.from_dict(body)
@@ -93,8 +109,9 @@ def test_limits():
 
 
 def test_line_off_forms():
-    p = RenderParams.from_dict({"outline": {"silhouette": None, "crease": {"width": 0},
-                                            "boundary": True}})
+    p = RenderParams.from_dict(
+        {"outline": {"silhouette": None, "crease": {"width": 0}, "boundary": True}}
+    )
     assert p.outline.silhouette is None and p.outline.crease is None
     assert p.outline.boundary.width == 1 and p.outline.material is not None
     assert RenderParams.from_dict({"outline": None}).outline.silhouette is None
@@ -130,8 +147,9 @@ def _corners_of_sphere_silhouette(params, center, radius):
 @pytest.mark.parametrize("fov", [10, 35, 90])
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
 def test_bounding_sphere_fills_the_frame(size, fov, projection):
-    params = RenderParams.from_dict({"size": list(size), "camera": {"fov": fov,
-                                                                    "projection": projection}})
+    params = RenderParams.from_dict(
+        {"size": list(size), "camera": {"fov": fov, "projection": projection}}
+    )
     center, radius = np.array([3.0, -2.0, 10.0]), 7.5
     px = _corners_of_sphere_silhouette(params, center, radius)
     w, h = size
@@ -166,8 +184,9 @@ def test_orbit_and_up_axis():
 
 
 def test_world_light_follows_the_camera_rotation():
-    p = RenderParams.from_dict({"camera": {"yaw": 90, "pitch": 0},
-                                "light": {"direction": [1, 0, 0], "space": "world"}})
+    p = RenderParams.from_dict(
+        {"camera": {"yaw": 90, "pitch": 0}, "light": {"direction": [1, 0, 0], "space": "world"}}
+    )
     fr = frame(p, np.zeros(3), 1.0)
     assert np.allclose(fr.light_dir, [0, 0, 1], atol=1e-6)  # light at the eye
 
@@ -178,9 +197,17 @@ def test_project_puts_the_centre_mid_frame():
     assert np.allclose(project(fr, [[1.0, 2.0, 3.0]], p.size), [[320, 240]], atol=1e-6)
 
 
-@pytest.mark.parametrize(("up", "fmt", "want"), [
-    ("auto", "stl", "z"), ("auto", "STL", "z"), ("auto", "glb", "y"), ("auto", "obj", "y"),
-    ("auto", "builtin", "y"), ("y", "stl", "y"), ("z", "obj", "z"),
-])
+@pytest.mark.parametrize(
+    ("up", "fmt", "want"),
+    [
+        ("auto", "stl", "z"),
+        ("auto", "STL", "z"),
+        ("auto", "glb", "y"),
+        ("auto", "obj", "y"),
+        ("auto", "builtin", "y"),
+        ("y", "stl", "y"),
+        ("z", "obj", "z"),
+    ],
+)
 def test_auto_up_is_z_for_cad_meshes_only(up, fmt, want):
     assert Camera(up=up).for_mesh(fmt).up == want

@@ -17,9 +17,14 @@ from server.storage import (
 )
 from server.storage.db import Base
 
-DOC = {"version": 1, "name": "Lander two-tone", "interpolation": "constant",
-       "color_space": "srgb", "width": 32,
-       "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}]}
+DOC = {
+    "version": 1,
+    "name": "Lander two-tone",
+    "interpolation": "constant",
+    "color_space": "srgb",
+    "width": 32,
+    "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
+}
 
 
 @pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
@@ -67,8 +72,9 @@ def test_token_is_stored_hashed(engine):
     store = RampStore(engine)
     saved, token = store.create(DOC)
     with engine.connect() as conn:
-        stored = conn.execute(text("SELECT edit_token_hash FROM ramps WHERE id = :i"),
-                              {"i": saved.id}).scalar()
+        stored = conn.execute(
+            text("SELECT edit_token_hash FROM ramps WHERE id = :i"), {"i": saved.id}
+        ).scalar()
     assert token not in stored and len(stored) == 64
 
 
@@ -87,8 +93,10 @@ def test_ten_thousand_ids_are_unique(engine):
 
 def test_list_newest_first_and_search(engine):
     store = RampStore(engine)
-    made = [store.create({**DOC, "name": name})[0]
-            for name in ("Gooch warm", "bands 3", "gooch cool", "100%_done")]
+    made = [
+        store.create({**DOC, "name": name})[0]
+        for name in ("Gooch warm", "bands 3", "gooch cool", "100%_done")
+    ]
     items, total = store.list()
     assert [s.id for s in items] == [s.id for s in reversed(made)] and total == 4
     items, total = store.list(q="GOOCH")
@@ -126,9 +134,17 @@ def test_concurrent_updates_all_land(engine):
 
 def test_mesh_records(engine):
     store = MeshStore(engine)
-    rec = MeshRecord(id="ab" * 16, sha256="ab" * 32, name="cube", filename="cube.obj",
-                     format="obj", size_bytes=10, content_hash="h", stats={"triangles": 12},
-                     created_at=None)
+    rec = MeshRecord(
+        id="ab" * 16,
+        sha256="ab" * 32,
+        name="cube",
+        filename="cube.obj",
+        format="obj",
+        size_bytes=10,
+        content_hash="h",
+        stats={"triangles": 12},
+        created_at=None,
+    )
     got, created = store.add(rec)
     assert created and got.stats == {"triangles": 12}
     again, created = store.add(rec)

@@ -40,14 +40,16 @@ def js(chromium, static_web):
 
 # ------------------------------------------------------------------ color.js
 
+
 def test_parse_hex_accepts_the_document_spellings(js):
     out = js("""return ["#66667f", "#66667F80", "fff", "#abcd", "  #000000 "]
                 .map((t) => M.color.parseHex(t));""")
     assert out[0] == pytest.approx({"r": 0x66 / 255, "g": 0x66 / 255, "b": 0x7F / 255, "a": 1})
     assert out[1]["a"] == pytest.approx(0x80 / 255)
     assert out[2] == {"r": 1, "g": 1, "b": 1, "a": 1}
-    assert out[3] == pytest.approx({"r": 0xAA / 255, "g": 0xBB / 255, "b": 0xCC / 255,
-                                    "a": 0xDD / 255})
+    assert out[3] == pytest.approx(
+        {"r": 0xAA / 255, "g": 0xBB / 255, "b": 0xCC / 255, "a": 0xDD / 255}
+    )
     assert out[4] == {"r": 0, "g": 0, "b": 0, "a": 1}
 
 
@@ -69,15 +71,19 @@ def test_transfer_functions_and_oklab_match_the_reference(js):
     from renderer.color import linear_to_oklab, srgb_to_linear
 
     xs = [0.0, 0.02, 0.04045, 0.2, 0.5, 0.8, 1.0]
-    out = js("""const c = M.color;
+    out = js(
+        """const c = M.color;
                 return {lin: arg.map(c.srgbToLinear),
                         back: arg.map((x) => c.linearToSrgb(c.srgbToLinear(x))),
                         lab: c.linearToOklab([0.2, 0.5, 0.7]),
-                        rgb: c.oklabToLinear(c.linearToOklab([0.2, 0.5, 0.7]))};""", xs)
+                        rgb: c.oklabToLinear(c.linearToOklab([0.2, 0.5, 0.7]))};""",
+        xs,
+    )
     assert out["lin"] == pytest.approx(srgb_to_linear(np.array(xs)).tolist(), abs=1e-12)
     assert out["back"] == pytest.approx(xs, abs=1e-7)  # the two pieces meet within 3e-8
-    assert out["lab"] == pytest.approx(linear_to_oklab(np.array([[0.2, 0.5, 0.7]]))[0].tolist(),
-                                       abs=1e-9)
+    assert out["lab"] == pytest.approx(
+        linear_to_oklab(np.array([[0.2, 0.5, 0.7]]))[0].tolist(), abs=1e-9
+    )
     assert out["rgb"] == pytest.approx([0.2, 0.5, 0.7], abs=1e-6)  # 10-digit matrices
 
 
@@ -93,6 +99,7 @@ def test_hsv_round_trip(js):
 
 
 # ------------------------------------------------------------------ ramp-math.js
+
 
 def test_sort_is_stable_and_insert_goes_after_equal_positions(js):
     out = js("""const R = M.rampMath;
@@ -156,9 +163,13 @@ def test_documents_drop_editor_ids(js):
                   stops: [{position: 0.5, color: "#FFFFFF"}, {position: 0, color: "#000"}]});
                 return [ramp.stops.every((s) => typeof s.id === "string"), R.toDocument(ramp)];""")
     assert out[0] is True
-    assert out[1] == {"name": "x", "interpolation": "linear", "color_space": "srgb", "width": 16,
-                      "stops": [{"position": 0, "color": "#000000"},
-                                {"position": 0.5, "color": "#ffffff"}]}
+    assert out[1] == {
+        "name": "x",
+        "interpolation": "linear",
+        "color_space": "srgb",
+        "width": 16,
+        "stops": [{"position": 0, "color": "#000000"}, {"position": 0.5, "color": "#ffffff"}],
+    }
 
 
 def test_two_tone_reference_table(js):
@@ -174,10 +185,16 @@ def test_two_tone_reference_table(js):
 @pytest.mark.parametrize("color_space", ["srgb", "linear", "oklab"])
 def test_sampler_matches_renderer_ramp(js, interpolation, color_space):
     doc = {
-        "stops": [{"position": 0.0, "color": "#1a1033"}, {"position": 0.3, "color": "#c0392b80"},
-                  {"position": 0.3, "color": "#2e86de"}, {"position": 0.72, "color": "#f6e58d"},
-                  {"position": 0.9, "color": "#ffffff"}],
-        "interpolation": interpolation, "color_space": color_space, "width": 37,
+        "stops": [
+            {"position": 0.0, "color": "#1a1033"},
+            {"position": 0.3, "color": "#c0392b80"},
+            {"position": 0.3, "color": "#2e86de"},
+            {"position": 0.72, "color": "#f6e58d"},
+            {"position": 0.9, "color": "#ffffff"},
+        ],
+        "interpolation": interpolation,
+        "color_space": color_space,
+        "width": 37,
     }
     got = js("const R = M.rampMath; return R.sample(R.fromDocument(arg));", doc)
     want = Ramp.from_dict(doc).sample()
@@ -185,6 +202,7 @@ def test_sampler_matches_renderer_ramp(js, interpolation, color_space):
 
 
 # ------------------------------------------------------------------ store.js
+
 
 def test_store_undo_redo_and_gestures(js):
     out = js("""const R = M.rampMath;
@@ -225,6 +243,7 @@ def test_store_undo_redo_and_gestures(js):
 
 
 # ------------------------------------------------------------------ schedule.js
+
 
 def test_throttle_runs_leading_and_one_trailing_call(js):
     out = js("""let t = 0; const timers = [];
@@ -267,6 +286,7 @@ def test_latest_only_ignores_stale_results_and_aborts_them(js):
 
 # ------------------------------------------------------------------ render-request.js, api.js
 
+
 def _server_defaults():
     """What GET /api/render/defaults answers (the route returns exactly this)."""
     from renderer.params import RenderParams, parts_on
@@ -275,8 +295,11 @@ def _server_defaults():
 
 
 def test_the_default_view_is_the_servers_defaults_and_the_editors_choices(js):
-    out = js("""const Q = M.renderRequest;
-                return [Q.useDefaults(arg), Q.EDITOR_CHOICES];""", _server_defaults())
+    out = js(
+        """const Q = M.renderRequest;
+                return [Q.useDefaults(arg), Q.EDITOR_CHOICES];""",
+        _server_defaults(),
+    )
     view, choices = out
     assert view["camera"] == {"yaw": 30, "pitch": 20, "zoom": 1, "up": "auto"}
     assert view["light"] == {"azimuth": 39, "elevation": 37, "space": "view"}  # [0.5, 0.6, 0.62]
@@ -288,7 +311,8 @@ def test_the_default_view_is_the_servers_defaults_and_the_editors_choices(js):
 
 
 def test_render_request_names_every_outline_and_the_light(js):
-    out = js("""const R = M.rampMath, Q = M.renderRequest;
+    out = js(
+        """const R = M.rampMath, Q = M.renderRequest;
                 const ramp = R.fromDocument({stops: [{position: 0, color: "#000000"}]});
                 const view = JSON.parse(JSON.stringify(Q.useDefaults(arg)));
                 view.outline.crease.on = true;
@@ -296,7 +320,9 @@ def test_render_request_names_every_outline_and_the_light(js):
                 return [Q.renderRequest(ramp, view, [320, 240]), Q.lightDirection(0, 0),
                         Q.lightDirection(90, 0), Q.wrapDegrees(190), Q.wrapDegrees(-180),
                         Q.previewSize(600, 700, 1), Q.previewSize(2000, 1000, 2),
-                        Q.previewSize(10, 10, 1)];""", _server_defaults())
+                        Q.previewSize(10, 10, 1)];""",
+        _server_defaults(),
+    )
     body, d0, d90, w190, w180, s1, s2, s3 = out
     assert body["outline"] == {
         "silhouette": {"width": 2, "color": "#000000"},
@@ -313,7 +339,8 @@ def test_render_request_names_every_outline_and_the_light(js):
 
 
 def test_render_request_sends_the_camera_up_axis(js):
-    out = js("""const R = M.rampMath, Q = M.renderRequest;
+    out = js(
+        """const R = M.rampMath, Q = M.renderRequest;
                 const ramp = R.fromDocument({stops: [{position: 0, color: "#000000"}]});
                 const view = JSON.parse(JSON.stringify(Q.useDefaults(arg)));
                 const auto = Q.renderRequest(ramp, view, [64, 64]).camera;
@@ -321,7 +348,9 @@ def test_render_request_sends_the_camera_up_axis(js):
                 const z = Q.renderRequest(ramp, view, [64, 64]).camera;
                 view.camera.up = "sideways";
                 const bad = Q.renderRequest(ramp, view, [64, 64]).camera;
-                return [auto, z, bad, Q.UP_AXES];""", _server_defaults())
+                return [auto, z, bad, Q.UP_AXES];""",
+        _server_defaults(),
+    )
     auto, z, bad, axes = out
     assert auto == {"yaw": 30, "pitch": 20, "zoom": 1, "up": "auto"}
     assert z["up"] == "z" and bad["up"] == "auto"

@@ -54,8 +54,9 @@ def _upload(builder, *args):
 
 
 def _post(path, body):
-    return lambda c: c.post(path, content=body if isinstance(body, bytes) else
-                            json.dumps(body).encode(), headers=JSON)
+    return lambda c: c.post(
+        path, content=body if isinstance(body, bytes) else json.dumps(body).encode(), headers=JSON
+    )
 
 
 def _ramp_import(builder):
@@ -68,40 +69,74 @@ def _ramp_import(builder):
 
 ATTACKS = [
     # renders whose cost is known from the request
-    Attack("render 4096² × MSAA 4 × supersample 2",
-           _post("api/render", {"mesh": "cube", "size": [4096, 4096],
-                                "antialias": {"msaa": 4, "supersample": 2}}), {413}),
-    Attack("render 2048² × supersample 4 × MSAA 16",
-           _post("api/render", {"mesh": "cube", "size": [2048, 2048],
-                                "antialias": {"msaa": 16, "supersample": 4}}), {413}),
-    Attack("sheet 8 × 8 at 4096²",
-           _post("api/render/sheet", {"mesh": "cube", "size": [4096, 4096],
-                                      "ramps": ["gooch"] * 8,
-                                      "views": [{"yaw": 10 * i} for i in range(8)]}), {413}),
-    Attack("turntable 48 frames at 4096²",
-           _post("api/render/turntable", {"mesh": "cube", "size": [4096, 4096],
-                                          "frames": 48}), {413}),
-    Attack("turntable 361 frames",
-           _post("api/render/turntable", {"mesh": "cube", "frames": 361}), {413}),
-    Attack("size 10^40", _post("api/render", b'{"mesh": "cube", "size": [1' + b"0" * 40 +
-                               b', 8]}'), {413}),
+    Attack(
+        "render 4096² × MSAA 4 × supersample 2",
+        _post(
+            "api/render",
+            {"mesh": "cube", "size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}},
+        ),
+        {413},
+    ),
+    Attack(
+        "render 2048² × supersample 4 × MSAA 16",
+        _post(
+            "api/render",
+            {"mesh": "cube", "size": [2048, 2048], "antialias": {"msaa": 16, "supersample": 4}},
+        ),
+        {413},
+    ),
+    Attack(
+        "sheet 8 × 8 at 4096²",
+        _post(
+            "api/render/sheet",
+            {
+                "mesh": "cube",
+                "size": [4096, 4096],
+                "ramps": ["gooch"] * 8,
+                "views": [{"yaw": 10 * i} for i in range(8)],
+            },
+        ),
+        {413},
+    ),
+    Attack(
+        "turntable 48 frames at 4096²",
+        _post("api/render/turntable", {"mesh": "cube", "size": [4096, 4096], "frames": 48}),
+        {413},
+    ),
+    Attack(
+        "turntable 361 frames",
+        _post("api/render/turntable", {"mesh": "cube", "frames": 361}),
+        {413},
+    ),
+    Attack(
+        "size 10^40",
+        _post("api/render", b'{"mesh": "cube", "size": [1' + b"0" * 40 + b", 8]}"),
+        {413},
+    ),
     Attack("size NaN", _post("api/render", b'{"mesh": "cube", "size": [NaN, 8]}'), {422}),
-    Attack("unknown nested field",
-           _post("api/render", {"mesh": "cube", "outline": {"silhouette": {"widht": 2}}}),
-           {422}),
+    Attack(
+        "unknown nested field",
+        _post("api/render", {"mesh": "cube", "outline": {"silhouette": {"widht": 2}}}),
+        {422},
+    ),
     Attack("lone surrogate", _post("api/render", b'{"mesh": "\\ud800"}'), {400}),
     Attack("body not an object", _post("api/render", b"[1, 2, 3]"), {422}),
     # small uploads that a naive loader turns into gigabytes
     Attack("GLB accessor without data, count 180M", _upload(hm.dataless_accessor), {413}),
     Attack("GLB sparse accessor, count 180M", _upload(hm.sparse_accessor), {413}),
     Attack("GLB index accessor without data, 300M", _upload(hm.dataless_indices), {413}),
-    Attack("GLB 40 materials sharing one 4096² PNG", _upload(hm.shared_texture),
-           {200, 201, 413}, refusal=False),
+    Attack(
+        "GLB 40 materials sharing one 4096² PNG",
+        _upload(hm.shared_texture),
+        {200, 201, 413},
+        refusal=False,
+    ),
     Attack("PNG texture 13376²", _upload(hm.huge_texture), {200, 201, 413}, refusal=False),
     Attack("cyclic glTF node graph", _upload(hm.cyclic_nodes), {422}),
     # Refused, or taken without the texture (and a warning): either way in bounded time.
-    Attack("zip member inflating to 1 GiB, header says 4 KB", _upload(hm.zip_bomb),
-           {200, 201, 413}),
+    Attack(
+        "zip member inflating to 1 GiB, header says 4 KB", _upload(hm.zip_bomb), {200, 201, 413}
+    ),
     Attack("PLY of 255-sided faces", _upload(hm.polygon_ply), {413}),
     Attack("OFF of 255-sided faces", _upload(hm.polygon_off), {413}),
     Attack("OBJ of 255-sided faces", _upload(hm.polygon_obj), {413}),
@@ -114,8 +149,10 @@ def corpus_attacks() -> list[Attack]:
     bad = CORPUS / "bad"
     attacks = []
     for path in sorted(bad.glob("*")) if bad.is_dir() else []:
+
         def send(c, path=path):
             return c.post("api/meshes", files={"file": (path.name, path.read_bytes())})
+
         attacks.append(Attack(f"corpus bad/{path.name}", send, {413, 415, 422}))
     return attacks
 
@@ -164,14 +201,18 @@ def run(server: LiveServer, attacks: list[Attack]) -> list[Row]:
 
 
 def markdown(rows: list[Row]) -> str:
-    lines = ["| attack | status | time (s) | peak growth (MiB) | next render | answer |",
-             "|---|---:|---:|---:|---|---|"]
+    lines = [
+        "| attack | status | time (s) | peak growth (MiB) | next render | answer |",
+        "|---|---:|---:|---:|---|---|",
+    ]
     for r in rows:
         verdict = "ok" if r.next_render_ok else "FAILED"
         msg = r.message.replace("|", "\\|")
         msg = msg if len(msg) <= 110 else msg[:109] + "…"
-        lines.append(f"| {r.attack.name} | {r.status} | {r.seconds:.2f} | {r.peak_mib:.0f} | "
-                     f"{verdict} | {msg} |")
+        lines.append(
+            f"| {r.attack.name} | {r.status} | {r.seconds:.2f} | {r.peak_mib:.0f} | "
+            f"{verdict} | {msg} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -193,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         text = args.markdown.read_text() if args.markdown.exists() else ""
         start, end = "<!-- hostile:begin -->", "<!-- hostile:end -->"
         if start in text and end in text:
-            text = text[:text.index(start) + len(start)] + "\n" + table + text[text.index(end):]
+            text = text[: text.index(start) + len(start)] + "\n" + table + text[text.index(end) :]
         else:
             text = f"{text}\n{start}\n{table}{end}\n"
         args.markdown.write_text(text)

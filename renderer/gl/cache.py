@@ -133,8 +133,7 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
             ranges.append((mi, first * 3, int(c) * 3))
         first += int(c)
 
-    line_parts = {"boundary": edges.boundary, "material": edges.material,
-                  "crease": edges.crease}
+    line_parts = {"boundary": edges.boundary, "material": edges.material, "crease": edges.crease}
     line_ranges, off = {}, 0
     for name, arr in line_parts.items():
         line_ranges[name] = (off, 2 * len(arr))
@@ -187,8 +186,10 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
             materials.append(GpuMaterial(color, tex))
         if ctx.error == "GL_OUT_OF_MEMORY":
             nbytes = sum(b.size for b in buffers.values()) + tex_bytes
-            raise GpuAllocationError(f"the GPU could not hold the mesh ({nbytes >> 20} MiB of "
-                                     "buffers and textures)", "mesh")
+            raise GpuAllocationError(
+                f"the GPU could not hold the mesh ({nbytes >> 20} MiB of buffers and textures)",
+                "mesh",
+            )
     except BaseException:
         for o in reversed(made):
             o.release()
@@ -225,8 +226,9 @@ def _texture(ctx: moderngl.Context, image: np.ndarray) -> moderngl.Texture:
     h, w = data.shape[:2]
     limit = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 0))
     if limit and max(w, h) > limit:
-        raise GpuAllocationError(f"a {w}×{h} texture is over this GPU's limit of {limit} "
-                                 "pixels a side", "mesh")
+        raise GpuAllocationError(
+            f"a {w}×{h} texture is over this GPU's limit of {limit} pixels a side", "mesh"
+        )
     tex = ctx.texture((w, h), 4, data.tobytes(), internal_format=GL_SRGB8_ALPHA8)
     tex.build_mipmaps()
     tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)

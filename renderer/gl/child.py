@@ -76,8 +76,14 @@ def serve(conn, renderer) -> None:
         except (EOFError, OSError):  # the parent is gone
             return
         except Exception as e:  # a job that does not unpickle here
-            conn.send(("error", RenderFailedError(f"the render job could not be read: {e}"),
-                       renderer.cache.keys(), True))
+            conn.send(
+                (
+                    "error",
+                    RenderFailedError(f"the render job could not be read: {e}"),
+                    renderer.cache.keys(),
+                    True,
+                )
+            )
             continue
         if msg[0] == "stop":
             return

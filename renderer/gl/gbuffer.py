@@ -59,8 +59,13 @@ def describe(size: tuple[int, int], samples: int, nbytes: int) -> str:
     return f"{size[0]}×{size[1]}×{max(samples, 1)} render target ({nbytes / MiB:.0f} MiB)"
 
 
-def allocate(ctx: moderngl.Context, what: str, steps: list[Callable[[list], object]],
-             max_side: int = 0, size: tuple[int, int] | None = None) -> list:
+def allocate(
+    ctx: moderngl.Context,
+    what: str,
+    steps: list[Callable[[list], object]],
+    max_side: int = 0,
+    size: tuple[int, int] | None = None,
+) -> list:
     """Create ``steps`` in order (each is given the objects made before it) -> the objects.
 
     ``what`` names the thing in messages ("a 8192×8192×4 render target (5632 MiB)"). Drivers
@@ -71,18 +76,25 @@ def allocate(ctx: moderngl.Context, what: str, steps: list[Callable[[list], obje
     if size is not None and max_side and max(size) > max_side:
         raise GpuAllocationError(
             f"{what} is over this GPU's largest render target of {max_side} pixels a side: "
-            "ask for a smaller size or supersample", "size")
+            "ask for a smaller size or supersample",
+            "size",
+        )
     made: list = []
     try:
         for step in steps:
             made.append(step(made))
             if ctx.error != "GL_NO_ERROR":
-                raise GpuAllocationError(f"the GPU could not allocate {what}: ask for a "
-                                         "smaller size, supersample or msaa", "size")
+                raise GpuAllocationError(
+                    f"the GPU could not allocate {what}: ask for a "
+                    "smaller size, supersample or msaa",
+                    "size",
+                )
     except moderngl.Error as e:  # an incomplete framebuffer: a part could not be stored
         release_all(made)
-        raise GpuAllocationError(f"the GPU could not allocate {what}: ask for a smaller size, "
-                                 "supersample or msaa", "size") from e
+        raise GpuAllocationError(
+            f"the GPU could not allocate {what}: ask for a smaller size, supersample or msaa",
+            "size",
+        ) from e
     except BaseException:
         release_all(made)
         raise
@@ -110,8 +122,15 @@ class GBuffer:
     uniform: moderngl.Texture | None
     uniform_fbo: moderngl.Framebuffer | None  # made with ``uniform``: both or neither
 
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int,
-                 max_side: int = 0, aux: bool = False, factor: int = 1):
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        size: tuple[int, int],
+        samples: int,
+        max_side: int = 0,
+        aux: bool = False,
+        factor: int = 1,
+    ):
         self.size = size
         self.samples = samples
         self.has_aux = aux
@@ -122,21 +141,29 @@ class GBuffer:
         several = factor > 1
         # The surface first: it is the largest, so a refusal comes before the rest is made.
         self.surface, self.fwidth, self.depth, self.aux, self.fbo = allocate(
-            ctx, "a " + describe(size, samples, self.nbytes), [
+            ctx,
+            "a " + describe(size, samples, self.nbytes),
+            [
                 lambda _: ctx.texture(size, 4, dtype="f4", samples=ms),
                 lambda _: ctx.texture(size, 1, dtype="f2", samples=ms),
                 lambda _: ctx.depth_renderbuffer(size, samples=ms),
                 lambda _: ctx.texture(size, 2, dtype="f4", samples=ms) if aux else None,
                 lambda made: ctx.framebuffer([t for t in made[:2] + made[3:] if t], made[2]),
-            ], max_side, size)
+            ],
+            max_side,
+            size,
+        )
         self.uniform = self.uniform_fbo = None
         if several:
             try:
                 self.uniform, self.uniform_fbo = allocate(
-                    ctx, f"a {out[0]}×{out[1]} uniform-sample map", [
+                    ctx,
+                    f"a {out[0]}×{out[1]} uniform-sample map",
+                    [
                         lambda _: ctx.texture(out, 4, dtype="f4"),
                         lambda made: ctx.framebuffer([made[0]]),
-                    ])
+                    ],
+                )
             except BaseException:
                 self.release()
                 raise
@@ -151,8 +178,15 @@ class GBuffer:
         return self.size, self.samples, self.has_aux, self.factor
 
     def release(self) -> None:
-        for o in (self.fbo, self.surface, self.fwidth, self.depth, self.aux,
-                  getattr(self, "uniform_fbo", None), getattr(self, "uniform", None)):
+        for o in (
+            self.fbo,
+            self.surface,
+            self.fwidth,
+            self.depth,
+            self.aux,
+            getattr(self, "uniform_fbo", None),
+            getattr(self, "uniform", None),
+        ):
             if o is not None:
                 o.release()
 
@@ -161,9 +195,13 @@ class GBufferCache:
     """``get(key, size, samples) -> (GBuffer, hit)``. On a miss the buffer's contents are
     stale and the caller must redraw it; ``invalidate`` drops an entry whose draw failed."""
 
-    def __init__(self, ctx: moderngl.Context, max_bytes: int = DEFAULT_GBUFFER_BYTES,
-                 max_entries: int = DEFAULT_GBUFFER_ENTRIES,
-                 before_release: Callable[[], None] | None = None):
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        max_bytes: int = DEFAULT_GBUFFER_BYTES,
+        max_entries: int = DEFAULT_GBUFFER_ENTRIES,
+        before_release: Callable[[], None] | None = None,
+    ):
         self.ctx = ctx
         self.max_bytes = int(max_bytes)
         self.max_entries = max(int(max_entries), 1)
@@ -184,8 +222,9 @@ class GBufferCache:
     def nbytes(self) -> int:
         return sum(g.nbytes for g in self._entries.values())
 
-    def get(self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False,
-            factor: int = 1) -> tuple[GBuffer, bool]:
+    def get(
+        self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False, factor: int = 1
+    ) -> tuple[GBuffer, bool]:
         shape = (size, samples, aux, factor)
         g = self._entries.get(key)
         if g is not None and g.shape == shape:
@@ -197,8 +236,9 @@ class GBufferCache:
             self._release(self._entries.pop(key))
         need = nbytes(size, samples, aux, factor)
         spare = None
-        while self._entries and (len(self._entries) >= self.max_entries
-                                 or self.nbytes + need > self.max_bytes):
+        while self._entries and (
+            len(self._entries) >= self.max_entries or self.nbytes + need > self.max_bytes
+        ):
             _, old = self._entries.popitem(last=False)
             if spare is None and old.shape == shape:
                 spare = old

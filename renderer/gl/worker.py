@@ -50,8 +50,15 @@ if TYPE_CHECKING:
 
 DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
 
-__all__ = ["DEFAULT_CACHE_BYTES", "GpuAllocationError", "QueueFullError", "RenderTimeoutError",
-           "RenderWorker", "RendererCrashedError", "WorkerClosedError"]
+__all__ = [
+    "DEFAULT_CACHE_BYTES",
+    "GpuAllocationError",
+    "QueueFullError",
+    "RenderTimeoutError",
+    "RenderWorker",
+    "RendererCrashedError",
+    "WorkerClosedError",
+]
 
 
 @dataclass
@@ -70,8 +77,10 @@ class _Job:
 
 
 _STOP = object()
-_BOOT = ("import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
-         "from renderer.gl.child import run; run(sys.argv[2:])")
+_BOOT = (
+    "import json, sys; sys.path[:] = json.loads(sys.argv[1]); "
+    "from renderer.gl.child import run; run(sys.argv[2:])"
+)
 
 
 class _Child:
@@ -89,9 +98,18 @@ class _Child:
         ours, theirs = socket.socketpair()
         try:
             self.process = subprocess.Popen(
-                [sys.executable, "-c", _BOOT, json.dumps(sys.path), str(theirs.fileno()),
-                 str(int(cache_bytes)), str(os.getpid())],
-                pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
+                [
+                    sys.executable,
+                    "-c",
+                    _BOOT,
+                    json.dumps(sys.path),
+                    str(theirs.fileno()),
+                    str(int(cache_bytes)),
+                    str(os.getpid()),
+                ],
+                pass_fds=(theirs.fileno(),),
+                stdin=subprocess.DEVNULL,
+            )
         finally:
             theirs.close()
         self.conn = Connection(ours.detach())
@@ -102,9 +120,10 @@ class _Child:
             kind, payload = self.conn.recv()
         except (EOFError, OSError):
             self.kill()
-            raise RuntimeError("the render process exited while starting (exit code "
-                               f"{self.process.returncode}); the server log has its error"
-                               ) from None
+            raise RuntimeError(
+                "the render process exited while starting (exit code "
+                f"{self.process.returncode}); the server log has its error"
+            ) from None
         except BaseException:
             self.kill()
             raise
@@ -156,8 +175,13 @@ class RenderWorker:
     render process and ``start_ms``, what its last start cost.
     """
 
-    def __init__(self, max_queue: int = 16, gpu_cache_bytes: int = DEFAULT_CACHE_BYTES,
-                 timeout: float | None = None, start_timeout: float = 60.0):
+    def __init__(
+        self,
+        max_queue: int = 16,
+        gpu_cache_bytes: int = DEFAULT_CACHE_BYTES,
+        timeout: float | None = None,
+        start_timeout: float = 60.0,
+    ):
         self.max_queue = int(max_queue)
         self.timeout = timeout
         self.start_timeout = float(start_timeout)
@@ -173,12 +197,17 @@ class RenderWorker:
         self._wake_r, wake_w = os.pipe()
         self._wake_w: int | None = wake_w  # None once closed
         self.info: dict = {}
-        self.stats = {"rendered": 0, "failed": 0, "timed_out": 0, "rejected": 0,
-                      "restarts": 0, "start_ms": 0.0}
+        self.stats = {
+            "rendered": 0,
+            "failed": 0,
+            "timed_out": 0,
+            "rejected": 0,
+            "restarts": 0,
+            "start_ms": 0.0,
+        }
         # The dispatcher thread starts every process: on Linux a child's "die with parent"
         # signal follows the thread that started it, and this one lives as long as the worker.
-        self._thread = threading.Thread(target=self._run, name="shade-table-render",
-                                        daemon=True)
+        self._thread = threading.Thread(target=self._run, name="shade-table-render", daemon=True)
         self._thread.start()
         if not self._ready.wait(self.start_timeout + 5.0):
             raise RuntimeError("the render process did not start in time")
@@ -198,8 +227,15 @@ class RenderWorker:
     def render(self, mesh, key, table, params, timeout: float | None = None) -> Future:
         timeout = self.timeout if timeout is None else timeout
         fut: Future = Future()
-        job = _Job(fut, mesh, key, table, params, time.perf_counter(),
-                   None if timeout is None else float(timeout))
+        job = _Job(
+            fut,
+            mesh,
+            key,
+            table,
+            params,
+            time.perf_counter(),
+            None if timeout is None else float(timeout),
+        )
         with self._lock:
             if self._closed:
                 raise WorkerClosedError("the render worker is closed")
@@ -207,8 +243,10 @@ class RenderWorker:
                 self._queue.put_nowait(job)
             except queue.Full:
                 self.stats["rejected"] += 1
-                raise QueueFullError(f"the render queue is full ({self.max_queue} waiting); "
-                                     "try again shortly", "queue") from None
+                raise QueueFullError(
+                    f"the render queue is full ({self.max_queue} waiting); try again shortly",
+                    "queue",
+                ) from None
         return fut
 
     def stop(self, future: Future) -> None:
@@ -307,8 +345,9 @@ class RenderWorker:
         deadline = job.deadline
         if deadline is not None and start > deadline:
             self.stats["timed_out"] += 1
-            job.future.set_exception(RenderTimeoutError(
-                "the render waited in the queue past its time limit", "timeout"))
+            job.future.set_exception(
+                RenderTimeoutError("the render waited in the queue past its time limit", "timeout")
+            )
             return
         try:
             image, timings, info = self._exchange(job)
@@ -336,8 +375,9 @@ class RenderWorker:
                 # It died while idle (nothing of this job reached it): run the job on a new one.
                 self._drop_child()
                 if retried:
-                    raise RendererCrashedError("the render process keeps stopping; try again "
-                                               "shortly", None) from None
+                    raise RendererCrashedError(
+                        "the render process keeps stopping; try again shortly", None
+                    ) from None
                 retried = send_mesh = True
                 child = self._live_child()
                 continue
@@ -355,8 +395,9 @@ class RenderWorker:
         if not healthy:
             self._drop_child()
             if not isinstance(exc, ShadeTableError):
-                raise RendererCrashedError("the renderer failed and was restarted; try again",
-                                           None) from exc
+                raise RendererCrashedError(
+                    "the renderer failed and was restarted; try again", None
+                ) from exc
         raise exc
 
     def _live_child(self) -> _Child:
@@ -365,8 +406,9 @@ class RenderWorker:
         if self._child is None:
             self._restart()
             if self._child is None:
-                raise RendererCrashedError("the render process could not be started; try "
-                                           "again shortly")
+                raise RendererCrashedError(
+                    "the render process could not be started; try again shortly"
+                )
         return self._child
 
     def _wait(self, child: _Child, job: _Job) -> tuple:
@@ -376,13 +418,16 @@ class RenderWorker:
                 stopped = job.future in self._stopping
             if stopped:
                 self._drop_child()
-                raise RenderTimeoutError("the render was stopped: its request ran out of time",
-                                         "timeout")
+                raise RenderTimeoutError(
+                    "the render was stopped: its request ran out of time", "timeout"
+                )
             remaining = None if deadline is None else deadline - time.perf_counter()
             if remaining is not None and remaining <= 0:
                 self._drop_child()
-                raise RenderTimeoutError(f"the render took longer than its {job.timeout:g} s "
-                                         "limit and was stopped", "timeout")
+                raise RenderTimeoutError(
+                    f"the render took longer than its {job.timeout:g} s limit and was stopped",
+                    "timeout",
+                )
             try:
                 ready = wait([child.conn, self._wake_r], remaining)
                 if child.conn in ready:
@@ -393,6 +438,8 @@ class RenderWorker:
                 how = f"killed by signal {-code}" if code and code < 0 else f"exit code {code}"
                 raise RendererCrashedError(
                     f"the render process stopped while drawing ({how}); a new one is starting, "
-                    "try again", None) from None
+                    "try again",
+                    None,
+                ) from None
             if self._wake_r in ready:
                 os.read(self._wake_r, 64)

@@ -18,6 +18,7 @@ router = APIRouter(prefix="/api/ramps", tags=["ramps"], route_class=JSONRoute)
 presets_router = APIRouter(prefix="/api/presets", tags=["ramps"])
 formats_router = APIRouter(prefix="/api/formats", tags=["ramps"])
 
+
 def export_options(request: Request, fmt: str) -> dict:
     """The format's writer options from the query string (``?encoding=linear&height=4``);
     the writer parses and checks them (errors name the option)."""
@@ -29,8 +30,11 @@ def ramp_file(ramp, fmt: str, options: dict, kind: str = "attachment") -> Respon
     data = formats.write(ramp, fmt, **options)
     format_ = formats.get(fmt)
     filename = f"{file_stem(ramp.name)}{format_.file_extension(options)}"
-    return Response(data, media_type=media_type_of(format_),
-                    headers={"Content-Disposition": content_disposition(filename, kind)})
+    return Response(
+        data,
+        media_type=media_type_of(format_),
+        headers={"Content-Disposition": content_disposition(filename, kind)},
+    )
 
 
 @router.post("/sample", summary="Sample a ramp to its shade table", response_model=SampledTable)
@@ -42,17 +46,26 @@ def sample_ramp(body: SampleRequest) -> dict:
     "/export",
     summary="A ramp as a file in any format",
     response_class=Response,
-    responses={200: {"description": "the file, as an attachment",
-                     "content": {"application/octet-stream": {}}}},
+    responses={
+        200: {
+            "description": "the file, as an attachment",
+            "content": {"application/octet-stream": {}},
+        }
+    },
 )
 def export_ramp(
     body: RampDocument,
     request: Request,
-    format: Annotated[str, Query(description="json, png, png16, bin, npy, shd, ggr, tres, css, "
-                                 "glsl, hlsl, h, three, matcap, blender, bundle (with "
-                                 "target=godot|unity|three|blender|gl); GET /api/formats lists "
-                                 "them and their options, which go in the query string too",
-                                 examples=["png"])] = "json",
+    format: Annotated[
+        str,
+        Query(
+            description="json, png, png16, bin, npy, shd, ggr, tres, css, "
+            "glsl, hlsl, h, three, matcap, blender, bundle (with "
+            "target=godot|unity|three|blender|gl); GET /api/formats lists "
+            "them and their options, which go in the query string too",
+            examples=["png"],
+        ),
+    ] = "json",
 ) -> Response:
     ramp = parse_ramp(body.raw())
     return ramp_file(ramp, format, export_options(request, format))
@@ -62,14 +75,22 @@ class AtlasRequest(BaseModel):
     """Several ramps for one atlas texture, and its layout."""
 
     model_config = ConfigDict(extra="forbid")
-    ramps: list[RampDocument] = Field(min_length=1, max_length=atlas.MAX_RAMPS,
-                                      description="the ramps, one band each, top to bottom")
-    width: int | None = Field(None, ge=2, le=4096,
-                              description="texels across; default: the widest ramp's width")
+    ramps: list[RampDocument] = Field(
+        min_length=1,
+        max_length=atlas.MAX_RAMPS,
+        description="the ramps, one band each, top to bottom",
+    )
+    width: int | None = Field(
+        None, ge=2, le=4096, description="texels across; default: the widest ramp's width"
+    )
     row_height: int = Field(1, ge=1, le=atlas.MAX_ROW_HEIGHT, description="rows per ramp")
-    padding: int = Field(1, ge=0, le=atlas.MAX_PADDING,
-                         description="copies of each ramp's row above and below it, so "
-                         "bilinear reads never mix two ramps")
+    padding: int = Field(
+        1,
+        ge=0,
+        le=atlas.MAX_PADDING,
+        description="copies of each ramp's row above and below it, so "
+        "bilinear reads never mix two ramps",
+    )
     mapping: Literal["clamped", "half_lambert"] = "clamped"
 
 
@@ -80,11 +101,18 @@ class AtlasRequest(BaseModel):
     responses={200: {"description": "a zip", "content": {"application/zip": {}}}},
 )
 def ramp_atlas(body: AtlasRequest) -> Response:
-    data = atlas.write_atlas([doc.to_ramp() for doc in body.ramps], width=body.width,
-                             row_height=body.row_height, padding=body.padding,
-                             mapping=body.mapping)
-    return Response(data, media_type="application/zip",
-                    headers={"Content-Disposition": content_disposition("atlas.zip")})
+    data = atlas.write_atlas(
+        [doc.to_ramp() for doc in body.ramps],
+        width=body.width,
+        row_height=body.row_height,
+        padding=body.padding,
+        mapping=body.mapping,
+    )
+    return Response(
+        data,
+        media_type="application/zip",
+        headers={"Content-Disposition": content_disposition("atlas.zip")},
+    )
 
 
 @router.post("/import", summary="A ramp file (json, png, shd, ggr, tres) -> a ramp document")
@@ -94,8 +122,9 @@ async def import_ramp(
 ) -> dict:
     filename = file.filename or None
     if format is None and filename is None:
-        raise UnsupportedFormatError("can't tell the format without a file name; pass ?format=",
-                                     "format")
+        raise UnsupportedFormatError(
+            "can't tell the format without a file name; pass ?format=", "format"
+        )
     data = await file.read()
     if not data:
         raise FormatError("the uploaded file is empty", "file")
@@ -110,8 +139,12 @@ def list_formats() -> dict:
 
 @presets_router.get("", summary="Built-in ramps")
 def list_presets() -> dict:
-    return {"presets": [{"id": key, "name": ramp.name or key, "ramp": ramp.to_dict()}
-                        for key, ramp in presets.PRESETS.items()]}
+    return {
+        "presets": [
+            {"id": key, "name": ramp.name or key, "ramp": ramp.to_dict()}
+            for key, ramp in presets.PRESETS.items()
+        ]
+    }
 
 
 @presets_router.get("/{preset_id}", summary="One built-in ramp as a ramp document")
@@ -120,5 +153,3 @@ def get_preset(preset_id: str) -> dict:
     if ramp is None:
         raise NotFoundError(f"no preset named {preset_id[:64]!r}", "preset_id")
     return ramp.to_dict()
-
-

@@ -29,8 +29,9 @@ def index():
     page = web_root() / "index.html"
     if not page.is_file():
         raise HTTPException(404, "the web editor is not installed (web/index.html missing)")
-    return FileResponse(page, media_type="text/html; charset=utf-8",
-                        headers={"Cache-Control": "no-cache"})
+    return FileResponse(
+        page, media_type="text/html; charset=utf-8", headers={"Cache-Control": "no-cache"}
+    )
 
 
 def static_files() -> WebFiles:
