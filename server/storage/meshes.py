@@ -31,7 +31,7 @@ class MeshRecord:
     size_bytes: int
     content_hash: str
     stats: dict
-    created_at: datetime
+    created_at: datetime | None  # None until the store has added it
 
 
 def _record(row) -> MeshRecord:
