@@ -107,9 +107,11 @@ def choice_option(options: Mapping, key: str, default: str, choices: tuple) -> s
     return value
 
 
-MAPPING_OPTION = ("clamped (u = max(N·L, 0), default) or half_lambert (for consumers that "
-                  "index with u = 0.5·N·L + 0.5: three.js, Unity Toon): the table resampled so "
-                  "it shades as the clamped one does")
+MAPPING_OPTION = (
+    "clamped (u = max(N·L, 0), default) or half_lambert (for consumers that "
+    "index with u = 0.5·N·L + 0.5: three.js, Unity Toon): the table resampled so "
+    "it shades as the clamped one does"
+)
 ENCODING_OPTION = "srgb (default) or linear: linear-light colour channels"
 
 
@@ -135,14 +137,16 @@ def map_position(p: float, mapping: str) -> float:
 
 # --- reading text --------------------------------------------------------------------------
 
+
 def decode_text(data: bytes, what: str) -> str:
     """Bytes -> text with ``\\n`` line ends. Refuses empty, oversized and non-UTF-8 input."""
     if not isinstance(data, bytes | bytearray | memoryview):
         raise FormatError(f"expected the bytes of a {what} file", "file")
     data = bytes(data)
     if len(data) > MAX_TEXT_BYTES:
-        raise LimitError(f"{len(data)} bytes is over the limit of {MAX_TEXT_BYTES} for a {what} "
-                         "file", "file")
+        raise LimitError(
+            f"{len(data)} bytes is over the limit of {MAX_TEXT_BYTES} for a {what} file", "file"
+        )
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -161,8 +165,9 @@ def parse_float(token: str, where: str, what: str = "a number") -> float:
     except ValueError:
         raise FormatError(f"expected {what}, got {token!r:.40}", where) from None
     if not math.isfinite(value):
-        raise FormatError(f"expected {what}, got {token!r:.40} (NaN and infinity are refused)",
-                          where)
+        raise FormatError(
+            f"expected {what}, got {token!r:.40} (NaN and infinity are refused)", where
+        )
     return value
 
 
@@ -206,6 +211,7 @@ def as_format_error(exc: RampError) -> FormatError | LimitError:
 
 # --- writing numbers -----------------------------------------------------------------------
 
+
 def shortest_float(value: float) -> str:
     """The shortest decimal that reads back as the same float32, with at least one decimal
     (``1.0``, ``0.9``, ``0.05``), so a table written and read again is bit-for-bit the same."""
@@ -242,8 +248,10 @@ def grey(table: np.ndarray, channel: str = "luma") -> np.ndarray:
 
 # --- tables back to ramps ------------------------------------------------------------------
 
-def ramp_from_table(table: np.ndarray, *, name: str = "", style: str = "auto",
-                    quantum: float | None = None) -> Ramp:
+
+def ramp_from_table(
+    table: np.ndarray, *, name: str = "", style: str = "auto", quantum: float | None = None
+) -> Ramp:
     """A (W, 4) table of sRGB-encoded texels -> the simplest ramp that samples back to it.
 
     ``style="constant"`` gives a constant ramp with a stop at each run of equal texels (stop at
@@ -270,12 +278,19 @@ def ramp_from_table(table: np.ndarray, *, name: str = "", style: str = "auto",
     for indices in (keep, range(w)):
         if len(indices) > MAX_STOPS:
             continue
-        ramp = Ramp.create([Stop(float(centres[i]), as_rgba(table[i])) for i in indices],
-                           "linear", width=w, name=name)
+        ramp = Ramp.create(
+            [Stop(float(centres[i]), as_rgba(table[i])) for i in indices],
+            "linear",
+            width=w,
+            name=name,
+        )
         if _same(sample(ramp).astype(np.float64), table, quantum):
             return ramp
-    raise LimitError(f"this table of {w} texels has {len(starts)} runs and needs more than "
-                     f"{MAX_STOPS} stops to reproduce", "file")
+    raise LimitError(
+        f"this table of {w} texels has {len(starts)} runs and needs more than "
+        f"{MAX_STOPS} stops to reproduce",
+        "file",
+    )
 
 
 def as_rgba(values: Iterable[float]) -> RGBA:

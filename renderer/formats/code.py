@@ -47,19 +47,22 @@ def _table(ramp: Ramp, options: dict):
 def _header(ramp: Ramp, encoding: str, mapping: str, open_: str, close: str, line: str) -> str:
     u = "max(N·L, 0)" if mapping == "clamped" else "0.5·N·L + 0.5"
     name = (ramp.name or "untitled").replace("*/", "* /").replace("\n", " ")
-    return "\n".join([
-        f"{open_} shade-table: \"{name}\", {ramp.interpolation} ramp, {ramp.width} texels,",
-        f"{line} {encoding}-encoded RGBA. Index with u = {u}: texel i covers [i/W, (i+1)/W).",
-        f"{line} Generated file; edit the ramp, not this table. {close}".rstrip(),
-        "",
-    ])
+    return "\n".join(
+        [
+            f'{open_} shade-table: "{name}", {ramp.interpolation} ramp, {ramp.width} texels,',
+            f"{line} {encoding}-encoded RGBA. Index with u = {u}: texel i covers [i/W, (i+1)/W).",
+            f"{line} Generated file; edit the ramp, not this table. {close}".rstrip(),
+            "",
+        ]
+    )
 
 
 def _rows(table, open_: str, close: str, suffix: str = "") -> str:
     """The array body all three code writers share: one texel per line, ``open_`` then its
     shortest-float32 channels (each followed by ``suffix``, e.g. C's ``f``) then ``close``."""
     return ",\n".join(
-        f"    {open_}" + ", ".join(shortest_float(c) + suffix for c in t) + close for t in table)
+        f"    {open_}" + ", ".join(shortest_float(c) + suffix for c in t) + close for t in table
+    )
 
 
 def _percent(p: float) -> str:
@@ -92,8 +95,10 @@ def write_css(ramp: Ramp, selector: str = ".shade-table-ramp", mapping: str = "c
             parts = [f"{first} 0%"]
             if first != format_hex(ramp.stops[0].color):
                 parts.append(f"{first} 50%")
-        parts += [f"{format_hex(s.color)} {_percent(map_position(s.position, mapping))}"
-                  for s in ramp.stops]
+        parts += [
+            f"{format_hex(s.color)} {_percent(map_position(s.position, mapping))}"
+            for s in ramp.stops
+        ]
         space = _CSS_SPACE[ramp.color_space]
     else:
         table = texels(ramp, mapping)
@@ -103,10 +108,12 @@ def write_css(ramp: Ramp, selector: str = ".shade-table-ramp", mapping: str = "c
     body = ",\n    ".join(parts)
     name = (ramp.name or "untitled").replace("*/", "* /")
     u = "" if mapping == "clamped" else " (half-Lambert: u = 0.5·N·L + 0.5)"
-    return (f"/* shade-table: \"{name}\", {ramp.interpolation} ramp; u = 0 at the left{u}. */\n"
-            f"{selector.strip()} {{\n"
-            f"  --shade-table-ramp: linear-gradient(to right{space},\n    {body});\n"
-            f"  background-image: var(--shade-table-ramp);\n}}\n").encode()
+    return (
+        f'/* shade-table: "{name}", {ramp.interpolation} ramp; u = 0 at the left{u}. */\n'
+        f"{selector.strip()} {{\n"
+        f"  --shade-table-ramp: linear-gradient(to right{space},\n    {body});\n"
+        f"  background-image: var(--shade-table-ramp);\n}}\n"
+    ).encode()
 
 
 def write_glsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
@@ -114,12 +121,14 @@ def write_glsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     table, encoding, mapping = _table(ramp, options)
     big = symbol.upper()
     rows = _rows(table, "vec4(", ")")
-    return (_header(ramp, encoding, mapping, "//", "", "//")
-            + f"const int {big}_WIDTH = {len(table)};\n"
-            + f"const vec4 {big}[{big}_WIDTH] = vec4[{big}_WIDTH](\n{rows}\n);\n\n"
-            + f"vec4 {symbol}(float u) {{\n"
-            + f"    int i = int(clamp(u, 0.0, 1.0) * float({big}_WIDTH));\n"
-            + f"    return {big}[min(i, {big}_WIDTH - 1)];\n}}\n").encode("utf-8")
+    return (
+        _header(ramp, encoding, mapping, "//", "", "//")
+        + f"const int {big}_WIDTH = {len(table)};\n"
+        + f"const vec4 {big}[{big}_WIDTH] = vec4[{big}_WIDTH](\n{rows}\n);\n\n"
+        + f"vec4 {symbol}(float u) {{\n"
+        + f"    int i = int(clamp(u, 0.0, 1.0) * float({big}_WIDTH));\n"
+        + f"    return {big}[min(i, {big}_WIDTH - 1)];\n}}\n"
+    ).encode("utf-8")
 
 
 def write_hlsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
@@ -127,12 +136,14 @@ def write_hlsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     table, encoding, mapping = _table(ramp, options)
     big = symbol.upper()
     rows = _rows(table, "float4(", ")")
-    return (_header(ramp, encoding, mapping, "//", "", "//")
-            + f"static const uint {big}_WIDTH = {len(table)};\n"
-            + f"static const float4 {big}[{len(table)}] = {{\n{rows}\n}};\n\n"
-            + f"float4 {symbol}(float u)\n{{\n"
-            + f"    uint i = (uint)(saturate(u) * {big}_WIDTH);\n"
-            + f"    return {big}[min(i, {big}_WIDTH - 1)];\n}}\n").encode("utf-8")
+    return (
+        _header(ramp, encoding, mapping, "//", "", "//")
+        + f"static const uint {big}_WIDTH = {len(table)};\n"
+        + f"static const float4 {big}[{len(table)}] = {{\n{rows}\n}};\n\n"
+        + f"float4 {symbol}(float u)\n{{\n"
+        + f"    uint i = (uint)(saturate(u) * {big}_WIDTH);\n"
+        + f"    return {big}[min(i, {big}_WIDTH - 1)];\n}}\n"
+    ).encode("utf-8")
 
 
 def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
@@ -145,21 +156,24 @@ def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     levels = grey(table)
     grey_rows = ",\n".join(
         "    " + ", ".join(shortest_level(g) + "f" for g in levels[i : i + 8])
-        for i in range(0, w, 8))
+        for i in range(0, w, 8)
+    )
     rgba_rows = _rows(table, "{", "}", suffix="f")
-    return (_header(ramp, encoding, mapping, "/*", "*/", " *")
-            + f"#ifndef {big}_H\n#define {big}_H\n\n"
-            + f"#define {big}_WIDTH {w}\n\n"
-            + f"static const float {symbol}[{big}_WIDTH] = {{\n{grey_rows}\n}};\n\n"
-            + f"static const float {symbol}_rgba[{big}_WIDTH][4] = {{\n{rgba_rows}\n}};\n\n"
-            + f"static inline int {symbol}_index(float u)\n{{\n"
-            + f"    int i = u > 0.0f ? (int)(u * {big}_WIDTH) : 0;\n"
-            + f"    return i < {big}_WIDTH ? i : {big}_WIDTH - 1;\n}}\n\n"
-            + f"static inline float {symbol}_grey(float u) "
-            + f"{{ return {symbol}[{symbol}_index(u)]; }}\n"
-            + f"static inline const float *{symbol}_color(float u) "
-            + f"{{ return {symbol}_rgba[{symbol}_index(u)]; }}\n\n"
-            + f"#endif /* {big}_H */\n").encode("utf-8")
+    return (
+        _header(ramp, encoding, mapping, "/*", "*/", " *")
+        + f"#ifndef {big}_H\n#define {big}_H\n\n"
+        + f"#define {big}_WIDTH {w}\n\n"
+        + f"static const float {symbol}[{big}_WIDTH] = {{\n{grey_rows}\n}};\n\n"
+        + f"static const float {symbol}_rgba[{big}_WIDTH][4] = {{\n{rgba_rows}\n}};\n\n"
+        + f"static inline int {symbol}_index(float u)\n{{\n"
+        + f"    int i = u > 0.0f ? (int)(u * {big}_WIDTH) : 0;\n"
+        + f"    return i < {big}_WIDTH ? i : {big}_WIDTH - 1;\n}}\n\n"
+        + f"static inline float {symbol}_grey(float u) "
+        + f"{{ return {symbol}[{symbol}_index(u)]; }}\n"
+        + f"static inline const float *{symbol}_color(float u) "
+        + f"{{ return {symbol}_rgba[{symbol}_index(u)]; }}\n\n"
+        + f"#endif /* {big}_H */\n"
+    ).encode("utf-8")
 
 
 _CODE_OPTIONS = {
@@ -176,8 +190,10 @@ FORMATS = {
         description="a CSS linear-gradient (hard stops for constant ramps) in a custom property",
         write=write_css,
         lossy="no texel width; smooth and cubic ramps become one stop per texel",
-        options={"selector": "the rule's selector (default .shade-table-ramp)",
-                 "mapping": MAPPING_OPTION},
+        options={
+            "selector": "the rule's selector (default .shade-table-ramp)",
+            "mapping": MAPPING_OPTION,
+        },
     ),
     "glsl": Format(
         name="glsl",
@@ -200,7 +216,7 @@ FORMATS = {
         extension=".h",
         media_type="text/x-c",
         description="C header: the float shade table (grey, as in Lander's article), RGBA "
-                    "texels and lookup functions",
+        "texels and lookup functions",
         write=write_h,
         lossy="the grey table is the luminance of a coloured ramp",
         options=_CODE_OPTIONS,

@@ -15,22 +15,25 @@ def write_json(ramp: Ramp) -> bytes:
 
 def read_json(data: bytes) -> Ramp:
     if isinstance(data, bytes | bytearray) and len(data) > MAX_JSON_BYTES:
-        raise LimitError(f"{len(data)} bytes is over the limit of {MAX_JSON_BYTES} for a ramp "
-                         "document", "file")
+        raise LimitError(
+            f"{len(data)} bytes is over the limit of {MAX_JSON_BYTES} for a ramp document", "file"
+        )
     text = decode_text(data, "JSON")
     try:
         doc = json.loads(text, parse_constant=_refuse_constant)
     except json.JSONDecodeError as exc:
-        raise FormatError(f"not valid JSON: {exc.msg}", f"line {exc.lineno}, column {exc.colno}"
-                          ) from None
+        raise FormatError(
+            f"not valid JSON: {exc.msg}", f"line {exc.lineno}, column {exc.colno}"
+        ) from None
     except RecursionError:
         raise FormatError("not a ramp document: nested too deeply", "file") from None
     if "\\u" in text:  # "\\ud800" decodes to a str no UTF-8 encoder will write
         try:
             json.dumps(doc, ensure_ascii=False).encode("utf-8")
         except UnicodeEncodeError:
-            raise FormatError("not Unicode text: a string holds an unpaired surrogate",
-                              "file") from None
+            raise FormatError(
+                "not Unicode text: a string holds an unpaired surrogate", "file"
+            ) from None
     try:
         return Ramp.from_dict(doc)
     except RampError as exc:

@@ -76,8 +76,9 @@ def _segments(ramp: Ramp) -> list[Segment]:
     else:
         # GIMP can't draw these: linear segments through the ramp, 64 across plus the stops.
         us = sorted({*np.linspace(0.0, 1.0, 65).tolist(), *(s.position for s in stops)})
-        points = [(u, as_rgba(col))
-                  for u, col in zip(us, evaluate(ramp, np.array(us)), strict=True)]
+        points = [
+            (u, as_rgba(col)) for u, col in zip(us, evaluate(ramp, np.array(us)), strict=True)
+        ]
         kind = LINEAR
     segs = []
     first, last = points[0], points[-1]
@@ -123,20 +124,20 @@ def read_ggr(data: bytes) -> Ramp:
     n = 1
     name = ""
     if n < len(lines) and lines[n].startswith("Name:"):
-        name = lines[n][len("Name:"):].strip()[:200]
+        name = lines[n][len("Name:") :].strip()[:200]
         n += 1
     if n >= len(lines) or not lines[n].strip():
         raise FormatError("expected the number of segments", f"line {n + 1}")
     try:
         count = int(lines[n].strip())
     except ValueError:
-        raise FormatError(f"expected the number of segments, got {lines[n].strip()!r:.40}",
-                          f"line {n + 1}") from None
+        raise FormatError(
+            f"expected the number of segments, got {lines[n].strip()!r:.40}", f"line {n + 1}"
+        ) from None
     if count < 1:
         raise FormatError(f"a gradient needs at least one segment, got {count}", f"line {n + 1}")
     if count > MAX_SEGMENTS:
-        raise LimitError(f"{count} segments is over the limit of {MAX_SEGMENTS}",
-                         f"line {n + 1}")
+        raise LimitError(f"{count} segments is over the limit of {MAX_SEGMENTS}", f"line {n + 1}")
     segs = []
     for k in range(count):
         n += 1
@@ -145,7 +146,7 @@ def read_ggr(data: bytes) -> Ramp:
         segs.append(_parse_segment(lines[n], f"line {n + 1}"))
     _check_tiling(segs, n - count + 2)
 
-    meta = _metadata(lines[n + 1:], name)
+    meta = _metadata(lines[n + 1 :], name)
     if meta is not None and _same_segments(_segments(meta), segs):
         return meta
     width = meta.width if meta is not None else DEFAULT_WIDTH
@@ -158,14 +159,17 @@ def read_ggr(data: bytes) -> Ramp:
 def _parse_segment(line: str, where: str) -> Segment:
     tokens = line.split()
     if not 13 <= len(tokens) <= 15:
-        raise FormatError(f"expected 11 numbers and 2 to 4 integers, got {len(tokens)} fields",
-                          where)
+        raise FormatError(
+            f"expected 11 numbers and 2 to 4 integers, got {len(tokens)} fields", where
+        )
     numbers = [parse_float(t, where) for t in tokens[:11]]
     try:
         ints = [int(t) for t in tokens[11:]]
     except ValueError:
-        raise FormatError(f"expected integer blending and coloring types, got "
-                          f"{' '.join(tokens[11:])!r:.40}", where) from None
+        raise FormatError(
+            f"expected integer blending and coloring types, got {' '.join(tokens[11:])!r:.40}",
+            where,
+        ) from None
     kind, coloring = ints[0], ints[1]
     if not LINEAR <= kind <= STEP:
         raise FormatError(f"unknown blending type {kind} (0..5)", where)
@@ -189,8 +193,9 @@ def _check_tiling(segs: list[Segment], first_line: int) -> None:
     previous = 0.0
     for k, seg in enumerate(segs):
         if abs(seg[0] - previous) > 1e-9:
-            raise FormatError("segments must tile 0..1 without gaps or overlaps",
-                              f"line {first_line + k}")
+            raise FormatError(
+                "segments must tile 0..1 without gaps or overlaps", f"line {first_line + k}"
+            )
         previous = seg[2]
     if abs(previous - 1.0) > 1e-9:
         raise FormatError("the last segment must end at 1", f"line {first_line + len(segs) - 1}")
@@ -201,10 +206,15 @@ def _metadata(rest: list[str], name: str) -> Ramp | None:
         if not line.startswith(META_PREFIX):
             continue
         try:
-            meta = json.loads(line[len(META_PREFIX):])
+            meta = json.loads(line[len(META_PREFIX) :])
             stops = [Stop(float(s[0]), as_rgba(s[1:5])) for s in meta["stops"]]
-            return Ramp.create(stops, meta["interpolation"], meta["color_space"], meta["width"],
-                               meta.get("name", name))
+            return Ramp.create(
+                stops,
+                meta["interpolation"],
+                meta["color_space"],
+                meta["width"],
+                meta.get("name", name),
+            )
         except (ValueError, KeyError, TypeError, IndexError, RecursionError):
             return None  # a damaged trailer is only a comment; the segments still stand
     return None
@@ -216,8 +226,9 @@ def _same_segments(a: list[Segment], b: list[Segment]) -> bool:
     for sa, sb in zip(a, b, strict=True):
         numbers_a = [*sa[:3], *sa[3], *sa[4]]
         numbers_b = [*sb[:3], *sb[3], *sb[4]]
-        if sa[5:] != sb[5:] or not all(math.isclose(x, y, abs_tol=1e-9)
-                                        for x, y in zip(numbers_a, numbers_b, strict=True)):
+        if sa[5:] != sb[5:] or not all(
+            math.isclose(x, y, abs_tol=1e-9) for x, y in zip(numbers_a, numbers_b, strict=True)
+        ):
             return False
     return True
 
@@ -279,8 +290,9 @@ def _ramp_from_segments(segs: list[Segment], name: str, width: int) -> Ramp:
     if not stops:
         stops.append((0.0, segs[0][3]))
     if len(stops) > MAX_STOPS:
-        raise LimitError(f"this gradient needs {len(stops)} stops, over the limit of "
-                         f"{MAX_STOPS}", "file")
+        raise LimitError(
+            f"this gradient needs {len(stops)} stops, over the limit of {MAX_STOPS}", "file"
+        )
     return Ramp.create(stops, interpolation, width=width, name=name)
 
 
@@ -329,11 +341,11 @@ FORMATS = {
         extension=".ggr",
         media_type="text/plain",
         description="GIMP gradient (also read by Krita and Inkscape): step segments for "
-                    "constant ramps, linear or sine segments otherwise",
+        "constant ramps, linear or sine segments otherwise",
         write=write_ggr,
         read=read_ggr,
         lossy="GIMP draws smooth as its sine blend (within 1%) and cubic or linear-light/Oklab "
-              "ramps as linear segments through the samples; the exact ramp and width ride in "
-              "a trailing '# shade-table' line that GIMP drops when it saves",
+        "ramps as linear segments through the samples; the exact ramp and width ride in "
+        "a trailing '# shade-table' line that GIMP drops when it saves",
     ),
 }

@@ -58,6 +58,7 @@ _PROPERTY = re.compile(r"([A-Za-z_][\w/.:-]*)\s*=\s*(.*)$")
 
 # --- writing -------------------------------------------------------------------------------
 
+
 def _gradient_points(ramp: Ramp) -> tuple[int, int, list[float], list[tuple]]:
     """(mode, color space, offsets, colours) in Godot's sample space for ``ramp.width``."""
     w = ramp.width
@@ -80,10 +81,18 @@ def _gradient_points(ramp: Ramp) -> tuple[int, int, list[float], list[tuple]]:
         table = sample(ramp).astype(np.float64)
         centres = (np.arange(w, dtype=np.float64) + 0.5) / w
         keep = _simplify(table, centres, 255.0)
-        return (MODES["linear"], SPACES["srgb"], [i / (w - 1) for i in keep],
-                [tuple(float(c) for c in table[i]) for i in keep])
-    return (MODES[ramp.interpolation], SPACES[ramp.color_space],
-            [offset(s.position) for s in ramp.stops], [s.color for s in ramp.stops])
+        return (
+            MODES["linear"],
+            SPACES["srgb"],
+            [i / (w - 1) for i in keep],
+            [tuple(float(c) for c in table[i]) for i in keep],
+        )
+    return (
+        MODES[ramp.interpolation],
+        SPACES[ramp.color_space],
+        [offset(s.position) for s in ramp.stops],
+        [s.color for s in ramp.stops],
+    )
 
 
 def _float(value: float) -> str:
@@ -97,12 +106,15 @@ def _string(text: str) -> str:
 
 def write_tres(ramp: Ramp) -> bytes:
     mode, space, offsets, colors = _gradient_points(ramp)
-    meta = json.dumps({
-        "interpolation": ramp.interpolation,
-        "color_space": ramp.color_space,
-        "width": ramp.width,
-        "stops": [[s.position, *s.color] for s in ramp.stops],
-    }, separators=(",", ":"))
+    meta = json.dumps(
+        {
+            "interpolation": ramp.interpolation,
+            "color_space": ramp.color_space,
+            "width": ramp.width,
+            "stops": [[s.position, *s.color] for s in ramp.stops],
+        },
+        separators=(",", ":"),
+    )
     digest = hashlib.sha1(meta.encode()).digest()
     alphabet = "abcdefghijklmnopqrstuvwxyz0123456789"
     sub_id = "Gradient_" + "".join(alphabet[b % 36] for b in digest[:5])
@@ -129,12 +141,12 @@ def write_tres(ramp: Ramp) -> bytes:
 
 # --- reading -------------------------------------------------------------------------------
 
+
 def read_tres(data: bytes) -> Ramp:
     sections = _parse(decode_text(data, "Godot resource"))
     head_tag, head, _, _ = sections[0]
     if head_tag != "gd_resource":
-        raise FormatError("not a Godot text resource: expected [gd_resource ...] first",
-                          "line 1")
+        raise FormatError("not a Godot text resource: expected [gd_resource ...] first", "line 1")
     res_type = _unquote(head.get("type", '""'), "line 1")
     resource = next((s for s in sections if s[0] == "resource"), None)
     if resource is None:
@@ -150,13 +162,21 @@ def read_tres(data: bytes) -> Ramp:
             raise FormatError(f"a {res_type} without a gradient", "gradient")
         m = re.fullmatch(r'SubResource\(\s*"?([^")\s]+)"?\s*\)', ref.strip())
         if not m:
-            raise FormatError(f"expected SubResource(\"...\"), got {ref!r:.60}",
-                              f"line {lines['gradient']}")
-        target = next((s for s in sections if s[0] == "sub_resource"
-                       and _unquote(s[1].get("id", '""'), "id") == m.group(1)), None)
+            raise FormatError(
+                f'expected SubResource("..."), got {ref!r:.60}', f"line {lines['gradient']}"
+            )
+        target = next(
+            (
+                s
+                for s in sections
+                if s[0] == "sub_resource" and _unquote(s[1].get("id", '""'), "id") == m.group(1)
+            ),
+            None,
+        )
         if target is None:
-            raise FormatError(f"no sub_resource with id {m.group(1)!r}",
-                              f"line {lines['gradient']}")
+            raise FormatError(
+                f"no sub_resource with id {m.group(1)!r}", f"line {lines['gradient']}"
+            )
         gradient, glines = target[2], target[3]
 
     width = DEFAULT_WIDTH
@@ -168,37 +188,52 @@ def read_tres(data: bytes) -> Ramp:
             raise LimitError(f"width {width} is over the limit of {MAX_WIDTH}", "width")
         if width < MIN_WIDTH:
             raise FormatError(f"width must be at least {MIN_WIDTH}, got {width}", "width")
-    name = _unquote(props["resource_name"], "resource_name")[:200] \
-        if "resource_name" in props else ""
+    name = (
+        _unquote(props["resource_name"], "resource_name")[:200] if "resource_name" in props else ""
+    )
 
     mode = _int(gradient.get("interpolation_mode", "0"), "interpolation_mode")
     space = _int(gradient.get("interpolation_color_space", "0"), "interpolation_color_space")
     if mode not in _MODE_NAMES:
-        raise FormatError(f"unknown interpolation_mode {mode} (0 linear, 1 constant, 2 cubic)",
-                          "interpolation_mode")
+        raise FormatError(
+            f"unknown interpolation_mode {mode} (0 linear, 1 constant, 2 cubic)",
+            "interpolation_mode",
+        )
     if space not in _SPACE_NAMES:
-        raise FormatError(f"unknown interpolation_color_space {space} (0 sRGB, 1 linear, "
-                          "2 Oklab)", "interpolation_color_space")
-    offsets = _packed(gradient.get("offsets", "PackedFloat32Array(0, 1)"),
-                      ("PackedFloat32Array", "PoolRealArray", "PackedFloat64Array"),
-                      f"line {glines.get('offsets', 0)}")
-    channels = _packed(gradient.get("colors", "PackedColorArray(0, 0, 0, 1, 1, 1, 1, 1)"),
-                       ("PackedColorArray", "PoolColorArray"), f"line {glines.get('colors', 0)}")
+        raise FormatError(
+            f"unknown interpolation_color_space {space} (0 sRGB, 1 linear, 2 Oklab)",
+            "interpolation_color_space",
+        )
+    offsets = _packed(
+        gradient.get("offsets", "PackedFloat32Array(0, 1)"),
+        ("PackedFloat32Array", "PoolRealArray", "PackedFloat64Array"),
+        f"line {glines.get('offsets', 0)}",
+    )
+    channels = _packed(
+        gradient.get("colors", "PackedColorArray(0, 0, 0, 1, 1, 1, 1, 1)"),
+        ("PackedColorArray", "PoolColorArray"),
+        f"line {glines.get('colors', 0)}",
+    )
     if not offsets:
         raise FormatError("a gradient needs at least one point", "offsets")
     if len(channels) != 4 * len(offsets):
         raise FormatError(f"{len(offsets)} offsets but {len(channels) / 4:g} colours", "colors")
     # Godot clamps colours when it fills an 8-bit texture; so do we.
-    colors = [as_rgba(min(max(c, 0.0), 1.0) for c in channels[i : i + 4])
-              for i in range(0, len(channels), 4)]
+    colors = [
+        as_rgba(min(max(c, 0.0), 1.0) for c in channels[i : i + 4])
+        for i in range(0, len(channels), 4)
+    ]
 
     meta = _metadata(props.get("metadata/shade_table"), name)
-    if meta is not None and textured and meta.width == width \
-            and _same_points(_gradient_points(meta), mode, space, offsets, colors):
+    if (
+        meta is not None
+        and textured
+        and meta.width == width
+        and _same_points(_gradient_points(meta), mode, space, offsets, colors)
+    ):
         return meta
     if len(offsets) > MAX_STOPS:
-        raise LimitError(f"{len(offsets)} points is over the limit of {MAX_STOPS} stops",
-                         "offsets")
+        raise LimitError(f"{len(offsets)} points is over the limit of {MAX_STOPS} stops", "offsets")
 
     def position(o: float) -> float:
         p = (o * (width - 1) + 0.5) / width if textured else o
@@ -233,8 +268,9 @@ def _parse(text: str) -> list[tuple[str, dict, dict, dict]]:
         key, value, start = m.group(1), m.group(2), n
         while not _balanced(value):  # a value may run over several lines
             if n >= len(lines):
-                raise FormatError(f"unterminated value for {key!r} (the file ends)",
-                                  f"line {start}")
+                raise FormatError(
+                    f"unterminated value for {key!r} (the file ends)", f"line {start}"
+                )
             value += "\n" + lines[n]
             n += 1
         sections[-1][2][key] = value.strip()
@@ -324,13 +360,13 @@ FORMATS = {
         extension=".tres",
         media_type="text/plain",
         description="Godot 4 GradientTexture1D resource with an embedded Gradient "
-                    "(interpolation_mode 0 linear / 1 constant / 2 cubic; color space 0 sRGB / "
-                    "1 linear / 2 Oklab); offsets mapped so Godot's texture matches texel for "
-                    "texel",
+        "(interpolation_mode 0 linear / 1 constant / 2 cubic; color space 0 sRGB / "
+        "1 linear / 2 Oklab); offsets mapped so Godot's texture matches texel for "
+        "texel",
         write=write_tres,
         read=read_tres,
         lossy="Godot has no smooth mode: a smooth ramp becomes linear points at Godot's "
-              "samples; float32 offsets and colours. The exact ramp rides in "
-              "metadata/shade_table",
+        "samples; float32 offsets and colours. The exact ramp rides in "
+        "metadata/shade_table",
     ),
 }

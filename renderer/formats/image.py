@@ -67,8 +67,12 @@ def write_png(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     """(W, H) 8-bit sRGB RGBA strip of the ramp's table."""
     height = int_option({"height": height}, "height", 1, 1, MAX_IMAGE_HEIGHT)
     rgba = _strip(texels(ramp, mapping), height, 255, np.uint8)
-    return _encode_png8(rgba, {"Software": "shade-table", "Title": ramp.name} if ramp.name
-                        else {"Software": "shade-table"})
+    return _encode_png8(
+        rgba,
+        {"Software": "shade-table", "Title": ramp.name}
+        if ramp.name
+        else {"Software": "shade-table"},
+    )
 
 
 def write_png16(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
@@ -78,19 +82,25 @@ def write_png16(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     rgba = _strip(texels(ramp, mapping), height, 65535, ">u2")
     h, w = rgba.shape[:2]
     raw = b"".join(b"\x00" + row.tobytes() for row in rgba)
-    return b"".join([
-        _PNG_SIGNATURE,
-        _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, 6, 0, 0, 0)),
-        _chunk(b"sRGB", _SRGB_PERCEPTUAL),
-        _chunk(b"tEXt", b"Software\x00shade-table"),
-        _chunk(b"IDAT", zlib.compress(raw, 9)),
-        _chunk(b"IEND", b""),
-    ])
+    return b"".join(
+        [
+            _PNG_SIGNATURE,
+            _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, 6, 0, 0, 0)),
+            _chunk(b"sRGB", _SRGB_PERCEPTUAL),
+            _chunk(b"tEXt", b"Software\x00shade-table"),
+            _chunk(b"IDAT", zlib.compress(raw, 9)),
+            _chunk(b"IEND", b""),
+        ]
+    )
 
 
 def _chunk(kind: bytes, payload: bytes) -> bytes:
-    return (struct.pack(">I", len(payload)) + kind + payload
-            + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF))
+    return (
+        struct.pack(">I", len(payload))
+        + kind
+        + payload
+        + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF)
+    )
 
 
 def write_three(ramp: Ramp) -> bytes:
@@ -100,8 +110,9 @@ def write_three(ramp: Ramp) -> bytes:
     table = sample(ramp, mapping="half_lambert")
     g = grey(table).astype(np.float64)
     rgba = np.stack([g, g, g, np.ones_like(g)], axis=1)
-    return _encode_png8(_strip(rgba, 1, 255, np.uint8),
-                        {"Software": "shade-table", "Comment": THREE_LOADING_CODE})
+    return _encode_png8(
+        _strip(rgba, 1, 255, np.uint8), {"Software": "shade-table", "Comment": THREE_LOADING_CODE}
+    )
 
 
 def read_png(data: bytes) -> Ramp:
@@ -113,8 +124,9 @@ def read_png(data: bytes) -> Ramp:
         raise FormatError("the PNG file is empty", "file")
     data = bytes(data)
     if len(data) > MAX_IMAGE_BYTES:
-        raise LimitError(f"{len(data)} bytes is over the limit of {MAX_IMAGE_BYTES} for a PNG",
-                         "file")
+        raise LimitError(
+            f"{len(data)} bytes is over the limit of {MAX_IMAGE_BYTES} for a PNG", "file"
+        )
     if not data.startswith(_PNG_SIGNATURE):
         raise FormatError("not a PNG file (the signature is missing)", "file")
     if b"IEND\xaeB`\x82" not in data[-4096:]:
@@ -128,8 +140,9 @@ def read_png(data: bytes) -> Ramp:
         if h > MAX_IMAGE_HEIGHT:
             raise LimitError(f"{h} rows is over the limit of {MAX_IMAGE_HEIGHT}", "height")
         if w < MIN_WIDTH:
-            raise FormatError(f"a ramp strip needs at least {MIN_WIDTH} texels across, got {w}",
-                              "width")
+            raise FormatError(
+                f"a ramp strip needs at least {MIN_WIDTH} texels across, got {w}", "width"
+            )
         _load_first_row(png)
         title = png.text.get("Title", "") if hasattr(png, "text") else ""
         # png.size, not h: a non-interlaced strip is one row tall once its first row is loaded.
@@ -165,8 +178,12 @@ def _load_first_row(image: ImageFile.ImageFile) -> None:
     """
     w, h = image.size
     tile = image.tile
-    if (len(tile) == 1 and tile[0].codec_name == "zip" and not image.info.get("interlace")
-            and tile[0].extents == (0, 0, w, h)):
+    if (
+        len(tile) == 1
+        and tile[0].codec_name == "zip"
+        and not image.info.get("interlace")
+        and tile[0].extents == (0, 0, w, h)
+    ):
         image.tile = [tile[0]._replace(extents=(0, 0, w, 1))]
         image._size = (w, 1)
     image.load()
@@ -181,7 +198,7 @@ FORMATS = {
         write=write_png,
         read=read_png,
         lossy="8 bits per channel; import recovers stops from runs (constant) or texel "
-              "centres (linear)",
+        "centres (linear)",
         options=_STRIP_OPTIONS,
     ),
     "png16": Format(
@@ -198,11 +215,10 @@ FORMATS = {
         extension=".png",
         media_type="image/png",
         description="three.js MeshToonMaterial.gradientMap: W×1 PNG resampled for half-Lambert "
-                    "(0.5·N·L + 0.5), shade in the red channel. Load it with "
-                    "texture.colorSpace = THREE.SRGBColorSpace, minFilter = magFilter = "
-                    "THREE.NearestFilter, generateMipmaps = false (code in the PNG's Comment)",
+        "(0.5·N·L + 0.5), shade in the red channel. Load it with "
+        "texture.colorSpace = THREE.SRGBColorSpace, minFilter = magFilter = "
+        "THREE.NearestFilter, generateMipmaps = false (code in the PNG's Comment)",
         write=write_three,
-        lossy="three.js reads only the red channel: a coloured ramp becomes its luminance; "
-              "8 bits",
+        lossy="three.js reads only the red channel: a coloured ramp becomes its luminance; 8 bits",
     ),
 }

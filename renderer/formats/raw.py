@@ -26,14 +26,16 @@ def _texels(ramp: Ramp, channels, encoding, mapping) -> np.ndarray:
     return np.ascontiguousarray(table[:, :channels], dtype="<f4")
 
 
-def write_bin(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb",
-              mapping: str = "clamped") -> bytes:
+def write_bin(
+    ramp: Ramp, channels: int | str = 4, encoding: str = "srgb", mapping: str = "clamped"
+) -> bytes:
     """W × channels little-endian float32, texel by texel, no header."""
     return _texels(ramp, channels, encoding, mapping).tobytes()
 
 
-def write_npy(ramp: Ramp, channels: int | str = 4, encoding: str = "srgb",
-              mapping: str = "clamped") -> bytes:
+def write_npy(
+    ramp: Ramp, channels: int | str = 4, encoding: str = "srgb", mapping: str = "clamped"
+) -> bytes:
     """``np.load`` gives a (W, channels) float32 array."""
     out = io.BytesIO()
     np.save(out, _texels(ramp, channels, encoding, mapping), allow_pickle=False)
@@ -52,7 +54,7 @@ FORMATS = {
         extension=".bin",
         media_type="application/octet-stream",
         description="raw little-endian float32 texels (RGB or RGBA), as glTexImage1D(..., "
-                    "GL_FLOAT) takes them; no header",
+        "GL_FLOAT) takes them; no header",
         write=write_bin,
         lossy="no header: the reader must know width, channels and encoding",
         options=_OPTIONS,

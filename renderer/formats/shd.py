@@ -32,8 +32,9 @@ from renderer.formats.base import (
 from renderer.ramp import MAX_WIDTH, Ramp
 
 
-def write_shd(ramp: Ramp, channel: str = "luma", alpha: str = "auto",
-              mapping: str = "clamped") -> bytes:
+def write_shd(
+    ramp: Ramp, channel: str = "luma", alpha: str = "auto", mapping: str = "clamped"
+) -> bytes:
     """``channel``: ``luma`` or ``red`` for a coloured ramp (a grey one is written as is);
     ``alpha``: ``auto`` (a second column only when some texel is not opaque), ``always``,
     ``never``; ``mapping``: see ``base.texels``."""
@@ -82,11 +83,11 @@ FORMATS = {
         extension=".shd",
         media_type="text/plain",
         description="Jeff Lander's .shd shade table: one grey level per line (and optionally "
-                    "alpha), one line per texel",
+        "alpha), one line per texel",
         write=write_shd,
         read=read_shd,
         lossy="grey and alpha only: a coloured ramp is written as its luminance (or red "
-              "channel); 8-bit levels are written at 8-bit precision",
+        "channel); 8-bit levels are written at 8-bit precision",
         options={
             "channel": "luma | red: the grey of a coloured ramp",
             "alpha": "auto | always | never: the second (alpha) column",
