@@ -10,7 +10,9 @@ import { liveRequest } from "../schedule.js";
 import { $ } from "./dom.js";
 import { clearFieldErrors, showFieldError } from "./notify.js";
 
-const RENDER_INTERVAL_MS = 100;
+// At most one request is in flight (liveRequest), so the server's pace sets the frame rate; the
+// interval only caps it when the server is fast (25 frames a second).
+const RENDER_INTERVAL_MS = 40;
 const renderKey = (body) => JSON.stringify(body);
 
 export function install(store) {
