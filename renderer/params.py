@@ -342,6 +342,23 @@ class MatcapStyle(_Model):
                                                           "a side")
 
 
+# --- target: the preview as an engine shows the exported file (renderer/targets.py) ---------
+
+
+class Target(_Model):
+    """Render as ``engine`` shows this ramp's bundle (format=bundle&target=engine): its strip,
+    its index (three.js and Unity half-Lambert, three.js the red channel only) and its texture
+    import. The JSON response's ``target`` says how far that drifts from the canonical render.
+    (``importer``, not ``import``: every field is also a CLI flag and a Python name.)"""
+
+    engine: Literal["three", "godot", "unity", "gl"] = Field(
+        "three", description="the engine whose shading of the exported file to reproduce")
+    importer: Literal["as_bundled", "engine_default"] = Field(
+        "as_bundled", description="as_bundled: the bundle's import settings (nearest, clamped, "
+        "no mipmaps); engine_default: the engine's default import (bilinear, mipmaps, its "
+        "default wrap)")
+
+
 #: the render's look; the discriminator ``kind`` picks the style
 Style = Annotated[CelStyle | HalftoneStyle | HatchingStyle | TexturedStyle | MatcapStyle,
                   Field(discriminator="kind")]
@@ -408,6 +425,9 @@ class RenderParams(_Model):
         CelStyle(), description='the look, each reading the ramp: {"kind": "cel"} (bands), '
         '"halftone", "hatching", "textured" or "matcap"; a string is the kind with its '
         "defaults")
+    target: Annotated[Target | None, _on_off(None)] = Field(
+        None, description="preview as an engine shows the exported bundle (true: three.js as "
+        "bundled); null: the canonical render")
 
     @model_validator(mode="after")
     def _supersampled_side(self) -> RenderParams:
@@ -463,6 +483,8 @@ COMPOSITE_ONLY: dict[str, Any] = {
     # The style's options are the composite's; what the geometry pass writes for a style (its
     # extra G-buffer channel) is added to the key by the pipeline (renderer/styles.py AUX).
     "style": True,
+    # an engine's lookup replaces the table in the composite (renderer/targets.py)
+    "target": True,
     "light": {"color"}, "specular": {"color"}, "rim": {"color"},
     "outline": {kind: {"color"} for kind in ("silhouette", "crease", "material", "boundary")},
 }

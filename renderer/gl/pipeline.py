@@ -29,7 +29,7 @@ from importlib import resources
 import moderngl
 import numpy as np
 
-from renderer import styles
+from renderer import styles, targets
 from renderer.color import srgb_to_linear
 from renderer.gl.cache import DEFAULT_MAX_BYTES, GpuMesh, MeshCache
 from renderer.gl.errors import GpuAllocationError
@@ -112,6 +112,7 @@ class CelRenderer:
         self._targets: OrderedDict[tuple, _Output] = OrderedDict()
         self._style_tex: tuple[tuple, moderngl.Texture | moderngl.TextureArray] | None = None
         self._table_srgb = np.ones((1, 4))
+        self._lookup: moderngl.Texture | None = None  # a target's lookup (renderer/targets.py)
 
     # -- resources -----------------------------------------------------------------------
 
@@ -180,19 +181,20 @@ class CelRenderer:
         return t
 
     def _composite_program(self, samples: int, factor: int, soften: bool, style: int = 0,
-                           uniform: bool = False
+                           uniform: bool = False, target: bool = False
                            ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
         loop bounds), with or without soften, and for a style (``renderer.styles.CODES``: cel
         compiles none of the others' code). Each is its own program because llvmpipe pays for
         a branch on a uniform nearly as much as for both of its sides."""
-        key = (samples, factor, soften, style, uniform)
+        key = (samples, factor, soften, style, uniform, target)
         entry = self._composite.get(key)
         if entry is None:
             frag = _shader_source("composite.frag", {"MSAA": int(samples > 1),
                                                      "SAMPLES": max(samples, 1),
                                                      "FACTOR": factor, "SOFTEN": int(soften),
-                                                     "UNIFORM": int(uniform), "STYLE": style})
+                                                     "UNIFORM": int(uniform), "STYLE": style,
+                                                     "TARGET": int(target)})
             prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
                                     fragment_shader=frag)
             entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
@@ -258,13 +260,18 @@ class CelRenderer:
             t2 = time.perf_counter()
 
             out = self._output(out_size)
-            self._draw_composite(gb, out, params, ss, aux)
+            lookup = None
+            if params.target is not None:
+                # The canonical frame first, for the drift figure; the target's is the image.
+                self._draw_composite(gb, out, params, ss, aux)
+                canonical = self._read(out)
+                lookup = targets.lookup(self._table_srgb, params.target.engine,
+                                        params.target.importer, params.mapping)
+            self._draw_composite(gb, out, params, ss, aux, lookup)
             ctx.finish()
             t3 = time.perf_counter()
 
-            raw = out.fbo.read(components=4, alignment=1)
-            image = np.frombuffer(raw, dtype=np.uint8).reshape(out_size[1], out_size[0], 4)
-            image = np.ascontiguousarray(image[::-1])
+            image = self._read(out)
             err = ctx.error
             if err == "GL_OUT_OF_MEMORY":
                 raise GpuAllocationError(
@@ -287,7 +294,32 @@ class CelRenderer:
         timings.total_ms = timings.render_ms
         info = {"cache_hit": not uploaded, "gbuffer_hit": hit, "msaa": samples,
                 "supersample": ss, "triangles": gm.triangles, "vertices": gm.vertices}
+        if params.target is not None:
+            info["target"] = targets.drift(canonical, image, params.target.engine,
+                                           params.target.importer)
         return RenderResult(image, timings, info)
+
+    def _read(self, out: "_Output") -> np.ndarray:
+        """The output image, top row first."""
+        w, h = out.size
+        raw = out.fbo.read(components=4, alignment=1)
+        return np.ascontiguousarray(np.frombuffer(raw, dtype=np.uint8).reshape(h, w, 4)[::-1])
+
+    def _lookup_texture(self, lookup: targets.Lookup) -> moderngl.Texture:
+        """The target's rows, linear light, as an Wf×R float texture (one kept)."""
+        rows = lookup.rows.astype(np.float64)
+        lin = np.empty(rows.shape, dtype=np.float32)
+        lin[..., :3] = srgb_to_linear(np.clip(rows[..., :3], 0.0, 1.0))
+        lin[..., 3] = rows[..., 3]
+        size = (rows.shape[1], rows.shape[0])
+        if self._lookup is None or self._lookup.size != size:
+            if self._lookup is not None:
+                self._lookup.release()
+            self._lookup = self.ctx.texture(size, 4, dtype="f4")
+            self._lookup.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._lookup.repeat_x = self._lookup.repeat_y = False
+        self._lookup.write(lin.tobytes())
+        return self._lookup
 
     def _draw_geometry(self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int,
                        aux: int = styles.AUX_NONE) -> None:
@@ -331,20 +363,29 @@ class CelRenderer:
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int,
-                        aux: int = styles.AUX_NONE) -> None:
-        """Pass 4: shade table × G-buffer, resolve, background, sRGB encode."""
+                        aux: int = styles.AUX_NONE, lookup: targets.Lookup | None = None
+                        ) -> None:
+        """Pass 4: shade table (or a target's lookup) × G-buffer, resolve, background, sRGB
+        encode."""
         ctx = self.ctx
         style = styles.code(params.style)
-        # The uniform-sample map serves cel without soften (the other looks vary per sample).
-        uniform = gb.uniform if style == 0 and params.soften == 0 else None
-        prog, vao = self._composite_program(gb.samples, ss, params.soften > 0, style,
-                                            uniform is not None)
+        # The uniform-sample map serves cel without soften (the other looks vary per sample,
+        # and a target's mip level per pixel).
+        uniform = (gb.uniform if style == 0 and params.soften == 0 and lookup is None
+                   else None)
+        soften = params.soften > 0 and lookup is None  # an engine does not soften
+        prog, vao = self._composite_program(gb.samples, ss, soften, style,
+                                            uniform is not None, lookup is not None)
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         s = self._set
-        table = self._table
+        table = self._table if lookup is None else self._lookup_texture(lookup)
         assert table is not None  # render() sets the table first
+        if lookup is not None:
+            s(prog, "u_target_rows", len(lookup.rows))
+            s(prog, "u_lod_scale", float(lookup.lod_scale) * ss)
+            s(prog, "u_mip_linear", int(lookup.mip_linear))
         gb.surface.use(0)
         gb.fwidth.use(1)
         table.use(2)
@@ -501,6 +542,8 @@ class CelRenderer:
         self._targets.clear()
         if self._table is not None:
             self._table.release()
+        if self._lookup is not None:
+            self._lookup.release()
         self._white.release()
         if self._style_tex is not None:
             self._style_tex[1].release()

@@ -8,7 +8,8 @@
 // alpha for PNG with a transparent background) and the sRGB encode, into an RGBA8 target.
 // A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
 // MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0), UNIFORM (1: read
-// uniform.frag's map: cel, supersampled, without soften) and STYLE (renderer/styles.py CODES; 0 is cel) are defined by the
+// uniform.frag's map: cel, supersampled, without soften), STYLE (renderer/styles.py CODES; 0 is
+// cel) and TARGET (1: u_ramp is an engine's lookup, renderer/targets.py) are defined by the
 // renderer when it compiles this shader; the other styles' looks are in styles.glsl.
 
 #if MSAA
@@ -26,6 +27,12 @@ uniform sampler2D u_guniform; // output size: a pixel's common sample value, or 
 #endif
 uniform sampler2D u_ramp;     // W x 1, linear light, read with texelFetch (GL_NEAREST)
 uniform int u_ramp_width;
+#if TARGET
+// W x R: row 0 the engine's magnified lookup, row 1 + l its mip level l (when mipmapped)
+uniform int u_target_rows;
+uniform float u_lod_scale;    // the engine's strip texels per unit of u, x supersampling
+uniform int u_mip_linear;     // 1: blend the two nearest levels (..._MIPMAP_LINEAR)
+#endif
 uniform float u_soften;       // band-edge softening width in render-target pixels; 0 = hard
 uniform vec3 u_light_color;   // linear
 uniform vec3 u_line_colors[4]; // linear, by line kind (silhouette, crease, material, boundary)
@@ -47,7 +54,20 @@ vec4 texel(int i) {
 // soften, the two texels either side of the nearest texel boundary blended over u_soften px.
 vec4 ramp(float u, float fw) {
     float t = u * float(u_ramp_width);
-#if !SOFTEN
+#if TARGET
+    // The mip level a GPU picks from the rate of the engine's index over the screen.
+    int j = clamp(int(floor(t)), 0, u_ramp_width - 1);
+    float lod = log2(max(fw * u_lod_scale, 1e-12));
+    if (u_target_rows == 1 || lod <= 0.0) return texelFetch(u_ramp, ivec2(j, 0), 0);
+    int last = u_target_rows - 2;
+    lod = min(lod, float(last));
+    if (u_mip_linear == 0) {
+        return texelFetch(u_ramp, ivec2(j, 1 + min(int(floor(lod + 0.5)), last)), 0);
+    }
+    int l = int(floor(lod));
+    return mix(texelFetch(u_ramp, ivec2(j, 1 + l), 0),
+               texelFetch(u_ramp, ivec2(j, 1 + min(l + 1, last)), 0), fract(lod));
+#elif !SOFTEN
     return texel(int(floor(t)));
 #else
     float w = max(fw * float(u_ramp_width) * u_soften, 1e-6);
@@ -74,7 +94,7 @@ vec4 shade(vec4 g, ivec2 p, int s) {
     if (g.a < 0.5) return vec4(0.0);                                   // nothing drawn
     float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
     float u = g.a - 1.0 - 2.0 * k;
-#if SOFTEN
+#if SOFTEN || TARGET
     float fw = FETCH(u_gfwidth, p, s).r;
 #else
     float fw = 0.0;

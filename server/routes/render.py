@@ -169,6 +169,8 @@ async def render(
             "ramp": sampled(ramp),
             "mesh": {"id": body.mesh, **mesh.stats()},
             "params": params.to_dict(),
+            # with params.target: the drift from the canonical render (renderer/targets.py)
+            **({"target": result.info["target"]} if "target" in result.info else {}),
             "timings": {**result.timings.as_dict(), "encode_ms": encode_ms,
                         "request_ms": _ms(ctx.t0)},
         }, headers=ctx.headers([result], encode_ms))

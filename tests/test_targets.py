@@ -1,0 +1,185 @@
+"""The ``target`` render field: the preview as an engine shows the exported bundle, and the
+drift figure against the canonical render.
+
+The lookups are checked against the bundle's own files (the three PNG's red channel indexed
+at half-Lambert, Unity's 256-wide strip, Godot's baked texels); the renders through real HTTP
+(the JSON response's ``target``) and in real GL (the G-buffer is reused: composite only).
+"""
+
+import base64
+import io
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from renderer import builtins, targets
+from renderer.formats.bundle import bundle_files
+from renderer.params import COMPOSITE_ONLY, RenderParams
+from renderer.presets import PRESETS
+from renderer.ramp import Ramp
+from tests.conftest import skip_or_fail
+
+GREY = Ramp.from_dict(
+    {
+        "name": "grey",
+        "width": 32,
+        "interpolation": "constant",
+        "stops": [{"position": 0, "color": "#555555"}, {"position": 0.5, "color": "#f0f0f0"}],
+    }
+)
+COLOURED = PRESETS["lander-two-tone"]
+SPHERE = {
+    "mesh": "sphere",
+    "size": [200, 200],
+    "antialias": "none",
+    "outline": False,
+    "ramp": {
+        "name": "grey",
+        "width": 32,
+        "interpolation": "constant",
+        "stops": [{"position": 0, "color": "#555555"}, {"position": 0.5, "color": "#f0f0f0"}],
+    },
+}
+
+
+def png_rows(data: bytes) -> np.ndarray:
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGBA")).astype(np.float64) / 255.0
+
+
+def engine_index(u: np.ndarray, half_lambert: bool) -> np.ndarray:
+    return 0.5 * u + 0.5 if half_lambert else u
+
+
+# --- lookups against the bundle's files ------------------------------------------------------
+
+
+@pytest.mark.parametrize("ramp", [GREY, COLOURED], ids=["grey", "coloured"])
+def test_three_lookup_is_the_bundled_png_red_channel_at_half_lambert(ramp):
+    files = bundle_files(ramp, "three")
+    strip = png_rows(next(v for k, v in files.items() if k.endswith(".three.png")))[0]
+    lk = targets.lookup(ramp.sample(), "three", "as_bundled", "clamped")
+    assert lk.rows.shape == (1, 32 * targets.FINE, 4)  # no mipmaps
+    u = (np.arange(lk.rows.shape[1]) + 0.5) / lk.rows.shape[1]
+    texel = np.minimum((engine_index(u, True) * 32).astype(int), 31)
+    red = strip[texel, 0]
+    # three reads .r alone: every channel of the lookup is the PNG's red
+    for channel in range(3):
+        assert np.allclose(lk.rows[0, :, channel], red, atol=1e-6)
+
+
+def test_unity_lookup_is_the_bundled_strip():
+    files = bundle_files(COLOURED, "unity")
+    strip = png_rows(next(v for k, v in files.items() if k.endswith(".png")))
+    assert strip.shape[:2] == (4, 256)
+    lk = targets.lookup(COLOURED.sample(), "unity", "as_bundled", "clamped")
+    u = (np.arange(lk.rows.shape[1]) + 0.5) / lk.rows.shape[1]
+    texel = np.minimum((engine_index(u, True) * 256).astype(int), 255)
+    assert np.allclose(lk.rows[0], strip[0, texel], atol=1e-6)
+
+
+def test_godot_and_gl_as_bundled_are_the_table():
+    table = COLOURED.sample().astype(np.float64)
+    fine = np.repeat(table, targets.FINE, axis=0)
+    gl = targets.lookup(table, "gl", "as_bundled", "clamped")
+    assert np.array_equal(gl.rows[0], fine.astype(np.float32))
+    godot = targets.lookup(table, "godot", "as_bundled", "clamped")
+    assert np.allclose(godot.rows[0], np.round(fine * 255) / 255, atol=1e-6)
+
+
+def test_engine_default_blurs_and_mipmaps():
+    table = GREY.sample()
+    lk = targets.lookup(table, "three", "engine_default", "clamped")
+    # level 0 magnified, then one row per mip level 32, 16, ... 1 texels
+    assert len(lk.rows) == 1 + 6 and lk.mip_linear
+    levels = {round(v, 4) for v in lk.rows[0, :, 0]}
+    assert len(levels) > 10  # a ramp of two greys now has a gradient between them
+    # the one-texel level is the mean of the strip (in linear light)
+    assert np.ptp(lk.rows[-1, :, 0]) < 1e-6
+    # three's strip is W texels over half-Lambert's index: half a texel per unit u... times W
+    assert lk.lod_scale == pytest.approx(0.5 * 32)
+
+
+def test_target_is_composite_only():
+    assert COMPOSITE_ONLY["target"] is True
+    base = RenderParams.from_dict({})
+    other = RenderParams.from_dict({"target": {"engine": "unity", "importer": "engine_default"}})
+    assert base.geometry_key() == other.geometry_key()
+
+
+# --- renders ---------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def client(live_server):
+    if not live_server.renders:
+        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
+    with live_server.client() as c:
+        yield c
+
+
+def render_json(client, **extra) -> dict:
+    r = client.post("api/render", json={**SPHERE, **extra}, headers={"Accept": "application/json"})
+    assert r.status_code == 200, r.text
+    return r.json()
+
+
+def greys_across(body: dict) -> list[int]:
+    """The distinct grey levels along the line through the sphere's centre."""
+    px = np.asarray(Image.open(io.BytesIO(base64.b64decode(body["image"]))).convert("RGB"))
+    row = px[px.shape[0] // 2]
+    on_sphere = row[(row != 255).any(axis=1)]
+    return sorted({int(v) for v in on_sphere[:, 0]})
+
+
+def test_three_as_bundled_drifts_at_most_a_pixel(client):
+    body = render_json(client, target={"engine": "three", "importer": "as_bundled"})
+    drift = body["target"]
+    assert drift["engine"] == "three" and drift["importer"] == "as_bundled"
+    assert drift["max_edge_shift_px"] <= 1.0
+    assert drift["summary"].startswith(
+        "three.js, as bundled (nearest, clamped, no mipmaps): band edges within "
+    )
+    # a grey ramp loses nothing to the red channel: the same two greys as ours
+    assert greys_across(body) == [0x55, 0xF0]
+    assert "target" not in render_json(client)  # no target: no figure
+
+
+def test_three_engine_default_shows_the_blur_and_says_so(client):
+    body = render_json(client, target={"engine": "three", "importer": "engine_default"})
+    drift = body["target"]
+    assert drift["max_edge_shift_px"] > 2.0, drift
+    assert drift["differing_share"] > 0.01, drift
+    assert "default import (bilinear, mipmaps" in drift["summary"]
+    assert f"blurred up to {drift['max_edge_shift_px']:g} px from ours" in drift["summary"]
+    # the blur itself: greys between the two bands along the line, where ours has none
+    levels = greys_across(body)
+    assert levels[0] == 0x55 and levels[-1] == 0xF0
+    assert len(levels) >= 6, levels
+
+
+def test_three_drops_colour(client):
+    """three.js reads the red channel of a grey strip: a coloured ramp previews grey."""
+    body = render_json(client, ramp="lander-two-tone", target=True)
+    px = np.asarray(Image.open(io.BytesIO(base64.b64decode(body["image"]))).convert("RGB"))
+    sphere = px[(px != 255).any(axis=2)]
+    assert (sphere[:, 0] == sphere[:, 2]).all()
+    assert body["target"]["max_edge_shift_px"] <= 1.0
+    assert body["target"]["differing_share"] > 0.1  # the colour is gone, the edges stay
+
+
+def test_bad_engine_names_the_field(client):
+    r = client.post("api/render", json={**SPHERE, "target": {"engine": "unreal"}})
+    assert r.status_code == 422
+    assert r.json()["error"]["field"] == "target.engine"
+    assert "'three'" in r.json()["error"]["message"]
+
+
+@pytest.mark.gl
+def test_target_reuses_the_gbuffer(render):
+    mesh = builtins.sphere()
+    params = {"size": [64, 64], "antialias": "none"}
+    render(mesh, GREY, key="targets-sphere", **params)
+    again = render(mesh, GREY, key="targets-sphere", target={"engine": "godot"}, **params)
+    assert again.info["gbuffer_hit"]
+    assert again.info["target"]["max_edge_shift_px"] == 0.0
