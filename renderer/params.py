@@ -428,6 +428,10 @@ class RenderParams(_Model):
     target: Annotated[Target | None, _on_off(None)] = Field(
         None, description="preview as an engine shows the exported bundle (true: three.js as "
         "bundled); null: the canonical render")
+    material_ramps: dict[Annotated[str, Field(min_length=1, max_length=200)], RampRef] | None = (
+        Field(None, max_length=64, description="material name -> a ramp document, or a preset "
+              "or saved-ramp id, for that material's surfaces (the others use ramp); the "
+              "composite reads each material's row of a table atlas"))
 
     @model_validator(mode="after")
     def _supersampled_side(self) -> RenderParams:
@@ -485,6 +489,8 @@ COMPOSITE_ONLY: dict[str, Any] = {
     "style": True,
     # an engine's lookup replaces the table in the composite (renderer/targets.py)
     "target": True,
+    # the G-buffer always holds the material index; which ramp each gets is the composite's
+    "material_ramps": True,
     "light": {"color"}, "specular": {"color"}, "rim": {"color"},
     "outline": {kind: {"color"} for kind in ("silhouette", "crease", "material", "boundary")},
 }
@@ -561,6 +567,7 @@ class RampDocument(BaseModel):
 
 
 RampRef = RampDocument | str
+RenderParams.model_rebuild()  # material_ramps refers to RampRef, declared after it
 
 
 class _Subject(_Model):

@@ -23,6 +23,7 @@ DEFAULT_MAX_BYTES = 512 * 1024 * 1024
 class GpuMaterial:
     color: np.ndarray  # (4,) float32 linear
     texture: moderngl.Texture | None
+    name: str = ""  # the mesh's material name: material_ramps picks ramps by it
 
 
 @dataclass
@@ -183,7 +184,7 @@ def upload(ctx: moderngl.Context, mesh, key: str) -> GpuMesh:
                     tex = uploaded[id(mat.texture)] = _texture(ctx, np.asarray(mat.texture))
                     made.append(tex)
                     tex_bytes += int(tex.width * tex.height * 4 * 4 / 3)
-            materials.append(GpuMaterial(color, tex))
+            materials.append(GpuMaterial(color, tex, mat.name))
         if ctx.error == "GL_OUT_OF_MEMORY":
             nbytes = sum(b.size for b in buffers.values()) + tex_bytes
             raise GpuAllocationError(

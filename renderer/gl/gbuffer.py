@@ -3,10 +3,11 @@
 
 The layout is in ``renderer/shaders/gbuffer.glsl``: ``surface`` RGBA32F (surface x light or
 line colour; alpha: what covers the sample, with u and the specular/rim bands packed in) and
-``fwidth`` R16F (for soften), plus a depth buffer, all multisampled when MSAA is on. One RGBA32F
+``fwidth`` RG16F (fwidth(u), for soften and a target's mip level; the material index),
+plus a depth buffer, all multisampled when MSAA is on. One RGBA32F
 fetch a sample keeps the composite cheap on llvmpipe, and u in 32-bit float (to within 2.4e-7)
 puts floor(u W) where a single-pass shader puts it (16-bit would move band edges by up to
-1/2048 of u). 512² x 4 samples is 22 MiB (16 + 2 + 4 bytes a sample).
+1/2048 of u). 512² x 4 samples is 24 MiB (16 + 4 + 4 bytes a sample).
 
 ``GBufferCache`` is an LRU bounded by entries and bytes (the newest always stays, however
 large). An entry that falls out is recycled for the next miss of the same size and sample
@@ -27,7 +28,7 @@ from renderer.gl.errors import GpuAllocationError
 
 DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
-BYTES_PER_SAMPLE = 16 + 2 + 4  # surface RGBA32F + fwidth R16F + depth
+BYTES_PER_SAMPLE = 16 + 4 + 4  # surface RGBA32F + fwidth/material RG16F + depth
 AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/styles.py aux)
 UNIFORM_BYTES = 16  # per output pixel: uniform.frag's map, RGBA32F
 MiB = 1024 * 1024
@@ -145,7 +146,7 @@ class GBuffer:
             "a " + describe(size, samples, self.nbytes),
             [
                 lambda _: ctx.texture(size, 4, dtype="f4", samples=ms),
-                lambda _: ctx.texture(size, 1, dtype="f2", samples=ms),
+                lambda _: ctx.texture(size, 2, dtype="f2", samples=ms),
                 lambda _: ctx.depth_renderbuffer(size, samples=ms),
                 lambda _: ctx.texture(size, 2, dtype="f4", samples=ms) if aux else None,
                 lambda made: ctx.framebuffer([t for t in made[:2] + made[3:] if t], made[2]),

@@ -21,6 +21,7 @@ request that changes only the ramp finds its G-buffer and runs pass 4 alone (Lan
 need to update the table"); its cost is O(pixels × samples), independent of the triangles.
 """
 
+import math
 import re
 import time
 from collections import OrderedDict
@@ -29,7 +30,7 @@ from importlib import resources
 import moderngl
 import numpy as np
 
-from renderer import styles, targets
+from renderer import presets, styles, targets
 from renderer.color import srgb_to_linear
 from renderer.gl.cache import DEFAULT_MAX_BYTES, GpuMesh, MeshCache
 from renderer.gl.errors import GpuAllocationError
@@ -42,7 +43,7 @@ from renderer.gl.gbuffer import (
     max_samples,
 )
 from renderer.gl.result import RenderResult, Timings
-from renderer.params import RenderParams, linear_rgb
+from renderer.params import ParamsError, RampDocument, RenderParams, linear_rgb
 from renderer.scene import Frame, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
@@ -52,6 +53,7 @@ LINE_PULL = 0.004
 #: the G-buffer records a line sample's kind by its index here; the composite colours it
 LINE_KINDS = ("silhouette", "crease", "material", "boundary")
 HULL_PUSH = 0.002  # clip-space depth push of the inverted hull, times w
+MAX_ATLAS_WIDTH = 4096  # material_ramps: past this common width, rows are resampled
 
 
 __all__ = ["CelRenderer", "GLError", "RenderResult"]
@@ -112,7 +114,8 @@ class CelRenderer:
         self._targets: OrderedDict[tuple, _Output] = OrderedDict()
         self._style_tex: tuple[tuple, moderngl.Texture | moderngl.TextureArray] | None = None
         self._table_srgb = np.ones((1, 4))
-        self._lookup: moderngl.Texture | None = None  # a target's lookup (renderer/targets.py)
+        # a target's lookup (renderer/targets.py) or the material_ramps atlas: rows of tables
+        self._lookup: moderngl.Texture | None = None
 
     # -- resources -----------------------------------------------------------------------
 
@@ -181,20 +184,21 @@ class CelRenderer:
         return t
 
     def _composite_program(self, samples: int, factor: int, soften: bool, style: int = 0,
-                           uniform: bool = False, target: bool = False
+                           uniform: bool = False, target: bool = False, atlas: bool = False
                            ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
         loop bounds), with or without soften, and for a style (``renderer.styles.CODES``: cel
         compiles none of the others' code). Each is its own program because llvmpipe pays for
         a branch on a uniform nearly as much as for both of its sides."""
-        key = (samples, factor, soften, style, uniform, target)
+        key = (samples, factor, soften, style, uniform, target, atlas)
         entry = self._composite.get(key)
         if entry is None:
             frag = _shader_source("composite.frag", {"MSAA": int(samples > 1),
                                                      "SAMPLES": max(samples, 1),
                                                      "FACTOR": factor, "SOFTEN": int(soften),
                                                      "UNIFORM": int(uniform), "STYLE": style,
-                                                     "TARGET": int(target)})
+                                                     "TARGET": int(target),
+                                                     "ATLAS": int(atlas)})
             prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
                                     fragment_shader=frag)
             entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
@@ -260,7 +264,7 @@ class CelRenderer:
             t2 = time.perf_counter()
 
             out = self._output(out_size)
-            lookup = None
+            lookup = self._material_atlas(gm, params)
             if params.target is not None:
                 # The canonical frame first, for the drift figure; the target's is the image.
                 self._draw_composite(gb, out, params, ss, aux)
@@ -305,8 +309,40 @@ class CelRenderer:
         raw = out.fbo.read(components=4, alignment=1)
         return np.ascontiguousarray(np.frombuffer(raw, dtype=np.uint8).reshape(h, w, 4)[::-1])
 
-    def _lookup_texture(self, lookup: targets.Lookup) -> moderngl.Texture:
-        """The target's rows, linear light, as an Wf×R float texture (one kept)."""
+    def _material_atlas(self, gm: GpuMesh, params: RenderParams) -> "MaterialAtlas | None":
+        """material_ramps as one row per material of the mesh (the others get the render's
+        table), all of one width: the least common multiple of the tables' widths, each texel
+        repeated, so floor(u·W) of a row is the texel floor(u·w) of its own table exactly."""
+        refs = params.material_ramps
+        if not refs:
+            return None
+        if params.target is not None:
+            raise ParamsError("give target or material_ramps, not both: an engine preview of "
+                              "several ramps is not drawn yet", "material_ramps")
+        names = [m.name for m in gm.materials]
+        tables = [self._table_srgb] * len(names)
+        for name, ref in refs.items():
+            if name not in names:
+                known = ", ".join(repr(n) for n in names[:20]) or "none"
+                raise ParamsError(f"the mesh has no material {name!r:.80} (its materials: "
+                                  f"{known})", f"material_ramps.{name}")
+            ramp = ref.to_ramp() if isinstance(ref, RampDocument) else presets.PRESETS.get(ref)
+            if ramp is None:  # a saved ramp's id: the server resolves those into documents
+                raise ParamsError(f"no preset {ref!r:.80}", f"material_ramps.{name}")
+            table = np.asarray(ramp.sample(), dtype=np.float64)
+            table = np.c_[table[:, :3], table[:, 3] if table.shape[1] == 4 else np.ones(len(table))]
+            for i, n in enumerate(names):
+                if n == name:
+                    tables[i] = table
+        widths = {len(t) for t in tables}
+        width = math.lcm(*widths)
+        if width > MAX_ATLAS_WIDTH:  # unusual widths: nearest resampling to the widest
+            width = max(widths)
+        rows = [t[(np.arange(width) * len(t)) // width] for t in tables]
+        return MaterialAtlas(np.stack(rows).astype(np.float32))
+
+    def _lookup_texture(self, lookup: "targets.Lookup | MaterialAtlas") -> moderngl.Texture:
+        """A lookup's rows (sRGB), linear light, as a W×R float texture (one kept)."""
         rows = lookup.rows.astype(np.float64)
         lin = np.empty(rows.shape, dtype=np.float32)
         lin[..., :3] = srgb_to_linear(np.clip(rows[..., :3], 0.0, 1.0))
@@ -363,26 +399,30 @@ class CelRenderer:
         vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int,
-                        aux: int = styles.AUX_NONE, lookup: targets.Lookup | None = None
-                        ) -> None:
+                        aux: int = styles.AUX_NONE,
+                        lookup: "targets.Lookup | MaterialAtlas | None" = None) -> None:
         """Pass 4: shade table (or a target's lookup) × G-buffer, resolve, background, sRGB
         encode."""
         ctx = self.ctx
         style = styles.code(params.style)
         # The uniform-sample map serves cel without soften (the other looks vary per sample,
         # and a target's mip level per pixel).
+        atlas = isinstance(lookup, MaterialAtlas)
+        # (and a material's row is per sample, which the map does not hold)
         uniform = (gb.uniform if style == 0 and params.soften == 0 and lookup is None
                    else None)
-        soften = params.soften > 0 and lookup is None  # an engine does not soften
-        prog, vao = self._composite_program(gb.samples, ss, soften, style,
-                                            uniform is not None, lookup is not None)
+        soften = params.soften > 0 and (lookup is None or atlas)  # an engine does not soften
+        prog, vao = self._composite_program(gb.samples, ss, soften, style, uniform is not None,
+                                            lookup is not None and not atlas, atlas)
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         s = self._set
         table = self._table if lookup is None else self._lookup_texture(lookup)
         assert table is not None  # render() sets the table first
-        if lookup is not None:
+        if isinstance(lookup, MaterialAtlas):
+            s(prog, "u_rows", len(lookup.rows))
+        elif lookup is not None:
             s(prog, "u_target_rows", len(lookup.rows))
             s(prog, "u_lod_scale", float(lookup.lod_scale) * ss)
             s(prog, "u_mip_linear", int(lookup.mip_linear))
@@ -459,6 +499,7 @@ class CelRenderer:
             override = linear_rgb(params.base_color)
         for mi, first, count in gm.ranges:
             mat = gm.materials[mi]
+            s(prog, "u_material", mi)
             if override is not None:
                 surface, tex, vcol = override, None, False
             else:
@@ -554,6 +595,13 @@ class CelRenderer:
         self._composite.clear()
         for p in self.programs.values():
             p.release()
+
+
+class MaterialAtlas:
+    """material_ramps' tables, (materials, W, 4) sRGB: row i for the mesh's material i."""
+
+    def __init__(self, rows: np.ndarray):
+        self.rows = rows
 
 
 class _Output:

@@ -14,6 +14,7 @@ uniform int u_use_vcolor;
 
 uniform int u_ortho;
 uniform int u_aux;            // renderer/styles.py: 0 none, 1 texture coordinates, 2 normal
+uniform int u_material;       // the material's index, exact in half float up to 2048
 
 uniform int u_spec_on;
 uniform float u_spec_threshold;
@@ -62,6 +63,6 @@ void main() {
         if (r >= 1.0 - u_rim_width && (u_rim_lit_only == 0 || ndl > 0.0)) rim = 1.0;
     }
     g_surface = vec4(surface, gbuffer_code(u, spec, rim));
-    g_fwidth = fw;
+    g_fwidth = vec2(fw, float(u_material));
     g_aux = u_aux == 1 ? v_uv : (u_aux == 2 ? n.xy : vec2(0.0));
 }

@@ -9,7 +9,8 @@
 // A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
 // MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0), UNIFORM (1: read
 // uniform.frag's map: cel, supersampled, without soften), STYLE (renderer/styles.py CODES; 0 is
-// cel) and TARGET (1: u_ramp is an engine's lookup, renderer/targets.py) are defined by the
+// cel), TARGET (1: u_ramp is an engine's lookup, renderer/targets.py) and ATLAS (1: u_ramp has
+// a row per material, material_ramps; the G-buffer gives each sample's) are defined by the
 // renderer when it compiles this shader; the other styles' looks are in styles.glsl.
 
 #if MSAA
@@ -46,8 +47,15 @@ uniform vec3 u_background;    // linear
 
 out vec4 f_color;
 
+#if ATLAS
+uniform int u_rows;
+int row = 0;                  // the sample's material: its row of the atlas (set by shade)
+#else
+const int row = 0;
+#endif
+
 vec4 texel(int i) {
-    return texelFetch(u_ramp, ivec2(clamp(i, 0, u_ramp_width - 1), 0), 0);
+    return texelFetch(u_ramp, ivec2(clamp(i, 0, u_ramp_width - 1), row), 0);
 }
 
 // Texel floor(u W), exactly a GL_NEAREST clamp-to-edge 1D lookup (docs/DESIGN.md section 2); with
@@ -94,10 +102,14 @@ vec4 shade(vec4 g, ivec2 p, int s) {
     if (g.a < 0.5) return vec4(0.0);                                   // nothing drawn
     float k = floor((g.a - 1.0) * 0.5);     // bands: 2 k = 2 specular + 4 rim
     float u = g.a - 1.0 - 2.0 * k;
-#if SOFTEN || TARGET
-    float fw = FETCH(u_gfwidth, p, s).r;
+#if SOFTEN || TARGET || ATLAS
+    vec2 fm = FETCH(u_gfwidth, p, s).rg;  // fwidth(u), material index
+    float fw = fm.r;
 #else
     float fw = 0.0;
+#endif
+#if ATLAS
+    row = clamp(int(fm.g + 0.5), 0, u_rows - 1);
 #endif
 #if STYLE == 0
     vec3 look = ramp(u, fw).rgb * g.rgb;

@@ -7,5 +7,5 @@ uniform int u_line_kind;   // LINE_KINDS in pipeline.py: silhouette, crease, mat
 
 void main() {
     g_surface = vec4(float(u_line_kind), 0.0, 0.0, -1.0);
-    g_fwidth = 0.0;
+    g_fwidth = vec2(0.0);
 }

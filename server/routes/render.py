@@ -67,6 +67,17 @@ def resolve_ramp(ramp: RampDocument | str | None, ramp_id: str | None, store,
     return parse_ramp(ramp.raw(), field)
 
 
+def resolve_material_ramps(params: RenderParams, store) -> RenderParams:
+    """``material_ramps`` with every preset or saved-ramp id resolved as ``ramp`` is, so the
+    renderer (which has no store) gets documents."""
+    if not params.material_ramps:
+        return params
+    docs = {name: RampDocument.model_validate(
+                resolve_ramp(ref, None, store, f"material_ramps.{name}").to_dict())
+            for name, ref in params.material_ramps.items()}
+    return params.model_copy(update={"material_ramps": docs})
+
+
 def _wants_json(accept: str | None) -> bool:
     return accept is not None and "application/json" in accept and "image/" not in accept
 
@@ -104,6 +115,7 @@ class RenderContext:
                 mesh = await run_in_threadpool(self.meshes.mesh, mesh_id)
                 key = await run_in_threadpool(self.meshes.content_key, mesh_id, mesh)
                 for ramp, params in jobs:
+                    params = await run_in_threadpool(resolve_material_ramps, params, self.store)
                     results.append(await self.renderer.render(mesh, key, sample(ramp), params))
         except TimeoutError:
             raise RenderTimeoutError(
