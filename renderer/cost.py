@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from renderer.errors import LimitError
 from renderer.params import RenderParams
 
-#: G-buffer bytes per sample: RGBA32F surface + R16F fwidth + 32-bit depth/stencil
-GBUFFER_BYTES_PER_SAMPLE = 16 + 2 + 4
+#: G-buffer bytes per sample: RGBA32F surface + RG16F fwidth/material + 32-bit depth/stencil
+GBUFFER_BYTES_PER_SAMPLE = 16 + 4 + 4
 
 
 @dataclass(frozen=True)
