@@ -90,6 +90,7 @@ def test_registry():
         "blender",
         "bundle",
         "atlas",
+        "tam",
     }
     assert set(formats.readable()) == {"json", "png", "shd", "ggr", "tres"}
     for name, fmt in formats.FORMATS.items():

@@ -25,6 +25,7 @@ from renderer.formats import (
     matcap,
     raw,
     shd,
+    tam,
 )
 from renderer.formats.base import Format, int_option
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
@@ -44,6 +45,7 @@ FORMATS: dict[str, Format] = {
     **blender.FORMATS,
     **bundle.FORMATS,
     **atlas.FORMATS,
+    **tam.FORMATS,
 }
 
 # File name endings, longest first wins: "toon.three.png" is a three.js map, "toon.png" a strip.

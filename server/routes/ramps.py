@@ -61,7 +61,8 @@ def export_ramp(
         Query(
             description="json, png, png16, bin, npy, shd, ggr, tres, css, "
             "glsl, hlsl, h, three, matcap, blender, bundle (with "
-            "target=godot|unity|three|blender|gl); GET /api/formats lists "
+            "target=godot|unity|three|blender|gl), tam (the hatching style's tonal "
+            "art map); GET /api/formats lists "
             "them and their options, which go in the query string too",
             examples=["png"],
         ),
