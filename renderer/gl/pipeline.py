@@ -264,7 +264,7 @@ class CelRenderer:
             t2 = time.perf_counter()
 
             out = self._output(out_size)
-            lookup = self._material_atlas(gm, params)
+            lookup: targets.Lookup | MaterialAtlas | None = self._material_atlas(gm, params)
             if params.target is not None:
                 # The canonical frame first, for the drift figure; the target's is the image.
                 self._draw_composite(gb, out, params, ss, aux)
@@ -296,8 +296,9 @@ class CelRenderer:
             render_ms=(t4 - t0) * ms,
         )
         timings.total_ms = timings.render_ms
-        info = {"cache_hit": not uploaded, "gbuffer_hit": hit, "msaa": samples,
-                "supersample": ss, "triangles": gm.triangles, "vertices": gm.vertices}
+        info: dict[str, object] = {
+            "cache_hit": not uploaded, "gbuffer_hit": hit, "msaa": samples, "supersample": ss,
+            "triangles": gm.triangles, "vertices": gm.vertices}
         if params.target is not None:
             info["target"] = targets.drift(canonical, image, params.target.engine,
                                            params.target.importer)
