@@ -85,8 +85,11 @@ def _canonical_hex(value: object) -> str:
 Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Whole = Annotated[int, Field(strict=True)]
 HEX_PATTERN = "^#[0-9a-fA-F]{6}([0-9a-fA-F]{2})?$"
-Hex = Annotated[str, BeforeValidator(_canonical_hex),
-                Field(json_schema_extra={"pattern": HEX_PATTERN}, examples=["#000000"])]
+Hex = Annotated[
+    str,
+    BeforeValidator(_canonical_hex),
+    Field(json_schema_extra={"pattern": HEX_PATTERN}, examples=["#000000"]),
+]
 
 
 # Angles and factors with their ranges, each declared once: the camera uses them, and so do a
@@ -107,18 +110,16 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=False)
 
 
-def _on_off(default: dict | None):
-    """A before-validator for an optional part: ``true`` turns it on with its defaults,
-    ``false`` or ``null`` turns it off."""
+def _switch(value: object) -> object:
+    # An optional part: true turns it on with its defaults, false (or null) turns it off.
+    if value is True:
+        return {}
+    if value is False:
+        return None
+    return value
 
-    def normalise(value: object) -> object:
-        if value is True:
-            return default if default is not None else {}
-        if value is False:
-            return None
-        return value
 
-    return BeforeValidator(normalise)
+OnOff = BeforeValidator(_switch)
 
 
 # --- the parts of a render -------------------------------------------------------------------
@@ -127,15 +128,17 @@ def _on_off(default: dict | None):
 class Camera(_Model):
     """An orbit camera framing the mesh's bounding sphere. Angles in degrees."""
 
-    yaw: Turn = Field(30.0, description="turn about the up axis, degrees; "
-                        "positive turns the camera towards +x")
+    yaw: Turn = Field(
+        30.0, description="turn about the up axis, degrees; positive turns the camera towards +x"
+    )
     pitch: Elevation = Field(20.0, description="height above the horizon, degrees")
     zoom: Zoom = Field(1.0, description="lens zoom; 1 frames the whole mesh")
-    fov: Fov = Field(35.0, description="vertical field of view, degrees "
-                        "(perspective only)")
+    fov: Fov = Field(35.0, description="vertical field of view, degrees (perspective only)")
     projection: Projection = Field("perspective", description="perspective or orthographic")
-    up: UpAxis = Field("auto", description="the mesh's up axis; auto is z for STL (CAD), "
-                       "y for glTF, OBJ and the rest")
+    up: UpAxis = Field(
+        "auto",
+        description="the mesh's up axis; auto is z for STL (CAD), y for glTF, OBJ and the rest",
+    )
 
     def for_mesh(self, mesh_format: str) -> Camera:
         """This camera with ``up="auto"`` resolved for a mesh loaded from ``mesh_format``."""
@@ -149,15 +152,27 @@ class Light(_Model):
     """A directional light. ``direction`` points from the surface towards the light."""
 
     direction: tuple[Number, Number, Number] = Field(
-        DEFAULT_LIGHT, description="[x, y, z] towards the light, any length but zero")
-    azimuth: Turn | None = Field(None, exclude=True, description=(
-        "instead of direction: degrees from the viewer (view space) or +z (world), "
-        "positive towards +x"))
-    elevation: Elevation | None = Field(None, exclude=True, description=(
-        "instead of direction: degrees above the horizontal, towards +y"))
+        DEFAULT_LIGHT, description="[x, y, z] towards the light, any length but zero"
+    )
+    azimuth: Turn | None = Field(
+        None,
+        exclude=True,
+        description=(
+            "instead of direction: degrees from the viewer (view space) or +z (world), "
+            "positive towards +x"
+        ),
+    )
+    elevation: Elevation | None = Field(
+        None,
+        exclude=True,
+        description=("instead of direction: degrees above the horizontal, towards +y"),
+    )
     color: Hex = Field("#ffffff", description="light colour, sRGB")
-    space: LightSpace = Field("view", description="view: fixed to the camera; world: fixed "
-                              "to the mesh, so orbiting moves the terminator")
+    space: LightSpace = Field(
+        "view",
+        description="view: fixed to the camera; world: fixed "
+        "to the mesh, so orbiting moves the terminator",
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -168,13 +183,14 @@ class Light(_Model):
             raise _Breach("give either direction or azimuth/elevation, not both", "direction")
         data = dict(data)
         az, el = data.get("azimuth", 0.0), data.get("elevation", 0.0)
-        if all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-               for v in (az, el)):
+        if all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in (az, el)
+        ):
             a, e = math.radians(az), math.radians(el)
             # Azimuth 0 points at the viewer (view) or along +z (world); positive azimuth
             # turns towards +x; elevation lifts towards +y.
-            data["direction"] = (math.cos(e) * math.sin(a), math.sin(e),
-                                 math.cos(e) * math.cos(a))
+            data["direction"] = (math.cos(e) * math.sin(a), math.sin(e), math.cos(e) * math.cos(a))
         return data
 
     @field_validator("direction")
@@ -202,14 +218,19 @@ class Line(_Model):
 
 class SilhouetteLine(Line):
     width: Number = Field(2.0, ge=0, le=MAX_LINE_WIDTH, description="output pixels")
-    method: SilhouetteMethod = Field("edges", description=(
-        "edges: front/back face edges as quads; hull: an inflated back-face shell; "
-        "backface: back faces drawn as wide lines"))
+    method: SilhouetteMethod = Field(
+        "edges",
+        description=(
+            "edges: front/back face edges as quads; hull: an inflated back-face shell; "
+            "backface: back faces drawn as wide lines"
+        ),
+    )
 
 
 class CreaseLine(Line):
-    angle: Number = Field(40.0, ge=0, le=180, description="draw edges whose faces meet at more "
-                          "than this many degrees")
+    angle: Number = Field(
+        40.0, ge=0, le=180, description="draw edges whose faces meet at more than this many degrees"
+    )
 
 
 def _zero_width_off(line: Line | None) -> Line | None:
@@ -219,14 +240,16 @@ def _zero_width_off(line: Line | None) -> Line | None:
 class Outline(_Model):
     """Lines drawn over the shaded mesh; each kind ``true``, ``false``/``null`` or an object."""
 
-    silhouette: Annotated[SilhouetteLine | None, _on_off(None)] = Field(
-        SilhouetteLine(), description="the outline against the background and other parts")
-    crease: Annotated[CreaseLine | None, _on_off(None)] = Field(
-        CreaseLine(), description="edges sharper than angle")
-    material: Annotated[Line | None, _on_off(None)] = Field(
-        Line(), description="borders between materials")
-    boundary: Annotated[Line | None, _on_off(None)] = Field(
-        None, description="open edges (holes, sheet borders)")
+    silhouette: Annotated[SilhouetteLine | None, OnOff] = Field(
+        SilhouetteLine(), description="the outline against the background and other parts"
+    )
+    crease: Annotated[CreaseLine | None, OnOff] = Field(
+        CreaseLine(), description="edges sharper than angle"
+    )
+    material: Annotated[Line | None, OnOff] = Field(Line(), description="borders between materials")
+    boundary: Annotated[Line | None, OnOff] = Field(
+        None, description="open edges (holes, sheet borders)"
+    )
 
     @field_validator("silhouette", "crease", "material", "boundary")
     @classmethod
@@ -237,10 +260,12 @@ class Outline(_Model):
 class Antialias(_Model):
     """Edge smoothing: multisampling, and rendering larger then filtering down."""
 
-    msaa: Literal[1, 2, 4, 8, 16] = Field(4, description="samples per pixel (capped to the "
-                                          "driver's maximum)")
-    supersample: Literal[1, 2, 3, 4] = Field(1, description="render k× larger per side, then "
-                                             "box-filter down")
+    msaa: Literal[1, 2, 4, 8, 16] = Field(
+        4, description="samples per pixel (capped to the driver's maximum)"
+    )
+    supersample: Literal[1, 2, 3, 4] = Field(
+        1, description="render k× larger per side, then box-filter down"
+    )
 
 
 class Specular(_Model):
@@ -257,8 +282,9 @@ class Rim(_Model):
     """A hard rim band: where 1 − N·V ≥ 1 − width the colour is added."""
 
     color: Hex = Field("#ffffff", description="sRGB")
-    width: Number = Field(0.25, ge=0, le=1, description="fraction of the N·V range, from the "
-                          "silhouette in")
+    width: Number = Field(
+        0.25, ge=0, le=1, description="fraction of the N·V range, from the silhouette in"
+    )
     lit_only: bool = Field(True, strict=True, description="only on the side facing the light")
 
     def linear_color(self) -> np.ndarray:
@@ -276,8 +302,9 @@ class CelStyle(_Model):
     kind: Literal["cel"] = "cel"
 
 
-Angle = Annotated[Number, Field(ge=-360, le=360, description="degrees, counter-clockwise "
-                                  "on screen")]
+Angle = Annotated[
+    Number, Field(ge=-360, le=360, description="degrees, counter-clockwise on screen")
+]
 
 
 class HalftoneStyle(_Model):
@@ -288,8 +315,9 @@ class HalftoneStyle(_Model):
     cell: Number = Field(8.0, ge=2, le=256, description="dot spacing, output pixels")
     angle: Angle = Field(45.0)
     ink: Hex = Field("#000000", description="dot colour, sRGB (× the surface colour)")
-    paper: Hex = Field("#ffffff", description="colour between the dots, sRGB (× the surface "
-                       "colour)")
+    paper: Hex = Field(
+        "#ffffff", description="colour between the dots, sRGB (× the surface colour)"
+    )
 
 
 class HatchingStyle(_Model):
@@ -301,22 +329,31 @@ class HatchingStyle(_Model):
     kind: Literal["hatching"]
     tones: Whole = Field(6, ge=2, le=9, description="hatch textures, light to dark")
     seed: Whole = Field(1, ge=0, le=2**31 - 1, description="the random strokes' seed")
-    stroke_width: Number = Field(1.5, ge=0.5, le=16, description="pixels (texture space: "
-                                 "map texels)")
-    spacing: Number = Field(4.0, ge=1, le=64, description="between stroke centres in the "
-                            "darkest tone, pixels (texture space: map texels)")
+    stroke_width: Number = Field(
+        1.5, ge=0.5, le=16, description="pixels (texture space: map texels)"
+    )
+    spacing: Number = Field(
+        4.0,
+        ge=1,
+        le=64,
+        description="between stroke centres in the "
+        "darkest tone, pixels (texture space: map texels)",
+    )
     angle: Angle = Field(45.0)
     cross_from: Annotated[Whole, Field(ge=1, le=9)] | None = Field(
-        4, description="the tone (1 = lightest) from which strokes cross; null: never")
-    blend: bool = Field(True, strict=True, description="blend the two nearest tones; false: "
-                        "the nearest tone alone")
-    space: Literal["screen", "texture"] = Field("screen", description="screen: strokes fixed "
-                                                "to the image; texture: to the surface (UVs)")
-    scale: Number = Field(4.0, ge=0.01, le=1000, description="texture space: map repeats "
-                          "per UV unit")
+        4, description="the tone (1 = lightest) from which strokes cross; null: never"
+    )
+    blend: bool = Field(
+        True, strict=True, description="blend the two nearest tones; false: the nearest tone alone"
+    )
+    space: Literal["screen", "texture"] = Field(
+        "screen", description="screen: strokes fixed to the image; texture: to the surface (UVs)"
+    )
+    scale: Number = Field(
+        4.0, ge=0.01, le=1000, description="texture space: map repeats per UV unit"
+    )
     ink: Hex = Field("#000000", description="stroke colour, sRGB (× the surface colour)")
-    paper: Hex = Field("#ffffff", description="colour between strokes, sRGB (× the surface "
-                       "colour)")
+    paper: Hex = Field("#ffffff", description="colour between strokes, sRGB (× the surface colour)")
 
 
 class TexturedStyle(_Model):
@@ -326,7 +363,8 @@ class TexturedStyle(_Model):
 
     kind: Literal["textured"]
     pattern: Literal["hatch", "crosshatch", "dots", "paper"] = Field(
-        "hatch", description="the shadow texture")
+        "hatch", description="the shadow texture"
+    )
     period: Number = Field(6.0, ge=2, le=128, description="pattern repeat, output pixels")
     angle: Angle = Field(45.0)
     ink: Hex = Field("#000000", description="the pattern's colour, sRGB")
@@ -338,8 +376,9 @@ class MatcapStyle(_Model):
     the view-space normal (uv = n.xy · 0.5 + 0.5), so the light turns with the camera."""
 
     kind: Literal["matcap"]
-    size: Annotated[Whole, Field(ge=16, le=4096)] = Field(512, description="the map's pixels "
-                                                          "a side")
+    size: Annotated[Whole, Field(ge=16, le=4096)] = Field(
+        512, description="the map's pixels a side"
+    )
 
 
 # --- target: the preview as an engine shows the exported file (renderer/targets.py) ---------
@@ -352,18 +391,25 @@ class Target(_Model):
     (``importer``, not ``import``: every field is also a CLI flag and a Python name.)"""
 
     engine: Literal["three", "godot", "unity", "gl"] = Field(
-        "three", description="the engine whose shading of the exported file to reproduce")
+        "three", description="the engine whose shading of the exported file to reproduce"
+    )
     importer: Literal["as_bundled", "engine_default"] = Field(
-        "as_bundled", description="as_bundled: the bundle's import settings (nearest, clamped, "
+        "as_bundled",
+        description="as_bundled: the bundle's import settings (nearest, clamped, "
         "no mipmaps); engine_default: the engine's default import (bilinear, mipmaps, its "
-        "default wrap)")
+        "default wrap)",
+    )
 
 
 #: the render's look; the discriminator ``kind`` picks the style
-Style = Annotated[CelStyle | HalftoneStyle | HatchingStyle | TexturedStyle | MatcapStyle,
-                  Field(discriminator="kind")]
-STYLE_KINDS = frozenset(typing.get_args(m.model_fields["kind"].annotation)[0]
-                        for m in typing.get_args(typing.get_args(Style)[0]))
+Style = Annotated[
+    CelStyle | HalftoneStyle | HatchingStyle | TexturedStyle | MatcapStyle,
+    Field(discriminator="kind"),
+]
+STYLE_KINDS = frozenset(
+    typing.get_args(m.model_fields["kind"].annotation)[0]
+    for m in typing.get_args(typing.get_args(Style)[0])
+)
 
 
 def _style_shorthand(value: object) -> object:
@@ -397,49 +443,84 @@ class RenderParams(_Model):
 
     camera: Camera = Field(Camera(), description="the orbit camera")
     light: Light = Field(Light(), description="the directional light")
-    outline: Annotated[Outline, BeforeValidator(
-        lambda v: {k: None for k in Outline.model_fields} if v is None or v is False else v)
-    ] = Field(Outline(), description="silhouette, crease, material and boundary lines; "
-              "false turns all off")
+    outline: Annotated[
+        Outline,
+        BeforeValidator(
+            lambda v: {k: None for k in Outline.model_fields} if v is None or v is False else v
+        ),
+    ] = Field(
+        Outline(),
+        description="silhouette, crease, material and boundary lines; false turns all off",
+    )
     size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
-        (512, 512), description="[width, height] in pixels (a number: square)")
+        (512, 512), description="[width, height] in pixels (a number: square)"
+    )
     background: Annotated[Hex | None, BeforeValidator(_background)] = Field(
-        "#ffffff", description='"#rrggbb", "#rrggbbaa", or "transparent" (null)')
-    shading: Shading = Field("pixel", description="pixel: N·L per pixel; vertex: per vertex, "
-                             "then interpolated (Lander's original)")
-    mapping: Mapping_ = Field("clamped", description="how N·L indexes the table: "
-                              "clamped max(N·L, 0), or half_lambert 0.5·N·L + 0.5")
-    base_color: Hex | None = Field(None, description="replace the surface colour of every "
-                                   "material (sRGB); null keeps the mesh's own")
+        "#ffffff", description='"#rrggbb", "#rrggbbaa", or "transparent" (null)'
+    )
+    shading: Shading = Field(
+        "pixel",
+        description="pixel: N·L per pixel; vertex: per vertex, "
+        "then interpolated (Lander's original)",
+    )
+    mapping: Mapping_ = Field(
+        "clamped",
+        description="how N·L indexes the table: clamped max(N·L, 0), or half_lambert 0.5·N·L + 0.5",
+    )
+    base_color: Hex | None = Field(
+        None,
+        description="replace the surface colour of every "
+        "material (sRGB); null keeps the mesh's own",
+    )
     antialias: Annotated[Antialias, BeforeValidator(_antialias_shorthand)] = Field(
-        Antialias(), description='edge smoothing; a number is MSAA samples, "none" turns it off')
-    soften: Number = Field(0.0, ge=0, le=16, description="band edges blurred over this many "
-                           "output pixels; 0 keeps them hard")
-    specular: Annotated[Specular | None, _on_off(None)] = Field(
-        None, description="a hard highlight band (true for the defaults)")
-    rim: Annotated[Rim | None, _on_off(None)] = Field(
-        None, description="a hard rim-light band (true for the defaults)")
-    quality: Quality = Field("full", description="draft: no antialiasing, for frames during a "
-                             "drag; full: as requested")
+        Antialias(), description='edge smoothing; a number is MSAA samples, "none" turns it off'
+    )
+    soften: Number = Field(
+        0.0,
+        ge=0,
+        le=16,
+        description="band edges blurred over this many output pixels; 0 keeps them hard",
+    )
+    specular: Annotated[Specular | None, OnOff] = Field(
+        None, description="a hard highlight band (true for the defaults)"
+    )
+    rim: Annotated[Rim | None, OnOff] = Field(
+        None, description="a hard rim-light band (true for the defaults)"
+    )
+    quality: Quality = Field(
+        "full", description="draft: no antialiasing, for frames during a drag; full: as requested"
+    )
     style: Annotated[Style, BeforeValidator(_style_shorthand)] = Field(
-        CelStyle(), description='the look, each reading the ramp: {"kind": "cel"} (bands), '
+        CelStyle(),
+        description='the look, each reading the ramp: {"kind": "cel"} (bands), '
         '"halftone", "hatching", "textured" or "matcap"; a string is the kind with its '
-        "defaults")
-    target: Annotated[Target | None, _on_off(None)] = Field(
-        None, description="preview as an engine shows the exported bundle (true: three.js as "
-        "bundled); null: the canonical render")
+        "defaults",
+    )
+    target: Annotated[Target | None, OnOff] = Field(
+        None,
+        description="preview as an engine shows the exported bundle (true: three.js as "
+        "bundled); null: the canonical render",
+    )
     material_ramps: dict[Annotated[str, Field(min_length=1, max_length=200)], RampRef] | None = (
-        Field(None, max_length=64, description="material name -> a ramp document, or a preset "
-              "or saved-ramp id, for that material's surfaces (the others use ramp); the "
-              "composite reads each material's row of a table atlas"))
+        Field(
+            None,
+            max_length=64,
+            description="material name -> a ramp document, or a preset "
+            "or saved-ramp id, for that material's surfaces (the others use ramp); the "
+            "composite reads each material's row of a table atlas",
+        )
+    )
 
     @model_validator(mode="after")
     def _supersampled_side(self) -> RenderParams:
         side = max(self.size) * self.antialias.supersample
         if side > MAX_SUPERSAMPLED_SIDE:
-            raise _Breach(f"size × supersample must stay within {MAX_SUPERSAMPLED_SIDE} pixels "
-                          f"a side, got {max(self.size)} × {self.antialias.supersample}",
-                          "antialias.supersample", LimitError)
+            raise _Breach(
+                f"size × supersample must stay within {MAX_SUPERSAMPLED_SIDE} pixels "
+                f"a side, got {max(self.size)} × {self.antialias.supersample}",
+                "antialias.supersample",
+                LimitError,
+            )
         return self
 
     # What the GL side reads. Draft frames drop the samples, the costliest part on a CPU.
@@ -461,11 +542,6 @@ class RenderParams(_Model):
         which can only cost a redraw, never show a stale picture)."""
         return self.model_dump_json(exclude=COMPOSITE_ONLY)
 
-    def rgba(self, name: Literal["background", "base_color"]) -> tuple[float, ...] | None:
-        """A colour field as sRGB floats, or None where it is off."""
-        value = getattr(self, name)
-        return None if value is None else parse_hex(value)
-
     @classmethod
     def from_dict(cls, data: object) -> RenderParams:
         """Validate a JSON object; ``ParamsError``/``LimitError`` name the dotted field."""
@@ -477,13 +553,15 @@ class RenderParams(_Model):
 
     def with_camera(self, **changes: Any) -> RenderParams:
         """These parameters with camera fields changed, validated."""
-        return self.model_validate({**self.to_dict(),
-                                    "camera": {**self.camera.model_dump(), **changes}})
+        return self.model_validate(
+            {**self.to_dict(), "camera": {**self.camera.model_dump(), **changes}}
+        )
 
 
 #: fields only the composite pass reads (renderer/shaders/composite.frag)
 COMPOSITE_ONLY: dict[str, Any] = {
-    "background": True, "soften": True,
+    "background": True,
+    "soften": True,
     # The style's options are the composite's; what the geometry pass writes for a style (its
     # extra G-buffer channel) is added to the key by the pipeline (renderer/styles.py AUX).
     "style": True,
@@ -491,7 +569,9 @@ COMPOSITE_ONLY: dict[str, Any] = {
     "target": True,
     # the G-buffer always holds the material index; which ramp each gets is the composite's
     "material_ramps": True,
-    "light": {"color"}, "specular": {"color"}, "rim": {"color"},
+    "light": {"color"},
+    "specular": {"color"},
+    "rim": {"color"},
     "outline": {kind: {"color"} for kind in ("silhouette", "crease", "material", "boundary")},
 }
 
@@ -500,8 +580,7 @@ class _Breach(ValueError):
     """Raised by a model validator to report a problem under one of the model's fields (and as
     a chosen error class), where pydantic would file it under the model as a whole."""
 
-    def __init__(self, message: str, field: str | None,
-                 error: type[ShadeTableError] = ParamsError):
+    def __init__(self, message: str, field: str | None, error: type[ShadeTableError] = ParamsError):
         super().__init__(message)
         self.message, self.field, self.error = message, field, error
 
@@ -514,8 +593,9 @@ class Stop(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     position: float = Field(ge=0, le=1, description="u in [0, 1]")
-    color: str = Field(description="#rrggbb or #rrggbbaa, sRGB",
-                       json_schema_extra={"pattern": HEX_PATTERN})
+    color: str = Field(
+        description="#rrggbb or #rrggbbaa, sRGB", json_schema_extra={"pattern": HEX_PATTERN}
+    )
 
 
 class RampDocument(BaseModel):
@@ -525,18 +605,32 @@ class RampDocument(BaseModel):
     ``Ramp.from_dict``'s, run over exactly what was sent, so the API, the importers and the CLI
     report a bad ramp in the same words (and as ``invalid_ramp``)."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{
-        "name": "Lander two-tone",
-        "stops": [{"position": 0.0, "color": "#66667f"},
-                  {"position": 0.375, "color": "#ffffff"}],
-        "interpolation": "constant", "color_space": "srgb", "width": 32}]})
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "name": "Lander two-tone",
+                    "stops": [
+                        {"position": 0.0, "color": "#66667f"},
+                        {"position": 0.375, "color": "#ffffff"},
+                    ],
+                    "interpolation": "constant",
+                    "color_space": "srgb",
+                    "width": 32,
+                }
+            ]
+        },
+    )
     version: Literal[1] = Field(1, description="document version; this build reads 1")
     name: str = Field("", max_length=200)
-    stops: list[Stop] = Field(min_length=1, max_length=256,
-                              description="at most 256; unsorted is fine")
+    stops: list[Stop] = Field(
+        min_length=1, max_length=256, description="at most 256; unsorted is fine"
+    )
     interpolation: Literal["constant", "linear", "smooth", "cubic"] = "constant"
     color_space: Literal["srgb", "linear", "oklab"] = Field(
-        "srgb", description="where colours are mixed between stops")
+        "srgb", description="where colours are mixed between stops"
+    )
     width: int = Field(32, ge=2, le=4096, description="texels in the table")
     _raw: dict = PrivateAttr(default_factory=dict)
     _ramp: Any = PrivateAttr(None)
@@ -571,13 +665,18 @@ RenderParams.model_rebuild()  # material_ramps refers to RampRef, declared after
 
 
 class _Subject(_Model):
-    mesh: str = Field(description="a built-in name (sphere, torus, ...) or an uploaded mesh id",
-                      min_length=1, max_length=200)
+    mesh: str = Field(
+        description="a built-in name (sphere, torus, ...) or an uploaded mesh id",
+        min_length=1,
+        max_length=200,
+    )
 
 
 class _OneRamp(_Model):
-    ramp: RampRef | None = Field(None, description="a ramp document, or a preset or saved-ramp "
-                                 "id; the default is lander-two-tone")
+    ramp: RampRef | None = Field(
+        None,
+        description="a ramp document, or a preset or saved-ramp id; the default is lander-two-tone",
+    )
     ramp_id: str | None = Field(None, description="a saved ramp's id, instead of ramp")
 
     @model_validator(mode="after")
@@ -593,8 +692,9 @@ class RenderRequest(RenderParams, _Subject, _OneRamp):
     format: ImageFormat = Field("png", description="image encoding")
 
     def params(self) -> RenderParams:
-        return RenderParams.model_validate(self.model_dump(include=set(RenderParams.model_fields),
-                                                           mode="json"))
+        return RenderParams.model_validate(
+            self.model_dump(include=set(RenderParams.model_fields), mode="json")
+        )
 
 
 class View(_Model):
@@ -608,8 +708,9 @@ class View(_Model):
     up: UpAxis | None = None
 
     def label(self) -> str:
-        parts = [f"{k} {v:g}" for k in ("yaw", "pitch", "zoom")
-                 if (v := getattr(self, k)) is not None]
+        parts = [
+            f"{k} {v:g}" for k in ("yaw", "pitch", "zoom") if (v := getattr(self, k)) is not None
+        ]
         return ", ".join(parts) or "default view"
 
 
@@ -617,18 +718,22 @@ class SheetRequest(RenderParams, _Subject):
     """``POST /api/render/sheet``: ramps (rows) × views (columns) in one labelled grid."""
 
     size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
-        (256, 256), description="one cell, [width, height] in pixels")
-    ramps: list[RampRef] = Field(min_length=1, description="ramp documents, preset or "
-                                 "saved-ramp ids (rows)")
-    views: list[View] | None = Field(None, min_length=1, description="cameras (columns); "
-                                     "null: the request's camera alone")
+        (256, 256), description="one cell, [width, height] in pixels"
+    )
+    ramps: list[RampRef] = Field(
+        min_length=1, description="ramp documents, preset or saved-ramp ids (rows)"
+    )
+    views: list[View] | None = Field(
+        None, min_length=1, description="cameras (columns); null: the request's camera alone"
+    )
     labels: bool = Field(True, description="name the rows and columns")
     format: ImageFormat = Field("png", description="image encoding")
 
     def cell_params(self) -> list[RenderParams]:
         """One RenderParams per view (column)."""
-        base = RenderParams.model_validate(self.model_dump(include=set(RenderParams.model_fields),
-                                                           mode="json"))
+        base = RenderParams.model_validate(
+            self.model_dump(include=set(RenderParams.model_fields), mode="json")
+        )
         views = self.views or [View()]
         return [base.with_camera(**v.model_dump(exclude_none=True)) for v in views]
 
@@ -637,20 +742,29 @@ class TurntableRequest(RenderParams, _Subject, _OneRamp):
     """``POST /api/render/turntable``: one orbit from camera.yaw, as an animation."""
 
     size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
-        (256, 256), description="[width, height] in pixels")
+        (256, 256), description="[width, height] in pixels"
+    )
     frames: Whole = Field(24, ge=1, le=360, description="frames in one orbit")
     fps: Number = Field(12.0, ge=1, le=60, description="frames a second")
     format: AnimationFormat = Field("webp", description="animation encoding")
 
     def frame_params(self) -> list[RenderParams]:
-        base = RenderParams.model_validate(self.model_dump(include=set(RenderParams.model_fields),
-                                                           mode="json"))
+        base = RenderParams.model_validate(
+            self.model_dump(include=set(RenderParams.model_fields), mode="json")
+        )
         yaw = base.camera.yaw
-        return [base.model_copy(update={"camera": base.camera.model_copy(
-            update={"yaw": yaw + 360.0 * i / self.frames})}) for i in range(self.frames)]
+        return [
+            base.model_copy(
+                update={
+                    "camera": base.camera.model_copy(update={"yaw": yaw + 360.0 * i / self.frames})
+                }
+            )
+            for i in range(self.frames)
+        ]
 
 
 # --- walking the schema (for the CLI's flags and the editor's defaults) ---------------------
+
 
 def unwrap(annotation: Any) -> tuple[Any, bool]:
     """``Annotated[X | None, ...]`` -> (X, optional)."""
@@ -687,14 +801,14 @@ def fields_of(model: type[BaseModel], prefix: str = ""):
             yield path, info, inner, False
 
 
-
-
 def parts_on(model: type[BaseModel] = RenderParams) -> dict[str, dict]:
     """Every part that is off by default (``outline.boundary``, ``specular``, ``rim``), as it
     is when switched on: what a client shows before the user changes it."""
-    return {path: inner().model_dump(mode="json")
-            for path, info, inner, optional in fields_of(model)
-            if optional and info.default is None}
+    return {
+        path: inner().model_dump(mode="json")
+        for path, info, inner, optional in fields_of(model)
+        if optional and info.default is None
+    }
 
 
 # --- errors in words -------------------------------------------------------------------------
@@ -717,8 +831,12 @@ def field_path(loc: tuple[str | int, ...]) -> str | None:
 
 
 def _is_branch_tag(part: str) -> bool:
-    return ("[" in part or part[:1].isupper() or part in ("str", "int", "float", "bool", "none")
-            or part in STYLE_KINDS)  # a discriminated union's tag
+    return (
+        "[" in part
+        or part[:1].isupper()
+        or part in ("str", "int", "float", "bool", "none")
+        or part in STYLE_KINDS
+    )  # a discriminated union's tag
 
 
 def describe(error: Mapping) -> ShadeTableError:
@@ -745,11 +863,18 @@ def describe(error: Mapping) -> ShadeTableError:
     if kind == "literal_error":
         error_class = UnsupportedFormatError if loc[-1:] == ("format",) else ParamsError
         return error_class(f"must be one of {ctx.get('expected', '')}, got {shown}", field)
-    if kind in ("less_than_equal", "less_than") and isinstance(ctx.get("le", ctx.get("lt")), int) \
-            and not isinstance(value, bool):
+    if (
+        kind in ("less_than_equal", "less_than")
+        and isinstance(ctx.get("le", ctx.get("lt")), int)
+        and not isinstance(value, bool)
+    ):
         return LimitError(f"must be at most {ctx.get('le', ctx.get('lt'))}, got {shown}", field)
-    bounds = {"greater_than_equal": "at least {ge}", "greater_than": "more than {gt}",
-              "less_than_equal": "at most {le}", "less_than": "less than {lt}"}
+    bounds = {
+        "greater_than_equal": "at least {ge}",
+        "greater_than": "more than {gt}",
+        "less_than_equal": "at most {le}",
+        "less_than": "less than {lt}",
+    }
     if kind in bounds:
         return ParamsError(f"must be {bounds[kind].format(**ctx)}, got {shown}", field)
     if kind == "finite_number":
@@ -765,8 +890,9 @@ def describe(error: Mapping) -> ShadeTableError:
     if kind == "too_short" and field is not None and isinstance(value, list):
         return ParamsError(f"must have at least {ctx.get('min_length')} item(s)", field)
     if kind == "too_long" and isinstance(value, list):
-        return ParamsError(f"must have at most {ctx.get('max_length')} item(s), "
-                           f"got {len(value)}", field)
+        return ParamsError(
+            f"must have at most {ctx.get('max_length')} item(s), got {len(value)}", field
+        )
     if kind in ("string_type", "bool_type"):
         what = "text" if kind == "string_type" else "true or false"
         return ParamsError(f"must be {what}, got {shown}", field)

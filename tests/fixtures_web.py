@@ -28,6 +28,7 @@ CHROMIUM_ARGS = [
 ]
 WEB_ROOT = Path(__file__).resolve().parents[1] / "web"
 
+
 @pytest.fixture(scope="session")
 def chromium():
     """One headless Debian Chromium for the whole session."""
@@ -44,8 +45,10 @@ def chromium():
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
-    extensions_map: ClassVar[dict] = {**http.server.SimpleHTTPRequestHandler.extensions_map,
-                                      ".js": "text/javascript"}
+    extensions_map: ClassVar[dict] = {
+        **http.server.SimpleHTTPRequestHandler.extensions_map,
+        ".js": "text/javascript",
+    }
 
     def do_GET(self):
         if self.path.startswith("/__blank__"):

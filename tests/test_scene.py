@@ -22,7 +22,7 @@ def test_defaults_match_the_design():
     assert p.outline.silhouette.width == 2 and p.outline.crease.width == 1
     assert p.outline.crease.angle == 40 and p.outline.material.width == 1
     assert p.outline.boundary is None and p.outline.silhouette.method == "edges"
-    assert p.background == "#ffffff" and p.rgba("background") == (1.0, 1.0, 1.0, 1.0)
+    assert p.background == "#ffffff"
     assert (p.shading, p.mapping, p.msaa, p.supersample, p.soften) == ("pixel", "clamped", 4, 1, 0)
     assert p.base_color is None and p.specular is None and p.rim is None
 

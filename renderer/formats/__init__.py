@@ -30,8 +30,16 @@ from renderer.formats import (
 from renderer.formats.base import Format, int_option
 from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
 
-__all__ = ["FORMATS", "Format", "format_for_path", "name_from_path", "names", "read", "readable",
-           "write"]
+__all__ = [
+    "FORMATS",
+    "Format",
+    "format_for_path",
+    "name_from_path",
+    "names",
+    "read",
+    "readable",
+    "write",
+]
 
 FORMATS: dict[str, Format] = {
     **document.FORMATS,
@@ -82,7 +90,8 @@ def readable() -> list[str]:
 def get(name: object) -> Format:
     if not isinstance(name, str) or name.lower() not in FORMATS:
         raise UnsupportedFormatError(
-            f"unknown format {name!r:.40}; choose one of {', '.join(FORMATS)}", "format")
+            f"unknown format {name!r:.40}; choose one of {', '.join(FORMATS)}", "format"
+        )
     return FORMATS[name.lower()]
 
 
@@ -95,8 +104,9 @@ def write(ramp: Ramp, name: str, **options) -> bytes:
     unknown = sorted(set(options) - set(fmt.options))
     if unknown:
         accepted = ", ".join(["width", *fmt.options])
-        raise FormatError(f"format {fmt.name} takes no option {unknown[0]!r}; it takes "
-                          f"{accepted}", unknown[0])
+        raise FormatError(
+            f"format {fmt.name} takes no option {unknown[0]!r}; it takes {accepted}", unknown[0]
+        )
     return fmt.write(ramp, **options)
 
 
@@ -109,14 +119,15 @@ def read(data: bytes, name: str | None = None, *, filename: object = None) -> Ra
     """
     if name is None:
         if filename is None:
-            raise UnsupportedFormatError("give the format or a file name to tell it from",
-                                         "format")
+            raise UnsupportedFormatError("give the format or a file name to tell it from", "format")
         name = format_for_path(filename)
     fmt = get(name)
     if fmt.read is None:
         raise UnsupportedFormatError(
             f"format {fmt.name} can be written but not read; readable formats: "
-            f"{', '.join(readable())}", "format")
+            f"{', '.join(readable())}",
+            "format",
+        )
     ramp = fmt.read(data)
     if not ramp.name and filename is not None:
         stem = name_from_path(filename)
@@ -148,5 +159,5 @@ def format_for_path(path) -> str:
             return _SUFFIXES[suffix]
     ending = PurePath(lower).suffix or lower
     raise UnsupportedFormatError(
-        f"no format for files ending {ending!r}; known endings: {', '.join(_SUFFIXES)}",
-        "format")
+        f"no format for files ending {ending!r}; known endings: {', '.join(_SUFFIXES)}", "format"
+    )

@@ -85,8 +85,12 @@ def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
 
 
 class CelRenderer:
-    def __init__(self, ctx: moderngl.Context, cache_bytes: int = DEFAULT_MAX_BYTES,
-                 gbuffer_bytes: int = DEFAULT_GBUFFER_BYTES):
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        cache_bytes: int = DEFAULT_MAX_BYTES,
+        gbuffer_bytes: int = DEFAULT_GBUFFER_BYTES,
+    ):
         self.ctx = ctx
         self.cache = MeshCache(ctx, cache_bytes)
         self.gbuffers = GBufferCache(ctx, gbuffer_bytes, before_release=self._unbind)
@@ -95,15 +99,21 @@ class CelRenderer:
         src = _shader_source
         self.programs = {
             "cel": ctx.program(vertex_shader=src("cel.vert"), fragment_shader=src("cel.frag")),
-            "lines": ctx.program(vertex_shader=src("lines.vert"),
-                                 geometry_shader=src("lines.geom"),
-                                 fragment_shader=src("flat.frag")),
-            "edges": ctx.program(vertex_shader=src("lines.vert"),
-                                 geometry_shader=src("silhouette_edges.geom"),
-                                 fragment_shader=src("flat.frag")),
-            "backface": ctx.program(vertex_shader=src("lines.vert"),
-                                    geometry_shader=src("silhouette_backface.geom"),
-                                    fragment_shader=src("flat.frag")),
+            "lines": ctx.program(
+                vertex_shader=src("lines.vert"),
+                geometry_shader=src("lines.geom"),
+                fragment_shader=src("flat.frag"),
+            ),
+            "edges": ctx.program(
+                vertex_shader=src("lines.vert"),
+                geometry_shader=src("silhouette_edges.geom"),
+                fragment_shader=src("flat.frag"),
+            ),
+            "backface": ctx.program(
+                vertex_shader=src("lines.vert"),
+                geometry_shader=src("silhouette_backface.geom"),
+                fragment_shader=src("flat.frag"),
+            ),
             "hull": ctx.program(vertex_shader=src("hull.vert"), fragment_shader=src("flat.frag")),
         }
         self._composite: dict[tuple, tuple[moderngl.Program, moderngl.VertexArray]] = {}
@@ -183,9 +193,16 @@ class CelRenderer:
             self._targets.move_to_end(size)
         return t
 
-    def _composite_program(self, samples: int, factor: int, soften: bool, style: int = 0,
-                           uniform: bool = False, target: bool = False, atlas: bool = False
-                           ) -> tuple[moderngl.Program, moderngl.VertexArray]:
+    def _composite_program(
+        self,
+        samples: int,
+        factor: int,
+        soften: bool,
+        style: int = 0,
+        uniform: bool = False,
+        target: bool = False,
+        atlas: bool = False,
+    ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
         loop bounds), with or without soften, and for a style (``renderer.styles.CODES``: cel
         compiles none of the others' code). Each is its own program because llvmpipe pays for
@@ -193,14 +210,22 @@ class CelRenderer:
         key = (samples, factor, soften, style, uniform, target, atlas)
         entry = self._composite.get(key)
         if entry is None:
-            frag = _shader_source("composite.frag", {"MSAA": int(samples > 1),
-                                                     "SAMPLES": max(samples, 1),
-                                                     "FACTOR": factor, "SOFTEN": int(soften),
-                                                     "UNIFORM": int(uniform), "STYLE": style,
-                                                     "TARGET": int(target),
-                                                     "ATLAS": int(atlas)})
-            prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
-                                    fragment_shader=frag)
+            frag = _shader_source(
+                "composite.frag",
+                {
+                    "MSAA": int(samples > 1),
+                    "SAMPLES": max(samples, 1),
+                    "FACTOR": factor,
+                    "SOFTEN": int(soften),
+                    "UNIFORM": int(uniform),
+                    "STYLE": style,
+                    "TARGET": int(target),
+                    "ATLAS": int(atlas),
+                },
+            )
+            prog = self.ctx.program(
+                vertex_shader=_shader_source("fullscreen.vert"), fragment_shader=frag
+            )
             entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
         return entry
 
@@ -222,17 +247,18 @@ class CelRenderer:
             index = b["triangles"]
         else:
             content = [(b["position"], "3f", "in_pos")]
-            index = {"lines": b["lines"], "edges": b["adjacency"],
-                     "backface": b["triangles"]}[name]
-        vao = self.ctx.vertex_array(prog, content, index_buffer=index, index_element_size=4,
-                                    skip_errors=True)
+            index = {"lines": b["lines"], "edges": b["adjacency"], "backface": b["triangles"]}[name]
+        vao = self.ctx.vertex_array(
+            prog, content, index_buffer=index, index_element_size=4, skip_errors=True
+        )
         gm.vaos[name] = vao
         return vao
 
     # -- rendering -----------------------------------------------------------------------
 
-    def render(self, mesh, key: str | None, table: np.ndarray, params: RenderParams
-               ) -> RenderResult:
+    def render(
+        self, mesh, key: str | None, table: np.ndarray, params: RenderParams
+    ) -> RenderResult:
         """``mesh`` may be None when ``key`` is in the GPU cache (the render process is sent
         a mesh only when it lacks it)."""
         ctx = self.ctx
@@ -269,8 +295,9 @@ class CelRenderer:
                 # The canonical frame first, for the drift figure; the target's is the image.
                 self._draw_composite(gb, out, params, ss, aux)
                 canonical = self._read(out)
-                lookup = targets.lookup(self._table_srgb, params.target.engine,
-                                        params.target.importer, params.mapping)
+                lookup = targets.lookup(
+                    self._table_srgb, params.target.engine, params.target.importer, params.mapping
+                )
             self._draw_composite(gb, out, params, ss, aux, lookup)
             ctx.finish()
             t3 = time.perf_counter()
@@ -280,7 +307,9 @@ class CelRenderer:
             if err == "GL_OUT_OF_MEMORY":
                 raise GpuAllocationError(
                     f"the GPU ran out of memory drawing a {describe(size, samples, gb.nbytes)}: "
-                    "ask for a smaller size, supersample or msaa", "size")
+                    "ask for a smaller size, supersample or msaa",
+                    "size",
+                )
             if err != "GL_NO_ERROR":
                 raise GLError(f"OpenGL error after render: {err}")
         except BaseException:
@@ -297,11 +326,17 @@ class CelRenderer:
         )
         timings.total_ms = timings.render_ms
         info: dict[str, object] = {
-            "cache_hit": not uploaded, "gbuffer_hit": hit, "msaa": samples, "supersample": ss,
-            "triangles": gm.triangles, "vertices": gm.vertices}
+            "cache_hit": not uploaded,
+            "gbuffer_hit": hit,
+            "msaa": samples,
+            "supersample": ss,
+            "triangles": gm.triangles,
+            "vertices": gm.vertices,
+        }
         if params.target is not None:
-            info["target"] = targets.drift(canonical, image, params.target.engine,
-                                           params.target.importer)
+            info["target"] = targets.drift(
+                canonical, image, params.target.engine, params.target.importer
+            )
         return RenderResult(image, timings, info)
 
     def _read(self, out: "_Output") -> np.ndarray:
@@ -318,15 +353,20 @@ class CelRenderer:
         if not refs:
             return None
         if params.target is not None:
-            raise ParamsError("give target or material_ramps, not both: an engine preview of "
-                              "several ramps is not drawn yet", "material_ramps")
+            raise ParamsError(
+                "give target or material_ramps, not both: an engine preview of "
+                "several ramps is not drawn yet",
+                "material_ramps",
+            )
         names = [m.name for m in gm.materials]
         tables = [self._table_srgb] * len(names)
         for name, ref in refs.items():
             if name not in names:
                 known = ", ".join(repr(n) for n in names[:20]) or "none"
-                raise ParamsError(f"the mesh has no material {name!r:.80} (its materials: "
-                                  f"{known})", f"material_ramps.{name}")
+                raise ParamsError(
+                    f"the mesh has no material {name!r:.80} (its materials: {known})",
+                    f"material_ramps.{name}",
+                )
             ramp = ref.to_ramp() if isinstance(ref, RampDocument) else presets.PRESETS.get(ref)
             if ramp is None:  # a saved ramp's id: the server resolves those into documents
                 raise ParamsError(f"no preset {ref!r:.80}", f"material_ramps.{name}")
@@ -358,8 +398,9 @@ class CelRenderer:
         self._lookup.write(lin.tobytes())
         return self._lookup
 
-    def _draw_geometry(self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int,
-                       aux: int = styles.AUX_NONE) -> None:
+    def _draw_geometry(
+        self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int, aux: int = styles.AUX_NONE
+    ) -> None:
         """Passes 1-3 into the G-buffer."""
         ctx = self.ctx
         size = gb.size
@@ -385,11 +426,13 @@ class CelRenderer:
         key = ("uniform", gb.samples, gb.factor)
         entry = self._composite.get(key)
         if entry is None:
-            frag = _shader_source("uniform.frag", {"MSAA": int(gb.samples > 1),
-                                                   "SAMPLES": max(gb.samples, 1),
-                                                   "FACTOR": gb.factor})
-            prog = self.ctx.program(vertex_shader=_shader_source("fullscreen.vert"),
-                                    fragment_shader=frag)
+            frag = _shader_source(
+                "uniform.frag",
+                {"MSAA": int(gb.samples > 1), "SAMPLES": max(gb.samples, 1), "FACTOR": gb.factor},
+            )
+            prog = self.ctx.program(
+                vertex_shader=_shader_source("fullscreen.vert"), fragment_shader=frag
+            )
             entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
         prog, vao = entry
         gb.uniform_fbo.use()
@@ -399,9 +442,15 @@ class CelRenderer:
         self._set(prog, "u_gsurface", 0)
         vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _draw_composite(self, gb: GBuffer, out: "_Output", params: RenderParams, ss: int,
-                        aux: int = styles.AUX_NONE,
-                        lookup: "targets.Lookup | MaterialAtlas | None" = None) -> None:
+    def _draw_composite(
+        self,
+        gb: GBuffer,
+        out: "_Output",
+        params: RenderParams,
+        ss: int,
+        aux: int = styles.AUX_NONE,
+        lookup: "targets.Lookup | MaterialAtlas | None" = None,
+    ) -> None:
         """Pass 4: shade table (or a target's lookup) × G-buffer, resolve, background, sRGB
         encode."""
         ctx = self.ctx
@@ -410,11 +459,17 @@ class CelRenderer:
         # and a target's mip level per pixel).
         atlas = isinstance(lookup, MaterialAtlas)
         # (and a material's row is per sample, which the map does not hold)
-        uniform = (gb.uniform if style == 0 and params.soften == 0 and lookup is None
-                   else None)
+        uniform = gb.uniform if style == 0 and params.soften == 0 and lookup is None else None
         soften = params.soften > 0 and (lookup is None or atlas)  # an engine does not soften
-        prog, vao = self._composite_program(gb.samples, ss, soften, style, uniform is not None,
-                                            lookup is not None and not atlas, atlas)
+        prog, vao = self._composite_program(
+            gb.samples,
+            ss,
+            soften,
+            style,
+            uniform is not None,
+            lookup is not None and not atlas,
+            atlas,
+        )
         out.fbo.use()
         ctx.viewport = (0, 0, *out.size)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
@@ -444,14 +499,25 @@ class CelRenderer:
         rimc = np.zeros(3) if rim is None else rim.linear_color()
         s(prog, "u_light_color", tuple(float(c) for c in light))
         lines = [getattr(params.outline, kind) for kind in LINE_KINDS]
-        s(prog, "u_line_colors", [tuple(float(c) for c in line.linear_color())
-                                  if line is not None else (0.0, 0.0, 0.0) for line in lines])
+        s(
+            prog,
+            "u_line_colors",
+            [
+                tuple(float(c) for c in line.linear_color())
+                if line is not None
+                else (0.0, 0.0, 0.0)
+                for line in lines
+            ],
+        )
         s(prog, "u_spec", tuple(float(c) for c in spec))
         s(prog, "u_rim", tuple(float(c) for c in rimc))
         background = params.background
         s(prog, "u_transparent", int(background is None))
-        bg = (0.0, 0.0, 0.0) if background is None else tuple(
-            float(c) for c in linear_rgb(background))
+        bg = (
+            (0.0, 0.0, 0.0)
+            if background is None
+            else tuple(float(c) for c in linear_rgb(background))
+        )
         s(prog, "u_background", bg)
         for name, value in styles.uniforms(params.style).items():
             s(prog, name, value)
@@ -469,14 +535,16 @@ class CelRenderer:
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:
         _uniform(prog, "u_view").write(np.ascontiguousarray(fr.view.T, dtype=np.float32).tobytes())
         _uniform(prog, "u_proj").write(
-            np.ascontiguousarray(fr.projection.T, dtype=np.float32).tobytes())
+            np.ascontiguousarray(fr.projection.T, dtype=np.float32).tobytes()
+        )
 
     def _set(self, prog: moderngl.Program, name: str, value) -> None:
         if name in prog:
             prog[name] = value
 
-    def _draw_cel(self, gm: GpuMesh, params: RenderParams, fr: Frame,
-                  aux: int = styles.AUX_NONE) -> None:
+    def _draw_cel(
+        self, gm: GpuMesh, params: RenderParams, fr: Frame, aux: int = styles.AUX_NONE
+    ) -> None:
         prog = self.programs["cel"]
         self._common(prog, fr)
         s = self._set
@@ -523,9 +591,11 @@ class CelRenderer:
         o = params.outline
         prog = self.programs["lines"]
         vao = None
-        kinds = [("boundary", o.boundary, gm.line_ranges["boundary"]),
-                 ("material", o.material, gm.line_ranges["material"]),
-                 ("crease", o.crease, gm.crease_range(o.crease.angle if o.crease else 180.0))]
+        kinds = [
+            ("boundary", o.boundary, gm.line_ranges["boundary"]),
+            ("material", o.material, gm.line_ranges["material"]),
+            ("crease", o.crease, gm.crease_range(o.crease.angle if o.crease else 180.0)),
+        ]
         for kind, line, (first, count) in kinds:
             if line is None or count == 0:
                 continue
@@ -534,8 +604,7 @@ class CelRenderer:
             prog["u_line_kind"] = LINE_KINDS.index(kind)
             vao.render(moderngl.LINES, vertices=count, first=first)
 
-    def _draw_silhouette(self, gm: GpuMesh, params: RenderParams, fr: Frame, size, ss: int
-                         ) -> None:
+    def _draw_silhouette(self, gm: GpuMesh, params: RenderParams, fr: Frame, size, ss: int) -> None:
         line = params.outline.silhouette
         if line is None:
             return
@@ -548,8 +617,7 @@ class CelRenderer:
                 return
             self._line_uniforms(prog, fr, size, width, LINE_PULL * fr.radius)
             prog["u_line_kind"] = kind
-            self._vao(gm, "edges").render(moderngl.LINES_ADJACENCY,
-                                          vertices=4 * gm.adjacency_count)
+            self._vao(gm, "edges").render(moderngl.LINES_ADJACENCY, vertices=4 * gm.adjacency_count)
         elif method == "backface":
             # Pushed back a little, so lines on back faces the viewer sees (inside an open
             # mesh) stay behind their own surface.
@@ -610,10 +678,14 @@ class _Output:
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int]):
         self.size = size
-        self.color, self.fbo = allocate(ctx, f"a {size[0]}×{size[1]} output image", [
-            lambda _: ctx.texture(size, 4, dtype="f1"),
-            lambda made: ctx.framebuffer(made),
-        ])
+        self.color, self.fbo = allocate(
+            ctx,
+            f"a {size[0]}×{size[1]} output image",
+            [
+                lambda _: ctx.texture(size, 4, dtype="f1"),
+                lambda made: ctx.framebuffer(made),
+            ],
+        )
 
     def release(self) -> None:
         self.fbo.release()

@@ -38,17 +38,19 @@ router = APIRouter(prefix="/api/render", tags=["render"], route_class=JSONRoute)
 
 DEFAULT_RAMP = "lander-two-tone"
 IMAGE_RESPONSES: dict[int | str, dict[str, Any]] = {
-    200: {"description": "the image (or JSON with Accept: application/json)",
-          "content": {"image/png": {}, "image/webp": {}, "image/jpeg": {},
-                      "application/json": {}}},
+    200: {
+        "description": "the image (or JSON with Accept: application/json)",
+        "content": {"image/png": {}, "image/webp": {}, "image/jpeg": {}, "application/json": {}},
+    },
     404: {"description": "unknown mesh or ramp_id"},
     413: {"description": "over a size, sample or frame limit (the message names it)"},
     503: {"description": "render queue full or render timed out (Retry-After)"},
 }
 
 
-def resolve_ramp(ramp: RampDocument | str | None, ramp_id: str | None, store,
-                 field: str = "ramp") -> Ramp:
+def resolve_ramp(
+    ramp: RampDocument | str | None, ramp_id: str | None, store, field: str = "ramp"
+) -> Ramp:
     """An inline document, a preset name, a saved ramp's id, or (neither given) the default."""
     if ramp_id is None and isinstance(ramp, str):
         preset = presets.PRESETS.get(ramp)
@@ -59,8 +61,10 @@ def resolve_ramp(ramp: RampDocument | str | None, ramp_id: str | None, store,
         try:
             saved = store.get(ramp_id)
         except NotFoundError:
-            raise NotFoundError(f"no saved ramp or preset with id {ramp_id!r:.80}",
-                                "ramp_id" if field == "ramp" else field) from None
+            raise NotFoundError(
+                f"no saved ramp or preset with id {ramp_id!r:.80}",
+                "ramp_id" if field == "ramp" else field,
+            ) from None
         return parse_ramp(saved.doc)
     if not isinstance(ramp, RampDocument):
         return presets.PRESETS[DEFAULT_RAMP]
@@ -72,9 +76,12 @@ def resolve_material_ramps(params: RenderParams, store) -> RenderParams:
     renderer (which has no store) gets documents."""
     if not params.material_ramps:
         return params
-    docs = {name: RampDocument.model_validate(
-                resolve_ramp(ref, None, store, f"material_ramps.{name}").to_dict())
-            for name, ref in params.material_ramps.items()}
+    docs = {
+        name: RampDocument.model_validate(
+            resolve_ramp(ref, None, store, f"material_ramps.{name}").to_dict()
+        )
+        for name, ref in params.material_ramps.items()
+    }
     return params.model_copy(update={"material_ramps": docs})
 
 
@@ -90,8 +97,13 @@ class RenderContext:
     """What every render handler needs, as one dependency: the services, the request's start
     time, and the steps they share (ramp, budget, rendering a list of jobs)."""
 
-    def __init__(self, settings: SettingsDep, renderer: RendererDep, meshes: MeshServiceDep,
-                 store: RampStoreDep):
+    def __init__(
+        self,
+        settings: SettingsDep,
+        renderer: RendererDep,
+        meshes: MeshServiceDep,
+        store: RampStoreDep,
+    ):
         self.t0 = time.perf_counter()
         self.settings = settings
         self.renderer = renderer
@@ -120,22 +132,27 @@ class RenderContext:
         except TimeoutError:
             raise RenderTimeoutError(
                 f"the request took longer than this server's render timeout of {timeout:g} s "
-                f"({len(results)} of {len(jobs)} images done)") from None
+                f"({len(results)} of {len(jobs)} images done)"
+            ) from None
         return mesh, results
 
     def headers(self, results: list[RenderResult], encode_ms: float) -> dict[str, str]:
         """Where the time went, for every render response (the sum over a sheet's or a
         turntable's frames); renders are never cached."""
-        total = Timings(**{f: sum(getattr(r.timings, f) for r in results)
-                           for f in Timings.__dataclass_fields__})
+        total = Timings(
+            **{f: sum(getattr(r.timings, f) for r in results) for f in Timings.__dataclass_fields__}
+        )
         request_ms = _ms(self.t0)
-        return {"X-Render-Ms": f"{total.total_ms:.1f}", "X-Request-Ms": f"{request_ms:.1f}",
-                "Server-Timing": total.server_timing(encode_ms=encode_ms,
-                                                     request_ms=request_ms),
-                "Cache-Control": "no-store"}
+        return {
+            "X-Render-Ms": f"{total.total_ms:.1f}",
+            "X-Request-Ms": f"{request_ms:.1f}",
+            "Server-Timing": total.server_timing(encode_ms=encode_ms, request_ms=request_ms),
+            "Cache-Control": "no-store",
+        }
 
-    def response(self, data: bytes, media_type: str, results: list[RenderResult],
-                 encode_ms: float) -> Response:
+    def response(
+        self, data: bytes, media_type: str, results: list[RenderResult], encode_ms: float
+    ) -> Response:
         return Response(data, media_type=media_type, headers=self.headers(results, encode_ms))
 
 
@@ -144,8 +161,10 @@ Context = Annotated[RenderContext, Depends()]
 
 class RenderDefaults(BaseModel):
     request: RenderParams = Field(description="every render field's default")
-    parts_on: dict[str, dict] = Field(description="the parts that are off by default "
-                                      "(outline.boundary, specular, rim) as they are when on")
+    parts_on: dict[str, dict] = Field(
+        description="the parts that are off by default "
+        "(outline.boundary, specular, rim) as they are when on"
+    )
 
 
 @router.get("/defaults", summary="Every render field's default", response_model=RenderDefaults)
@@ -154,13 +173,22 @@ def render_defaults() -> dict:
     return {"request": RenderParams().to_dict(), "parts_on": parts_on()}
 
 
-@router.post("", summary="Render a mesh cel-shaded with a ramp", response_class=Response,
-             responses=IMAGE_RESPONSES)
+@router.post(
+    "",
+    summary="Render a mesh cel-shaded with a ramp",
+    response_class=Response,
+    responses=IMAGE_RESPONSES,
+)
 async def render(
-    body: Annotated[RenderRequest, Body(openapi_examples={
-        "torus": {"summary": "the documented example", "value": RENDER_EXAMPLE},
-        "minimal": {"summary": "only the mesh", "value": {"mesh": "sphere"}},
-    })],
+    body: Annotated[
+        RenderRequest,
+        Body(
+            openapi_examples={
+                "torus": {"summary": "the documented example", "value": RENDER_EXAMPLE},
+                "minimal": {"summary": "only the mesh", "value": {"mesh": "sphere"}},
+            }
+        ),
+    ],
     ctx: Context,
     accept: Annotated[str | None, Header()] = None,
 ) -> Response:
@@ -173,41 +201,59 @@ async def render(
     encode_ms = _ms(t1)
     media_type = compose.IMAGE_FORMATS[body.format]
     if _wants_json(accept):
-        return JSONResponse({
-            "image": base64.b64encode(data).decode("ascii"),
-            "media_type": media_type,
-            "format": body.format,
-            "size": [int(result.image.shape[1]), int(result.image.shape[0])],
-            "ramp": sampled(ramp),
-            "mesh": {"id": body.mesh, **mesh.stats()},
-            "params": params.to_dict(),
-            # with params.target: the drift from the canonical render (renderer/targets.py)
-            **({"target": result.info["target"]} if "target" in result.info else {}),
-            "timings": {**result.timings.as_dict(), "encode_ms": encode_ms,
-                        "request_ms": _ms(ctx.t0)},
-        }, headers=ctx.headers([result], encode_ms))
+        return JSONResponse(
+            {
+                "image": base64.b64encode(data).decode("ascii"),
+                "media_type": media_type,
+                "format": body.format,
+                "size": [int(result.image.shape[1]), int(result.image.shape[0])],
+                "ramp": sampled(ramp),
+                "mesh": {"id": body.mesh, **mesh.stats()},
+                "params": params.to_dict(),
+                # with params.target: the drift from the canonical render (renderer/targets.py)
+                **({"target": result.info["target"]} if "target" in result.info else {}),
+                "timings": {
+                    **result.timings.as_dict(),
+                    "encode_ms": encode_ms,
+                    "request_ms": _ms(ctx.t0),
+                },
+            },
+            headers=ctx.headers([result], encode_ms),
+        )
     return ctx.response(data, media_type, [result], encode_ms)
 
 
-@router.post("/sheet", summary="Ramps (rows) × views (columns) in one labelled grid",
-             response_class=Response, responses=IMAGE_RESPONSES)
+@router.post(
+    "/sheet",
+    summary="Ramps (rows) × views (columns) in one labelled grid",
+    response_class=Response,
+    responses=IMAGE_RESPONSES,
+)
 async def render_sheet(
-    body: Annotated[SheetRequest, Body(openapi_examples={
-        "figure 6": {"summary": "two ramps, two views", "value": SHEET_EXAMPLE}})],
+    body: Annotated[
+        SheetRequest,
+        Body(
+            openapi_examples={
+                "figure 6": {"summary": "two ramps, two views", "value": SHEET_EXAMPLE}
+            }
+        ),
+    ],
     ctx: Context,
 ) -> Response:
     views = body.cell_params()
     cells = len(body.ramps) * len(views)
     if cells > ctx.settings.max_sheet_cells:
-        raise LimitError(f"{len(body.ramps)} ramps × {len(views)} views is {cells} cells, over "
-                         f"the limit of {ctx.settings.max_sheet_cells}", "ramps")
+        raise LimitError(
+            f"{len(body.ramps)} ramps × {len(views)} views is {cells} cells, over "
+            f"the limit of {ctx.settings.max_sheet_cells}",
+            "ramps",
+        )
     for params in views:
         ctx.check(params, cells, "sheet")
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
-    _, results = await ctx.render(
-        body.mesh, [(ramp, params) for ramp in ramps for params in views])
+    _, results = await ctx.render(body.mesh, [(ramp, params) for ramp in ramps for params in views])
     images = [result.image for result in results]
-    grid = [images[i:i + len(views)] for i in range(0, len(images), len(views))]
+    grid = [images[i : i + len(views)] for i in range(0, len(images), len(views))]
     row_labels = col_labels = None
     if body.labels:
         row_labels = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
@@ -218,22 +264,33 @@ async def render_sheet(
     return ctx.response(data, compose.IMAGE_FORMATS[body.format], results, _ms(t1))
 
 
-@router.post("/turntable", summary="An animated orbit (WebP or GIF)", response_class=Response,
-             responses={200: {"content": {"image/webp": {}, "image/gif": {}}},
-                        413: IMAGE_RESPONSES[413], 503: IMAGE_RESPONSES[503]})
+@router.post(
+    "/turntable",
+    summary="An animated orbit (WebP or GIF)",
+    response_class=Response,
+    responses={
+        200: {"content": {"image/webp": {}, "image/gif": {}}},
+        413: IMAGE_RESPONSES[413],
+        503: IMAGE_RESPONSES[503],
+    },
+)
 async def render_turntable(
-    body: Annotated[TurntableRequest, Body(openapi_examples={
-        "knot": {"summary": "24 frames", "value": TURNTABLE_EXAMPLE}})],
+    body: Annotated[
+        TurntableRequest,
+        Body(openapi_examples={"knot": {"summary": "24 frames", "value": TURNTABLE_EXAMPLE}}),
+    ],
     ctx: Context,
 ) -> Response:
     if body.frames > ctx.settings.max_frames:
-        raise LimitError(f"{body.frames} frames is over the limit of {ctx.settings.max_frames}",
-                         "frames")
+        raise LimitError(
+            f"{body.frames} frames is over the limit of {ctx.settings.max_frames}", "frames"
+        )
     frames = body.frame_params()
     ctx.check(frames[0], len(frames), "turntable")
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
     _, results = await ctx.render(body.mesh, [(ramp, p) for p in frames])
     t1 = time.perf_counter()
-    data = await run_in_threadpool(compose.animate, [r.image for r in results], body.format,
-                                   float(body.fps))
+    data = await run_in_threadpool(
+        compose.animate, [r.image for r in results], body.format, float(body.fps)
+    )
     return ctx.response(data, compose.ANIMATION_FORMATS[body.format], results, _ms(t1))
