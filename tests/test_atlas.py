@@ -114,6 +114,10 @@ def gl_reads(gl_ctx, png: np.ndarray, glsl: str, filter_: int, dv: float = 0.0) 
         gl_ctx.vertex_array(prog, []).render(moderngl.TRIANGLES, vertices=3)
         return np.frombuffer(fbo.read(components=4), np.uint8).reshape(3, 4 * w, 4)
     finally:
+        # Unbind before releasing: moderngl re-binds the framebuffer it thinks is current when
+        # it makes the next one, and a released one fails (GL_INVALID_OPERATION) for whoever
+        # uses this shared context next.
+        gl_ctx.detect_framebuffer(0).use()
         fbo.release()
         prog.release()
         tex.release()

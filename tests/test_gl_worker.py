@@ -303,7 +303,7 @@ def test_a_target_the_driver_refuses_leaves_nothing_behind(renderer, gl_ctx):
     with pytest.raises(GpuAllocationError) as err:
         renderer.render(cube, None, A.sample(), RenderParams.from_dict(HUGE))
     assert isinstance(err.value, LimitError) and err.value.field == "size"
-    assert "could not allocate a 8192×8192×4 render target (5888 MiB)" in err.value.message
+    assert "could not allocate a 8192×8192×4 render target (6400 MiB)" in err.value.message
     assert gl_ctx.error == "GL_NO_ERROR"
     # The largest part is asked for first; once refused, nothing else is allocated.
     assert vm_kib("self", "VmRSS") - rss < 200 * 1024

@@ -90,7 +90,7 @@ def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
         err = r.json()["error"]
         assert err["code"] == "gpu_out_of_memory" and err["field"] == "size"
         assert err["message"].startswith(
-            "the GPU could not allocate a 8192×8192×4 render target (5888 MiB)"
+            "the GPU could not allocate a 8192×8192×4 render target (6400 MiB)"
         )
         assert elapsed < 5.0
         assert grew.kib < 300 * 1024, f"a process peaked {grew.kib // 1024} MiB above its RSS"

@@ -19,12 +19,15 @@ later part fails, so a target the driver can't hold is a ``GpuAllocationError`` 
 leaves nothing behind, and the next job renders.
 """
 
+import logging
 from collections import OrderedDict
 from collections.abc import Callable
 
 import moderngl
 
 from renderer.gl.errors import GpuAllocationError
+
+log = logging.getLogger("shade_table.gl")
 
 DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
@@ -80,6 +83,11 @@ def allocate(
             "ask for a smaller size or supersample",
             "size",
         )
+    # The flag is sticky: read (and so clear) it first, so that an earlier call's error on this
+    # context is not taken for this allocation's refusal.
+    stale = ctx.error
+    if stale != "GL_NO_ERROR":
+        log.warning("a GL error was pending before an allocation: %s", stale)
     made: list = []
     try:
         for step in steps:
