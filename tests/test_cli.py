@@ -157,6 +157,11 @@ def test_render_batch_skips_bad_file_and_renders_the_rest(corpus, tmp_path):
 
 @pytest.mark.gl
 @pytest.mark.slow
+def _worker_processes(pid: int) -> list[str]:
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    return [c for c in children if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+
+
 def test_serve_with_two_workers_prints_the_url_and_renders(tmp_path):
     """The README's first command: a printed URL, the editor, and renders from each process."""
     import socket
@@ -200,9 +205,13 @@ def test_serve_with_two_workers_prints_the_url_and_renders(tmp_path):
             from tests.conftest import skip_or_fail
 
             skip_or_fail("no EGL renderer in the served process")
-        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
-        workers = [c for c in children if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
-        assert len(workers) == 2, "one process per worker, each with its own GL context"
+        # The first worker may answer before the second has finished starting (on a busy
+        # machine it can take seconds): wait for both, within the same deadline.
+        while len(_worker_processes(proc.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert len(_worker_processes(proc.pid)) == 2, (
+            "one process per worker, each with its own GL context"
+        )
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client:
             assert "<ramp-editor" in client.get("/").text
             for _ in range(4):
