@@ -165,15 +165,17 @@ def test_a_render_past_the_timeout_is_stopped_and_the_next_renders(tmp_path_fact
 
 
 def test_the_timeout_is_for_the_whole_turntable_not_each_frame(tmp_path_factory):
-    # 120 frames at 512²: each is a fraction of a second (no single one nears the timeout), the
-    # whole several seconds; the request's one budget stops it.
+    # 120 frames at 720² with MSAA 4 (just inside the sample budget): each is a fraction of a
+    # second (none nears the timeout), the whole 5-15 s on llvmpipe; the request's one budget
+    # stops it.
     s = _start(tmp_path_factory, "turntable-timeout", render_timeout_s=2)
     try:
         with s.client() as c:
             before = _pixels(c.post("api/render", json=SMALL))
             t0 = time.perf_counter()
             r = c.post(
-                "api/render/turntable", json={"mesh": "knot", "size": [512, 512], "frames": 120}
+                "api/render/turntable",
+                json={"mesh": "knot", "size": [720, 720], "frames": 120, "antialias": 4},
             )
             elapsed = time.perf_counter() - t0
             assert r.status_code == 503, r.text
