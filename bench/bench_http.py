@@ -121,7 +121,7 @@ def big_stl(c, tmp: Path) -> dict:
     path = tmp / "big.stl"
     path.write_bytes(data)
     t = time.perf_counter()
-    trimesh.load(path, process=False)
+    trimesh.load(path)  # its defaults (process=True: merged vertices), as a user calls it
     load_ms = (time.perf_counter() - t) * 1000
     t = time.perf_counter()
     r = c.post("api/meshes", files={"file": ("big.stl", data)})
