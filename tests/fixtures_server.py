@@ -211,6 +211,16 @@ def live_server(request):
             print(server.log())
 
 
+@pytest.fixture(scope="module")
+def render_client(live_server):
+    """An HTTP client of the shared server, for tests that render: with no GL renderer there
+    they skip (and fail under CI)."""
+    if not live_server.renders:
+        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
+    with live_server.client() as c:
+        yield c
+
+
 @pytest.fixture(scope="session")
 def pg_url() -> str:
     url = os.environ.get(PG_ENV)

@@ -22,20 +22,12 @@ TWO_TONE = {
 NO_AA = {"outline": False, "antialias": "none", "background": "#ff0000"}
 
 
-@pytest.fixture(scope="module")
-def client(live_server):
-    if not live_server.renders:
-        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
-    with live_server.client() as c:
-        yield c
-
-
 def _pixels(data: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(data)).convert("RGBA"))
 
 
-def test_render_png_shows_the_bands(client):
-    r = client.post(
+def test_render_png_shows_the_bands(render_client):
+    r = render_client.post(
         "api/render", json={"mesh": "sphere", "ramp": BLACK_WHITE, "size": [96, 96], **NO_AA}
     )
     assert r.status_code == 200, r.text
@@ -50,14 +42,14 @@ def test_render_png_shows_the_bands(client):
     assert tuple(px[0, 0]) == (255, 0, 0, 255)
 
 
-def test_ramp_change_changes_only_colours(client):
+def test_ramp_change_changes_only_colours(render_client):
     base = {"mesh": "torus", "size": [64, 64], **NO_AA}
-    a = _pixels(client.post("api/render", json={**base, "ramp": BLACK_WHITE}).content)
+    a = _pixels(render_client.post("api/render", json={**base, "ramp": BLACK_WHITE}).content)
     inverted = {
         **BLACK_WHITE,
         "stops": [{"position": 0, "color": "#ffffff"}, {"position": 0.5, "color": "#000000"}],
     }
-    b = _pixels(client.post("api/render", json={**base, "ramp": inverted}).content)
+    b = _pixels(render_client.post("api/render", json={**base, "ramp": inverted}).content)
     on_mesh = a[..., 1] == a[..., 0]  # not the red background
     assert on_mesh.any()
     assert np.array_equal(255 - a[on_mesh, :3], b[on_mesh, :3])
@@ -66,21 +58,21 @@ def test_ramp_change_changes_only_colours(client):
 @pytest.mark.parametrize(
     "fmt,mime", [("webp", "image/webp"), ("jpeg", "image/jpeg"), ("jpg", "image/jpeg")]
 )
-def test_formats(client, fmt, mime):
-    r = client.post("api/render", json={"mesh": "cube", "size": [48, 48], "format": fmt})
+def test_formats(render_client, fmt, mime):
+    r = render_client.post("api/render", json={"mesh": "cube", "size": [48, 48], "format": fmt})
     assert r.status_code == 200 and r.headers["content-type"] == mime
     assert _pixels(r.content).shape == (48, 48, 4)
 
 
-def test_json_render_matches_sample(client):
-    r = client.post(
+def test_json_render_matches_sample(render_client):
+    r = render_client.post(
         "api/render",
         json={"mesh": "knot", "ramp": TWO_TONE, "size": [64, 48]},
         headers={"Accept": "application/json"},
     )
     assert r.status_code == 200 and r.headers["content-type"] == "application/json"
     body = r.json()
-    sample = client.post("api/ramps/sample", json=TWO_TONE).json()
+    sample = render_client.post("api/ramps/sample", json=TWO_TONE).json()
     assert body["ramp"]["texels"] == sample["texels"] and body["ramp"]["width"] == 32
     assert body["mesh"]["triangles"] > 0 and body["size"] == [64, 48]
     timings = body["timings"]
@@ -104,11 +96,11 @@ def test_json_render_matches_sample(client):
     assert _pixels(base64.b64decode(body["image"])).shape == (48, 64, 4)
 
 
-def test_a_colour_only_change_shows_no_geometry_pass(client):
+def test_a_colour_only_change_shows_no_geometry_pass(render_client):
     body = {"mesh": "knot", "ramp": TWO_TONE, "size": [64, 48], "background": "#102030"}
     json_ = {"Accept": "application/json"}
-    assert client.post("api/render", json=body, headers=json_).status_code == 200
-    again = client.post(
+    assert render_client.post("api/render", json=body, headers=json_).status_code == 200
+    again = render_client.post(
         "api/render",
         json={**body, "background": "#ffffff", "outline": {"silhouette": {"color": "#ff0000"}}},
         headers=json_,
@@ -116,36 +108,40 @@ def test_a_colour_only_change_shows_no_geometry_pass(client):
     assert again["geometry_ms"] == 0.0 and again["composite_ms"] > 0
 
 
-def test_ramp_id_and_preset(client):
-    made = client.post("api/ramps", json={**TWO_TONE, "name": "saved"}).json()
-    by_id = client.post(
+def test_ramp_id_and_preset(render_client):
+    made = render_client.post("api/ramps", json={**TWO_TONE, "name": "saved"}).json()
+    by_id = render_client.post(
         "api/render", json={"mesh": "sphere", "ramp_id": made["id"], "size": [32, 32]}
     )
-    inline = client.post("api/render", json={"mesh": "sphere", "ramp": TWO_TONE, "size": [32, 32]})
+    inline = render_client.post(
+        "api/render", json={"mesh": "sphere", "ramp": TWO_TONE, "size": [32, 32]}
+    )
     assert by_id.status_code == 200 and by_id.content == inline.content
-    preset = client.get("api/presets").json()["presets"][0]["id"]
+    preset = render_client.get("api/presets").json()["presets"][0]["id"]
     assert (
-        client.post(
+        render_client.post(
             "api/render", json={"mesh": "sphere", "ramp": preset, "size": [32, 32]}
         ).status_code
         == 200
     )
-    r = client.post("api/render", json={"mesh": "sphere", "ramp_id": "nope"})
+    r = render_client.post("api/render", json={"mesh": "sphere", "ramp_id": "nope"})
     assert r.status_code == 404 and r.json()["error"]["field"] == "ramp_id"
-    r = client.post("api/render", json={"mesh": "sphere", "ramp": TWO_TONE, "ramp_id": made["id"]})
+    r = render_client.post(
+        "api/render", json={"mesh": "sphere", "ramp": TWO_TONE, "ramp_id": made["id"]}
+    )
     assert r.status_code == 422
 
 
-def test_uploaded_mesh_renders_and_is_reused(client):
+def test_uploaded_mesh_renders_and_is_reused(render_client):
     # A quad at a depth no other upload has, so its first render is its first GPU upload.
     z = time.time_ns() % 1_000_003 / 1e7
     obj = f"v -1 -1 {z}\nv 1 -1 {z}\nv 1 1 {z}\nv -1 1 {z}\nf 1 2 3\nf 1 3 4\n".encode()
-    mesh = client.post("api/meshes", files={"file": ("quad.obj", obj)}).json()
+    mesh = render_client.post("api/meshes", files={"file": ("quad.obj", obj)}).json()
     req = {"mesh": mesh["id"], "size": [32, 32], "camera": {"yaw": 0, "pitch": 0}}
-    first = client.post(
+    first = render_client.post(
         "api/render", json={**req, "ramp": TWO_TONE}, headers={"Accept": "application/json"}
     ).json()
-    second = client.post(
+    second = render_client.post(
         "api/render", json={**req, "ramp": BLACK_WHITE}, headers={"Accept": "application/json"}
     ).json()
     assert first["mesh"]["triangles"] == 2
@@ -155,10 +151,12 @@ def test_uploaded_mesh_renders_and_is_reused(client):
     assert second["timings"]["upload_ms"] == 0
 
 
-def test_corpus_ok_files_render(client, corpus):
+def test_corpus_ok_files_render(render_client, corpus):
     for path in corpus_files(corpus / "ok"):
-        mesh = client.post("api/meshes", files={"file": (path.name, path.read_bytes())}).json()
-        r = client.post(
+        mesh = render_client.post(
+            "api/meshes", files={"file": (path.name, path.read_bytes())}
+        ).json()
+        r = render_client.post(
             "api/render",
             json={"mesh": mesh["id"], "ramp": TWO_TONE, "size": [64, 64], "background": "#ff00ff"},
         )
@@ -167,13 +165,13 @@ def test_corpus_ok_files_render(client, corpus):
         assert (px[..., :3] != (255, 0, 255)).any(axis=-1).sum() > 20, path.name
 
 
-def test_unknown_mesh(client):
-    r = client.post("api/render", json={"mesh": "f" * 32})
+def test_unknown_mesh(render_client):
+    r = render_client.post("api/render", json={"mesh": "f" * 32})
     assert r.status_code == 404 and r.json()["error"]["field"] == "mesh"
 
 
-def test_sheet(client):
-    r = client.post(
+def test_sheet(render_client):
+    r = render_client.post(
         "api/render/sheet",
         json={
             "mesh": "torus",
@@ -185,17 +183,17 @@ def test_sheet(client):
     assert r.status_code == 200, r.text
     px = _pixels(r.content)
     assert px.shape[0] > 3 * 64 and px.shape[1] > 2 * 64
-    r = client.post(
+    r = render_client.post(
         "api/render/sheet", json={"mesh": "torus", "ramps": [TWO_TONE], "views": [{"yaw": "left"}]}
     )
     assert r.status_code == 422 and r.json()["error"]["field"] == "views[0].yaw"
-    r = client.post("api/render/sheet", json={"mesh": "torus", "ramps": [TWO_TONE] * 100})
+    r = render_client.post("api/render/sheet", json={"mesh": "torus", "ramps": [TWO_TONE] * 100})
     assert r.status_code == 413
 
 
 @pytest.mark.parametrize("fmt", ["webp", "gif"])
-def test_turntable(client, fmt):
-    r = client.post(
+def test_turntable(render_client, fmt):
+    r = render_client.post(
         "api/render/turntable",
         json={"mesh": "knot", "ramp": TWO_TONE, "frames": 4, "size": [48, 48], "format": fmt},
     )
@@ -203,9 +201,9 @@ def test_turntable(client, fmt):
     assert r.headers["content-type"] == f"image/{fmt}"
     im = Image.open(io.BytesIO(r.content))
     assert im.n_frames == 4
-    r = client.post("api/render/turntable", json={"mesh": "knot", "frames": 10_000})
+    r = render_client.post("api/render/turntable", json={"mesh": "knot", "frames": 10_000})
     assert r.status_code == 413 and r.json()["error"]["field"] == "frames"
-    r = client.post("api/render/turntable", json={"mesh": "knot", "format": "png"})
+    r = render_client.post("api/render/turntable", json={"mesh": "knot", "format": "png"})
     assert r.status_code == 415
 
 

@@ -15,7 +15,6 @@ from PIL import Image
 from renderer import builtins
 from renderer.params import COMPOSITE_ONLY, RenderParams
 from renderer.ramp import Ramp
-from tests.conftest import skip_or_fail
 
 REDS = {
     "name": "reds",
@@ -133,23 +132,17 @@ def test_material_ramps_are_composite_only():
 # --- through the server: presets and saved ramps are resolved like ``ramp`` ---------------
 
 
-@pytest.fixture(scope="module")
-def client(live_server):
-    if not live_server.renders:
-        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
-    with live_server.client() as c:
-        yield c
+def http_render(render_client, **body):
+    return render_client.post(
+        "api/render", json={"mesh": "two_material", "ramp": BLUES, **VIEW, **body}
+    )
 
 
-def http_render(client, **body):
-    return client.post("api/render", json={"mesh": "two_material", "ramp": BLUES, **VIEW, **body})
-
-
-def test_server_resolves_saved_ramps_and_presets(client):
-    saved = client.post("api/ramps", json=REDS)
+def test_server_resolves_saved_ramps_and_presets(render_client):
+    saved = render_client.post("api/ramps", json=REDS)
     assert saved.status_code in (200, 201), saved.text
     rid = saved.json()["id"]
-    r = client.post(
+    r = render_client.post(
         "api/render",
         json={
             "mesh": "two_material",
@@ -167,12 +160,12 @@ def test_server_resolves_saved_ramps_and_presets(client):
     assert seen <= reds | oneshad | {(255, 255, 255)}  # and the white background
 
 
-def test_unknown_material_and_unknown_id_name_the_field(client):
-    r = http_render(client, material_ramps={"middle": REDS})
+def test_unknown_material_and_unknown_id_name_the_field(render_client):
+    r = http_render(render_client, material_ramps={"middle": REDS})
     assert r.status_code == 422, r.text
     err = r.json()["error"]
     assert err["field"] == "material_ramps.middle"
     assert "no material 'middle'" in err["message"] and "'upper'" in err["message"]
-    r = http_render(client, material_ramps={"upper": "no-such-ramp"})
+    r = http_render(render_client, material_ramps={"upper": "no-such-ramp"})
     assert r.status_code == 404, r.text
     assert r.json()["error"]["field"] == "material_ramps.upper"

@@ -9,7 +9,6 @@ import pytest
 from PIL import Image
 
 from renderer.params import RenderParams
-from tests.conftest import skip_or_fail
 from tests.test_cli import run_cli
 
 REQUEST = {
@@ -32,20 +31,14 @@ REQUEST = {
 }
 
 
-@pytest.fixture(scope="module")
-def client(live_server):
-    if not live_server.renders:
-        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
-    with live_server.client() as c:
-        yield c
-
-
 def _pixels(data: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(data)).convert("RGBA"))
 
 
-def test_a_misspelt_nested_field_is_422_naming_it(client):
-    r = client.post("api/render", json={"mesh": "torus", "outline": {"silhouette": {"widht": 2}}})
+def test_a_misspelt_nested_field_is_422_naming_it(render_client):
+    r = render_client.post(
+        "api/render", json={"mesh": "torus", "outline": {"silhouette": {"widht": 2}}}
+    )
     assert r.status_code == 422
     err = r.json()["error"]
     assert err["field"] == "outline.silhouette.widht"
@@ -63,9 +56,9 @@ def test_a_misspelt_nested_field_is_422_naming_it(client):
     ],
 )
 def test_the_cli_refuses_what_the_api_refuses_in_the_same_words(
-    client, tmp_path, body, field, words
+    render_client, tmp_path, body, field, words
 ):
-    r = client.post("api/render", json={"mesh": "torus", **body})
+    r = render_client.post("api/render", json={"mesh": "torus", **body})
     assert r.status_code == 422 and r.json()["error"]["field"] == field
     message = r.json()["error"]["message"]
     assert words in message
@@ -77,8 +70,8 @@ def test_the_cli_refuses_what_the_api_refuses_in_the_same_words(
 
 
 @pytest.mark.gl
-def test_cli_params_file_gives_the_api_pixels_exactly(client, tmp_path):
-    r = client.post("api/render", json=REQUEST)
+def test_cli_params_file_gives_the_api_pixels_exactly(render_client, tmp_path):
+    r = render_client.post("api/render", json=REQUEST)
     assert r.status_code == 200, r.text
     api = _pixels(r.content)
     params = tmp_path / "render.json"

@@ -18,7 +18,6 @@ from renderer.formats.bundle import bundle_files
 from renderer.params import COMPOSITE_ONLY, RenderParams
 from renderer.presets import PRESETS
 from renderer.ramp import Ramp
-from tests.conftest import skip_or_fail
 
 GREY = Ramp.from_dict(
     {
@@ -110,16 +109,10 @@ def test_target_is_composite_only():
 # --- renders ---------------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def client(live_server):
-    if not live_server.renders:
-        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
-    with live_server.client() as c:
-        yield c
-
-
-def render_json(client, **extra) -> dict:
-    r = client.post("api/render", json={**SPHERE, **extra}, headers={"Accept": "application/json"})
+def render_json(render_client, **extra) -> dict:
+    r = render_client.post(
+        "api/render", json={**SPHERE, **extra}, headers={"Accept": "application/json"}
+    )
     assert r.status_code == 200, r.text
     return r.json()
 
@@ -132,8 +125,8 @@ def greys_across(body: dict) -> list[int]:
     return sorted({int(v) for v in on_sphere[:, 0]})
 
 
-def test_three_as_bundled_drifts_at_most_a_pixel(client):
-    body = render_json(client, target={"engine": "three", "importer": "as_bundled"})
+def test_three_as_bundled_drifts_at_most_a_pixel(render_client):
+    body = render_json(render_client, target={"engine": "three", "importer": "as_bundled"})
     drift = body["target"]
     assert drift["engine"] == "three" and drift["importer"] == "as_bundled"
     assert drift["max_edge_shift_px"] <= 1.0
@@ -142,11 +135,11 @@ def test_three_as_bundled_drifts_at_most_a_pixel(client):
     )
     # a grey ramp loses nothing to the red channel: the same two greys as ours
     assert greys_across(body) == [0x55, 0xF0]
-    assert "target" not in render_json(client)  # no target: no figure
+    assert "target" not in render_json(render_client)  # no target: no figure
 
 
-def test_three_engine_default_shows_the_blur_and_says_so(client):
-    body = render_json(client, target={"engine": "three", "importer": "engine_default"})
+def test_three_engine_default_shows_the_blur_and_says_so(render_client):
+    body = render_json(render_client, target={"engine": "three", "importer": "engine_default"})
     drift = body["target"]
     assert drift["max_edge_shift_px"] > 2.0, drift
     assert drift["differing_share"] > 0.01, drift
@@ -158,9 +151,9 @@ def test_three_engine_default_shows_the_blur_and_says_so(client):
     assert len(levels) >= 6, levels
 
 
-def test_three_drops_colour(client):
+def test_three_drops_colour(render_client):
     """three.js reads the red channel of a grey strip: a coloured ramp previews grey."""
-    body = render_json(client, ramp="lander-two-tone", target=True)
+    body = render_json(render_client, ramp="lander-two-tone", target=True)
     px = np.asarray(Image.open(io.BytesIO(base64.b64decode(body["image"]))).convert("RGB"))
     sphere = px[(px != 255).any(axis=2)]
     assert (sphere[:, 0] == sphere[:, 2]).all()
@@ -168,8 +161,8 @@ def test_three_drops_colour(client):
     assert body["target"]["differing_share"] > 0.1  # the colour is gone, the edges stay
 
 
-def test_bad_engine_names_the_field(client):
-    r = client.post("api/render", json={**SPHERE, "target": {"engine": "unreal"}})
+def test_bad_engine_names_the_field(render_client):
+    r = render_client.post("api/render", json={**SPHERE, "target": {"engine": "unreal"}})
     assert r.status_code == 422
     assert r.json()["error"]["field"] == "target.engine"
     assert "'three'" in r.json()["error"]["message"]

@@ -23,7 +23,6 @@ from PIL import Image
 from renderer import builtins
 from renderer.params import RenderParams
 from renderer.scene import frame, project
-from tests.conftest import skip_or_fail
 
 pytestmark = [pytest.mark.browser, pytest.mark.gl]
 
@@ -90,14 +89,6 @@ window.threeRevision = THREE.REVISION;
 
 
 @pytest.fixture(scope="module")
-def client(live_server):
-    if not live_server.renders:
-        skip_or_fail(f"the server has no renderer: {live_server.health.get('gl')}")
-    with live_server.client() as c:
-        yield c
-
-
-@pytest.fixture(scope="module")
 def page(chromium, live_server):
     context = chromium.new_context(viewport={"width": 800, "height": 600})
     context.set_default_timeout(30_000)
@@ -110,29 +101,29 @@ def page(chromium, live_server):
     context.close()
 
 
-def test_vendored_three_is_served_by_the_app(client):
-    module = client.get("vendor/three/three.module.js")
+def test_vendored_three_is_served_by_the_app(render_client):
+    module = render_client.get("vendor/three/three.module.js")
     assert module.status_code == 200
     assert module.headers["content-type"].startswith("text/javascript")
     # three.module.js imports the core from beside it; both are vendored.
     assert "from './three.core.js'" in module.text
-    core = client.get("vendor/three/three.core.js")
+    core = render_client.get("vendor/three/three.core.js")
     assert core.status_code == 200
     assert f"const REVISION = '{THREE_REVISION}';" in core.text
-    assert "MIT License" in client.get("vendor/three/LICENSE").text
+    assert "MIT License" in render_client.get("vendor/three/LICENSE").text
     # Nothing is loaded from elsewhere: no absolute URL is imported by either file.
     for text in (module.text, core.text):
         assert not re.search(r"""(?:import|from)\s*\(?\s*['"](?:https?:)?//""", text)
 
 
-def _bundle(client, ramp: dict) -> dict[str, bytes]:
-    r = client.post("api/ramps/export?format=bundle&target=three", json=ramp)
+def _bundle(render_client, ramp: dict) -> dict[str, bytes]:
+    r = render_client.post("api/ramps/export?format=bundle&target=three", json=ramp)
     assert r.status_code == 200, r.text
     z = zipfile.ZipFile(io.BytesIO(r.content))
     return {name: z.read(name) for name in z.namelist()}
 
 
-def _ours(client, ramp: dict, extra: dict) -> np.ndarray:
+def _ours(render_client, ramp: dict, extra: dict) -> np.ndarray:
     body = {
         "mesh": "sphere",
         "ramp": ramp,
@@ -143,7 +134,7 @@ def _ours(client, ramp: dict, extra: dict) -> np.ndarray:
         "camera": {"up": "y"},
         **extra,
     }
-    r = client.post("api/render", json=body)
+    r = render_client.post("api/render", json=body)
     assert r.status_code == 200, r.text
     return np.asarray(Image.open(io.BytesIO(r.content)).convert("RGBA"))
 
@@ -210,12 +201,18 @@ def bands(row: np.ndarray) -> list[tuple[int, int, int]]:
 
 @pytest.mark.parametrize("light", sorted(LIGHTS))
 @pytest.mark.parametrize("ramp", [ONE_SHADOW, THREE_BANDS], ids=["one-shadow", "three-bands"])
-def test_three_bundle_shades_the_sphere_band_for_band(client, page, live_server, ramp, light):
+def test_three_bundle_shades_the_sphere_band_for_band(
+    render_client, page, live_server, ramp, light
+):
     extra = LIGHTS[light]
     spec, (_, cy) = _spec(extra)
-    ours = _ours(client, ramp, extra)
+    ours = _ours(render_client, ramp, extra)
     theirs = _three(
-        page, live_server, f"{ramp['name'].replace(' ', '-')}-{light}", _bundle(client, ramp), spec
+        page,
+        live_server,
+        f"{ramp['name'].replace(' ', '-')}-{light}",
+        _bundle(render_client, ramp),
+        spec,
     )
     assert theirs.shape == ours.shape
     # The same silhouette: the sphere covers the same pixels (one-pixel rim differences aside).
