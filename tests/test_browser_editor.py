@@ -742,6 +742,58 @@ def test_a_stop_between_texel_centres_is_named_and_tooltips_give_the_band_start(
     assert "(texel 19)" in white.get_attribute("title")
 
 
+def drag_stop_to(page, index, u, modifier=None):
+    """Drag stop ``index`` (by its centre) to ``u`` of the track's width, ``modifier`` held."""
+    box = page.locator("#editor >> .stop").nth(index).bounding_box()
+    track = page.locator("#editor >> .track").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    to = track["x"] + track["width"] * u
+    if modifier:
+        page.keyboard.down(modifier)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for i in range(1, 9):
+        page.mouse.move(x + (to - x) * i / 8, y + 2)
+    page.mouse.up()
+    if modifier:
+        page.keyboard.up(modifier)
+
+
+def test_snap_to_texels_puts_a_dragged_stop_on_a_texel_edge(editor, tmp_path, session):
+    _, _, url = session
+    doc = {
+        "name": "Snap",
+        "interpolation": "constant",
+        "color_space": "srgb",
+        "width": 8,
+        "stops": [{"position": 0, "color": "#202020"}, {"position": 0.75, "color": "#ffffff"}],
+    }
+    import_doc(editor, tmp_path, doc)
+    editor.check("#snap-texels")
+    drag_stop_to(editor, 1, 0.33)
+    assert stops(editor) == [[0, "#202020"], [0.375, "#ffffff"]]  # 3/8, exactly
+    wait_settled(editor)
+    snapped = {**doc, "stops": [doc["stops"][0], {"position": 0.375, "color": "#ffffff"}]}
+    texels = editor.request.post(url + "api/ramps/sample", data=snapped).json()["texels"]
+    assert [t[:3] == [1, 1, 1] for t in texels] == [False] * 3 + [True] * 5
+    assert strip_texels(editor) == ["#202020ff"] * 3 + ["#ffffffff"] * 5
+    assert editor.get_attribute("#editor >> .stop >> nth=1", "data-texel") == "3"
+    # Shift inverts the setting for that drag: the stop goes where the pointer went
+    drag_stop_to(editor, 1, 0.58, modifier="Shift")
+    free = stops(editor)[1][0]
+    assert free == pytest.approx(0.58, abs=0.01) and free * 8 != round(free * 8)
+    # the setting is kept with the session
+    editor.wait_for_function(
+        "() => JSON.parse(localStorage.getItem('shade-table.session'))?.prefs?.snapTexels"
+    )
+    editor.reload()
+    editor.wait_for_selector("html[data-ready]")
+    assert editor.is_checked("#snap-texels")
+    wait_settled(editor)
+    drag_stop_to(editor, 1, 0.9)
+    assert stops(editor)[1] == [0.875, "#ffffff"]
+
+
 def test_click_on_the_bar_adds_a_stop(editor):
     track = editor.locator("#editor >> .track")
     box = track.bounding_box()

@@ -118,6 +118,12 @@ export function keyStep(width, large = false) {
   return large ? 10 * step : step;
 }
 
+/** The texel edge k / W nearest ``position``: a stop there starts its band at texel k (the
+ * edge lies halfway between two centres, so float noise can't push it over one). */
+export function snapToEdge(position, width) {
+  return clampPosition(Math.round(clamp(position, 0, 1) * width) / width);
+}
+
 /** The position for a key on a focused stop, or null if the key is not a slider key. */
 export function positionForKey(key, position, width, shift = false) {
   const step = keyStep(width, shift);

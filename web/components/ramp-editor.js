@@ -11,10 +11,13 @@
 // arrows move the stop by one texel (Shift: ten), Home/End to the ends; a key held down (or
 // pressed once) is one gesture, "start" on the first press, "end" on release or blur, so the
 // app makes it one undo step. Each handle's text names the texel where its band starts.
+// With ``snap`` on, a dragged stop lands on a texel edge k/W, where its band then starts;
+// holding Shift during a drag inverts ``snap`` for as long as it is held (Shift, because Ctrl
+// is undo/redo/save and a Ctrl+click is the context menu on macOS).
 
 import { formatHex } from "../color.js";
 import { pointerDrag } from "../pointer-drag.js";
-import { evaluate, midpointBeside, positionForKey, sortStops, stopBands } from "../ramp-math.js";
+import { evaluate, midpointBeside, positionForKey, snapToEdge, sortStops, stopBands } from "../ramp-math.js";
 import { Component, html } from "./base.js";
 
 const template = html(`
@@ -59,6 +62,8 @@ export class RampEditor extends Component {
   #drag = null;
   #key = null; // the key held on a handle: {id, key}, one gesture until it is released
   #resize = null;
+  /** Snap dragged stops to texel edges (Shift inverts it during a drag). */
+  snap = false;
 
   constructor() {
     super(template);
@@ -162,7 +167,8 @@ export class RampEditor extends Component {
       d.moved = true;
       this.emit("stop-move", { id: d.id, position: this.#ramp.stops.find((s) => s.id === d.id).position, phase: "start" });
     }
-    const position = Math.min(1, Math.max(0, this.#positionAt(e.clientX) - d.offset));
+    let position = Math.min(1, Math.max(0, this.#positionAt(e.clientX) - d.offset));
+    if (this.snap !== e.shiftKey) position = snapToEdge(position, this.#ramp.width);
     this.emit("stop-move", { id: d.id, position, phase: "move" });
   }
 

@@ -43,7 +43,12 @@ export function initialState() {
   }
   return { ramp, selected: ramp.stops[ramp.stops.length - 1].id, view: restoreView(saved?.view),
            libraryId: saved?.libraryId ?? null, savedKey: saved?.savedKey ?? null,
-           readOnly: !!saved?.readOnly };
+           readOnly: !!saved?.readOnly, prefs: restorePrefs(saved?.prefs) };
+}
+
+/** The editor's own settings (not part of the render request), kept with the session. */
+function restorePrefs(saved) {
+  return { snapTexels: saved?.snapTexels === true };
 }
 
 /** Library id → edit token, for the ramps this browser saved. */
@@ -54,7 +59,7 @@ export function install(store) {
   function persist() {
     const s = store.get();
     writeJSON(SESSION_KEY, { ramp: toDocument(s.ramp), view: s.view, libraryId: s.libraryId,
-                             savedKey: s.savedKey, readOnly: s.readOnly });
+                             savedKey: s.savedKey, readOnly: s.readOnly, prefs: s.prefs });
   }
   return { persist, persistSoon: debounce(persist, 300) };
 }

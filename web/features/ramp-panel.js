@@ -49,6 +49,7 @@ export function install(store) {
     stopDelete: $("#stop-delete"),
     picker: $("#picker"),
     stopsWarning: $("#stops-warning"),
+    snap: $("#snap-texels"),
   };
 
   function selectedStop(state = store.get()) {
@@ -63,6 +64,8 @@ export function install(store) {
     }
     el.editor.ramp = ramp;
     el.editor.selected = state.selected;
+    el.editor.snap = state.prefs.snapTexels;
+    el.snap.checked = state.prefs.snapTexels;
     if (document.activeElement !== el.name) el.name.value = ramp.name;
     el.interpolation.value = ramp.interpolation;
     el.colorSpace.value = ramp.color_space;
@@ -111,6 +114,7 @@ export function install(store) {
     requestAnimationFrame(() => el.editor.focusStop(next));
   }
   el.stopDelete.addEventListener("click", () => removeSelected());
+  el.snap.addEventListener("change", () => store.set({ prefs: { ...store.get().prefs, snapTexels: el.snap.checked } }));
 
   el.picker.addEventListener("color-change", (e) => {
     const { hex, phase } = e.detail;
