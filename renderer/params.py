@@ -356,18 +356,51 @@ class HatchingStyle(_Model):
     paper: Hex = Field("#ffffff", description="colour between strokes, sRGB (× the surface colour)")
 
 
+#: the textured style's ``image``: at most this many pixels a side, and bytes of PNG/JPEG file
+MAX_PATTERN_IMAGE_SIDE = 1024
+MAX_PATTERN_IMAGE_BYTES = 2 * 1024 * 1024
+
+
 class TexturedStyle(_Model):
     """Lander's ToonTex: the ramp's alpha blends the surface colour with a shadow texture (a
-    built-in pattern in ink, screen space): alpha 1 is plain cel, alpha 0 the whole pattern.
-    Two-column ``.shd`` tables (grey, alpha) render as he meant."""
+    built-in pattern, or an image's darkness, in ink, screen space): alpha 1 is plain cel,
+    alpha 0 the whole pattern. Two-column ``.shd`` tables (grey, alpha) render as he meant."""
 
     kind: Literal["textured"]
     pattern: Literal["hatch", "crosshatch", "dots", "paper"] = Field(
-        "hatch", description="the shadow texture"
+        "hatch", description="the built-in shadow texture (unless image is given)"
     )
-    period: Number = Field(6.0, ge=2, le=128, description="pattern repeat, output pixels")
+    # A data URL keeps the request self-contained: no upload to store, expire or share
+    # between servers, and a render, sheet or saved request replays from its JSON alone.
+    image: str | None = Field(
+        None,
+        description="a shadow texture of your own, instead of pattern: a PNG or JPEG as a data "
+        f"URL (data:image/png;base64,...), at most {MAX_PATTERN_IMAGE_SIDE}×"
+        f"{MAX_PATTERN_IMAGE_SIDE} pixels and {MAX_PATTERN_IMAGE_BYTES // 1024 // 1024} MiB; its "
+        "darkness (1 − the sRGB grey, × its alpha) is the ink, tiled period pixels wide",
+    )
+    period: Number = Field(
+        6.0,
+        ge=2,
+        le=MAX_PATTERN_IMAGE_SIDE,
+        description="pattern repeat, output pixels (an image: its width on screen; its own "
+        "width in pixels shows it one to one)",
+    )
     angle: Angle = Field(45.0)
     ink: Hex = Field("#000000", description="the pattern's colour, sRGB")
+
+    @field_validator("image")
+    @classmethod
+    def _decodable(cls, value: str | None) -> str | None:
+        if value is None:
+            return None
+        from renderer.styles import pattern_image
+
+        try:
+            pattern_image(value)  # cached: the render decodes it from the cache
+        except ShadeTableError as e:
+            raise _Breach(e.message, None, type(e)) from None
+        return value
 
 
 class MatcapStyle(_Model):

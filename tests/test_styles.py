@@ -272,6 +272,154 @@ def test_textured_shows_the_shadow_texture_exactly_where_alpha_is_below_one(
     assert share > 0.1, f"alpha < 1: the pattern shows ({share:.0%} of pixels differ)"
 
 
+# --- textured: an image of your own ----------------------------------------------------------
+
+#: an 8×8 two-level pattern, random so that a flip, a turn or a shift of it would show
+PATTERN = np.random.default_rng(7).random((8, 8)) < 0.5  # True: dark
+
+
+def _data_url(pixels: np.ndarray, kind: str = "PNG") -> str:
+    import base64
+    import io
+
+    from PIL import Image
+
+    out = io.BytesIO()
+    Image.fromarray(pixels).save(out, format=kind)
+    media = "image/png" if kind == "PNG" else "image/jpeg"
+    return f"data:{media};base64," + base64.b64encode(out.getvalue()).decode()
+
+
+def _pattern_url(pattern: np.ndarray = PATTERN) -> str:
+    return _data_url(np.where(pattern, 0, 255).astype(np.uint8))
+
+
+def test_textured_image_shows_exactly_that_pattern_where_alpha_is_below_one(render, sphere, corpus):
+    from renderer import formats
+
+    path = corpus / "lander" / "two-column.shd"
+    table = formats.read(path.read_bytes(), filename=path.name).sample()
+    assert set(np.unique(table[:, 3])) == {0.0, 1.0}
+    # One image texel an output pixel, unturned: tiles start at the top-left (320 = 40 × 8).
+    style = {"kind": "textured", "image": _pattern_url(), "period": 8, "angle": 0}
+    body = sphere_body(style, antialias=1)
+    textured = render(sphere, table, **body).image.astype(int)
+    cel = render(sphere, table, **sphere_body("cel", antialias=1)).image.astype(int)
+    n, r, fr = ortho_normals(RenderParams.from_dict(body), sphere)
+    u = np.maximum(n @ fr.light_dir.astype(np.float64), 0)
+    texel = np.minimum((u * len(table)).astype(int), len(table) - 1)
+    shaded = table[texel, 3] < 1
+    inner = r < 0.97
+    rows, cols = np.indices(shaded.shape)
+    dark = PATTERN[rows % 8, cols % 8]
+    differs = np.abs(textured - cel).max(-1) > 0
+    lit = inner & ~ndimage.binary_dilation(shaded, iterations=1)
+    assert lit.sum() > 1000 and not differs[lit].any(), "alpha 1: the cel render, to the bit"
+    deep = inner & ndimage.binary_erosion(shaded, iterations=1)
+    assert deep.sum() > 1000
+    # Alpha 0: the whole ink (black) on the image's dark texels, the cel colour on its light.
+    assert np.array_equal(differs[deep], dark[deep])
+    assert (textured[deep & dark][:, :3] == 0).all()
+
+
+def test_textured_image_reads_its_darkness_and_tiles_at_the_angle(render):
+    # A flat-lit face with a one-colour ramp of alpha 0: the ink share is the image's darkness.
+    grey = np.full((16, 16), 128, np.uint8)
+    body = {
+        "size": [128, 128],
+        "camera": {"projection": "orthographic", "yaw": 0, "pitch": 0, "zoom": 2.5},
+        "light": {"direction": [0, 0, 1]},
+        "base_color": "#ffffff",
+        "outline": NO_LINES,
+        "antialias": 1,
+        "style": {"kind": "textured", "image": _data_url(grey), "period": 16, "angle": 30},
+    }
+    res = render(builtins.cube(), Ramp.create([(0.0, (1.0, 1.0, 1.0, 0.0))]), **body)
+    ink = ink_share(res.image[32:-32, 32:-32])
+    assert abs(float(ink.mean()) - (1 - 128 / 255)) < 0.01
+    assert float(ink.std()) < 0.01
+
+
+def test_changing_only_the_image_runs_only_the_composite(render, renderer, sphere, corpus):
+    from renderer import formats
+
+    path = corpus / "lander" / "two-column.shd"
+    table = formats.read(path.read_bytes(), filename=path.name).sample()
+    first = {"kind": "textured", "image": _pattern_url(), "period": 8}
+    a = render(sphere, table, key="styles-image", **sphere_body(first))
+    passes = renderer.geometry_passes
+    second = first | {"image": _pattern_url(~PATTERN)}
+    b = render(None, table, key="styles-image", **sphere_body(second))
+    assert b.info["gbuffer_hit"] and renderer.geometry_passes == passes
+    assert not np.array_equal(a.image, b.image)
+    assert RenderParams.from_dict(sphere_body(first)).geometry_key() == (
+        RenderParams.from_dict(sphere_body(second)).geometry_key()
+    )
+
+
+def test_a_jpeg_image_is_read_too():
+    from renderer import styles as st
+
+    url = _data_url(np.zeros((4, 4, 3), np.uint8), "JPEG")
+    style = RenderParams.from_dict({"style": {"kind": "textured", "image": url}}).style
+    assert np.allclose(st.pattern_image(style.image).ink, 1.0, atol=0.02)
+
+
+def _limit_cases():
+    import base64
+    import zlib
+
+    from renderer.params import MAX_PATTERN_IMAGE_BYTES, MAX_PATTERN_IMAGE_SIDE
+
+    side = MAX_PATTERN_IMAGE_SIDE + 1
+    # A 1025×1025 PNG is small compressed; its header alone must refuse it.
+    wide = _data_url(np.zeros((side, side), np.uint8))
+    heavy = "data:image/png;base64," + "A" * (MAX_PATTERN_IMAGE_BYTES // 3 * 4 + 8)
+    good = _pattern_url()
+    raw = base64.b64decode(good.partition(",")[2])
+    cut = raw[: len(raw) - 20]  # IDAT cut short, IEND gone
+    not_png = zlib.compress(b"hello")
+    return [
+        (wide, 413, f"{side}×{side} pixels, over the limit of 1024×1024"),
+        (heavy, 413, "over the limit of 2097152 (2 MiB)"),
+        ("data:image/png;base64," + base64.b64encode(cut).decode(), 422, "PNG image"),
+        ("data:image/png;base64," + base64.b64encode(not_png).decode(), 422, "not a PNG"),
+        ("data:image/png;base64,@@@@", 422, "base64 is malformed"),
+        ("data:image/gif;base64,R0lGOD==", 422, "PNG or JPEG"),
+        ("https://example.com/paper.png", 422, "data URL"),
+    ]
+
+
+@pytest.mark.parametrize("case", range(7))
+def test_a_bad_image_is_refused_naming_style_image(case):
+    from renderer.errors import LimitError
+
+    image, status, words = _limit_cases()[case]
+    with pytest.raises((ParamsError, LimitError)) as e:
+        RenderParams.from_dict({"style": {"kind": "textured", "image": image}})
+    assert isinstance(e.value, LimitError) == (status == 413)
+    assert e.value.field == "style.image"
+    assert words in e.value.message, e.value.message
+
+
+def test_an_image_over_http_renders_and_a_bad_one_is_refused(render_client):
+    base = {"mesh": "sphere", "size": [64, 64], "antialias": "none", "outline": False}
+    ramp = {"stops": [{"position": 0, "color": "#ffffff00"}], "width": 2}
+    style = {"kind": "textured", "image": _pattern_url(), "period": 8, "angle": 0}
+    r = render_client.post("api/render", json=base | {"ramp": ramp, "style": style})
+    assert r.status_code == 200, r.text
+    inverse = style | {"image": _pattern_url(~PATTERN)}
+    r2 = render_client.post("api/render", json=base | {"ramp": ramp, "style": inverse})
+    assert r2.status_code == 200 and r2.content != r.content
+    for image, status, words in _limit_cases()[:3]:
+        r = render_client.post(
+            "api/render", json=base | {"style": {"kind": "textured", "image": image}}
+        )
+        assert r.status_code == status, r.text
+        error = r.json()["error"]
+        assert error["field"] == "style.image" and words in error["message"]
+
+
 # --- matcap --------------------------------------------------------------------------------
 
 

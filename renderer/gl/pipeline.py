@@ -174,6 +174,12 @@ class CelRenderer:
             tex.repeat_x = tex.repeat_y = True
             tex.build_mipmaps()
             tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        elif data.ndim == 2:  # (h, w) ink: a textured style's image, tiled
+            h, w = data.shape
+            tex = self.ctx.texture((w, h), 1, data.tobytes(), dtype="f4")
+            tex.repeat_x = tex.repeat_y = True
+            tex.build_mipmaps()
+            tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         else:  # (h, w, 4) colour
             h, w = data.shape[:2]
             tex = self.ctx.texture((w, h), 4, data.tobytes(), dtype="f4")
@@ -527,6 +533,8 @@ class CelRenderer:
             tex.use(3)
             s(prog, "u_tam", 3)
             s(prog, "u_matcap", 3)
+        # Always a unit of its own: a sampler left on unit 0 would meet u_gsurface's type there.
+        s(prog, "u_image", 3)
         if gb.aux is not None:
             gb.aux.use(4)
             s(prog, "u_gaux", 4)

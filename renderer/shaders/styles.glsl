@@ -104,9 +104,11 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
 #if STYLE == 3
 // Textured (Lander's ToonTex): the ramp's alpha blends the surface colour with a shadow
 // texture, a built-in pattern of ink (renderer/styles.py PATTERNS), antialiased by its
-// distance to the stroke over a sample's width.
-uniform int u_pattern;     // 0 hatch, 1 crosshatch, 2 dots, 3 paper
+// distance to the stroke over a sample's width, or an image's ink (style.image) tiled u_period
+// output pixels wide, mipmapped for the size it is drawn at.
+uniform int u_pattern;     // 0 hatch, 1 crosshatch, 2 dots, 3 paper, 4 the image
 uniform float u_period;    // output pixels
+uniform sampler2D u_image; // ink, bottom row first, repeating (renderer/styles.py PatternImage)
 
 float band(float d, float half_width) {  // d, half_width in output pixels
     return clamp((half_width - d) * float(u_factor) + 0.5, 0.0, 1.0);
@@ -123,6 +125,13 @@ float grain(vec2 q) {  // value noise, one cell an output pixel
 }
 
 float pattern(vec2 q) {
+    if (u_pattern == 4) {
+        vec2 size = vec2(textureSize(u_image, 0));
+        // An explicit level (texels per output pixel): the supersamples are averaged, and
+        // the implicit derivatives are undefined under the branches that call this.
+        float lod = max(log2(size.x / u_period), 0.0);
+        return textureLod(u_image, q / (u_period * vec2(1.0, size.y / size.x)), lod).r;
+    }
     vec2 f = (fract(q / u_period) - 0.5) * u_period;
     float half_width = max(0.5, 0.15 * u_period);
     if (u_pattern == 0) return band(abs(f.y), half_width);
