@@ -870,6 +870,59 @@ def test_latest_edit_wins_even_when_old_responses_arrive_last(editor):
     assert "#10c040" in editor.get_attribute("#view", "data-stops")
 
 
+# A real screen pick can't be driven headless: the page gets an EyeDropper whose open()
+# resolves as Chromium's does after a click on the screen.
+EYEDROPPER_STUB = """window.eyedropperOpens = 0;
+window.EyeDropper = class {
+    open() { window.eyedropperOpens++; return Promise.resolve({ sRGBHex: "#12ab34" }); }
+};"""
+
+
+def fresh_editor(chromium, url, init_script):
+    """A new profile's editor with ``init_script`` run before the page's own: (context, page)."""
+    context = chromium.new_context(viewport=VIEWPORT)
+    context.set_default_timeout(TIMEOUT_MS)
+    context.add_init_script(init_script)
+    page = context.new_page()
+    page.goto(url)
+    page.wait_for_selector("html[data-ready]")
+    wait_settled(page)
+    return context, page
+
+
+def test_the_eyedropper_sets_the_stops_colour_in_one_undo_step(editor, chromium, session):
+    _, _, url = session
+    context, page = fresh_editor(chromium, url, EYEDROPPER_STUB)
+    try:
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        assert selected_position(page) == 0.375  # the white stop
+        page.click("#picker >> button.dropper")
+        page.wait_for_function("() => document.querySelector('#picker').value === '#12ab34'")
+        assert page.evaluate("window.eyedropperOpens") == 1
+        assert stops(page) == [[0, "#66667f"], [0.375, "#12ab34"]]
+        assert page.input_value("#picker >> input.hex") == "#12ab34"
+        wait_settled(page)
+        doc = doc_of([(0, "#66667f"), (0.375, "#12ab34")])
+        texels = page.request.post(url + "api/ramps/sample", data=doc).json()["texels"]
+        want = ["#" + bytes(round(v * 255) for v in t).hex() for t in texels]
+        assert want == ["#66667fff"] * 12 + ["#12ab34ff"] * 20
+        assert strip_texels(page) == want
+        page.keyboard.press("Control+z")  # one step back to white
+        assert stops(page) == [[0, "#66667f"], [0.375, "#ffffff"]]
+        assert page.is_disabled("#undo")
+        assert errors == []
+    finally:
+        context.close()
+    # where the browser has no EyeDropper there is no button
+    context, page = fresh_editor(chromium, url, "delete window.EyeDropper")
+    try:
+        assert page.evaluate("typeof window.EyeDropper") == "undefined"
+        assert page.locator("#picker >> button.dropper").is_hidden()
+    finally:
+        context.close()
+
+
 def test_bad_hex_shows_an_error_and_posts_nothing(editor, session):
     _, log, _ = session
     # The editor fixture left it settled with an empty log, so any request from here on is one

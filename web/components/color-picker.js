@@ -4,6 +4,8 @@
 // phase "start" | "move" | "end" while a slider is dragged and "commit" for a keyboard step or
 // a valid hex entry. An invalid hex entry dispatches nothing: the field says what is wrong
 // (aria-invalid + a message) until it is fixed or Escape restores the current colour.
+// Where the browser has the EyeDropper API a button beside the swatch picks a colour from the
+// screen ("commit"; the alpha stays, a screen pixel has none); elsewhere the button is hidden.
 
 import { formatHex, hsvToRgb, parseHex, rgbToHsv } from "../color.js";
 import { pointerDrag } from "../pointer-drag.js";
@@ -40,6 +42,11 @@ const template = html(`
           color: var(--fg, #e6e7e9); background: var(--field, #17191c);
           border: 1px solid var(--line, #3a3e44); border-radius: 4px; padding: 6px 8px; }
   input:focus { outline: none; border-color: var(--accent, #e8b45a); }
+  .dropper { flex: none; width: 28px; height: 28px; padding: 0; display: grid; place-items: center;
+             color: var(--fg, #e6e7e9); background: var(--field, #17191c); cursor: pointer;
+             border: 1px solid var(--line, #3a3e44); border-radius: 4px; }
+  .dropper:hover, .dropper:focus-visible { border-color: var(--accent, #e8b45a); outline: none; }
+  .dropper[hidden] { display: none; }
   input[aria-invalid="true"] { border-color: var(--danger, #e5645a); }
   .error { min-height: 1.2em; margin: -4px 0 0; font-size: 12px; color: var(--danger, #e5645a); }
 </style>
@@ -51,6 +58,10 @@ const template = html(`
      aria-valuemin="0" aria-valuemax="100"><div class="knob"></div></div>
 <div class="row">
   <span class="swatch" part="swatch"></span>
+  <button class="dropper" part="dropper" type="button" hidden title="Pick a colour from the screen"
+          aria-label="Pick a colour from the screen"><svg width="16" height="16" viewBox="0 0 16 16"
+          aria-hidden="true" fill="none" stroke="currentColor" stroke-width="1.5"
+          stroke-linejoin="round"><path d="M10.5 2.5l3 3-2 2-3-3zM9 6l-6 6v1.5h1.5l6-6"/></svg></button>
   <input class="hex" part="hex" spellcheck="false" autocomplete="off" maxlength="9"
          aria-label="Hex colour" aria-describedby="err">
 </div>
@@ -68,6 +79,9 @@ export class ColorPicker extends Component {
     this.alpha = this.$(".alpha");
     this.input = this.$("input");
     this.errorEl = this.$(".error");
+    this.dropper = this.$(".dropper");
+    this.dropper.hidden = typeof window.EyeDropper !== "function";
+    this.dropper.addEventListener("click", () => this.#pickFromScreen());
 
     for (const [el, kind] of [[this.sv, "sv"], [this.hue, "h"], [this.alpha, "a"]]) {
       pointerDrag(el, {
@@ -172,6 +186,22 @@ export class ColorPicker extends Component {
     }
     this.#showError("");
     this.value = formatHex(c);
+    this.#changed("commit");
+  }
+
+  async #pickFromScreen() {
+    let picked;
+    try {
+      picked = await new window.EyeDropper().open();
+    } catch (err) {
+      // Escape (or a click away) cancels the pick: nothing to say.
+      if (err?.name !== "AbortError") this.#showError("The eyedropper could not read the screen");
+      return;
+    }
+    const c = parseHex(picked?.sRGBHex ?? "");
+    if (!c) return this.#showError("The eyedropper gave no colour");
+    this.#showError("");
+    this.value = formatHex({ ...c, a: this.#hsva.a });
     this.#changed("commit");
   }
 
