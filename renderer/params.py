@@ -378,6 +378,8 @@ class TexturedStyle(_Model):
         f"URL (data:image/png;base64,...), at most {MAX_PATTERN_IMAGE_SIDE}×"
         f"{MAX_PATTERN_IMAGE_SIDE} pixels and {MAX_PATTERN_IMAGE_BYTES // 1024 // 1024} MiB; its "
         "darkness (1 − the sRGB grey, × its alpha) is the ink, tiled period pixels wide",
+        # Says what the string holds, so a client (the editor) offers a file picker for it.
+        json_schema_extra={"format": "data-url", "contentMediaType": "image/png"},
     )
     period: Number = Field(
         6.0,

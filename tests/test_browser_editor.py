@@ -495,6 +495,37 @@ def test_choosing_halftone_sends_its_style_and_changes_the_preview(editor, sessi
     assert editor.locator("#style-options select[name=pattern] option").count() == 4
 
 
+def test_the_textured_style_takes_an_image_file(editor, session, tmp_path):
+    """The textured style's image (a data URL in the schema, marked format data-url) is a file
+    picker: the file goes out as a data URL byte for byte, None puts the pattern back."""
+    import base64
+
+    from PIL import Image
+
+    _, log, _ = session
+    use_sphere_white(editor)
+    editor.select_option("#style-kind", "textured")
+    wait_settled(editor)
+    before = rgba(preview_png(editor))
+    picture = tmp_path / "stripes.png"
+    stripes = np.zeros((8, 8), np.uint8)
+    stripes[:, ::2] = 255
+    Image.fromarray(stripes, "L").save(picture)
+    editor.set_input_files("#style-options input[name=image]", str(picture))
+    editor.wait_for_function("() => (window.shadeTable.store.get().view.style || {}).image != null")
+    wait_settled(editor)
+    sent = render_bodies(log)[-1]["style"]["image"]
+    assert sent.startswith("data:image/png;base64,")
+    assert base64.b64decode(sent.split(",", 1)[1]) == picture.read_bytes()
+    # The server took it (the style blends by the ramp's alpha, which this ramp keeps at 1, so
+    # the picture itself stays cel: tests/test_styles.py checks where the image shows).
+    assert editor.inner_text("#style-error") == ""
+    assert rgba(preview_png(editor)).shape == before.shape
+    editor.click("#style-options label:has(input[name=image]) button")
+    wait_settled(editor)
+    assert render_bodies(log)[-1]["style"]["image"] is None
+
+
 def test_the_matcap_download_equals_the_api_export(editor, session):
     _, log, url = session
     with editor.expect_download() as dl:

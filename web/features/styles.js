@@ -130,6 +130,9 @@ export function install(store) {
       input = document.createElement("input");
       input.type = "color";
       input.value = colourValue(value);
+    } else if (spec.format === "data-url") {
+      // A file of the user's own (the textured style's image), sent as a data URL.
+      return imageControl(name, label);
     } else {
       input = document.createElement("input");
       input.type = "number";
@@ -164,6 +167,38 @@ export function install(store) {
     return label;
   }
 
+  /** A file picker for a data-URL option, with a button that clears it. */
+  function imageControl(name, label) {
+    const input = document.createElement("input");
+    input.type = "file";
+    input.accept = "image/png,image/jpeg";
+    input.name = name;
+    input.dataset.option = name;
+    input.dataset.kind = "file";
+    const clear = document.createElement("button");
+    clear.type = "button";
+    clear.className = "small";
+    clear.textContent = "None";
+    clear.title = "back to the built-in pattern";
+    input.addEventListener("change", () => {
+      const file = input.files?.[0];
+      if (!file) return;
+      const reader = new FileReader();
+      reader.onload = () => {
+        el.error.textContent = "";
+        patch((view) => (view.style = { ...view.style, [name]: reader.result }));
+      };
+      reader.onerror = () => (el.error.textContent = `${words(name)}: could not read ${file.name}`);
+      reader.readAsDataURL(file);
+    });
+    clear.addEventListener("click", () => {
+      input.value = "";
+      patch((view) => (view.style = { ...view.style, [name]: null }));
+    });
+    label.append(input, clear);
+    return label;
+  }
+
   function render({ view }) {
     const style = view.style ?? { kind: "cel" };
     const model = models[style.kind];
@@ -174,7 +209,7 @@ export function install(store) {
     if (shownKind === style.kind) {
       // Same controls: refresh values, except in the field being typed in.
       for (const input of el.options.querySelectorAll("[data-option]")) {
-        if (document.activeElement === input) continue;
+        if (document.activeElement === input || input.dataset.kind === "file") continue;
         const v = style[input.dataset.option];
         if (input.type === "checkbox") input.checked = !!v;
         else if (input.type === "color") input.value = colourValue(v);
