@@ -110,6 +110,18 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=False)
 
 
+class _Coloured:
+    """A part with an sRGB ``color`` field, which each declares with its own default and
+    meaning (declared only for the type checker here: a runtime annotation would make pydantic
+    put the field first in every model and in the schema)."""
+
+    if typing.TYPE_CHECKING:
+        color: str
+
+    def linear_color(self) -> np.ndarray:
+        return linear_rgb(self.color)
+
+
 def _switch(value: object) -> object:
     # An optional part: true turns it on with its defaults, false (or null) turns it off.
     if value is True:
@@ -148,7 +160,7 @@ class Camera(_Model):
         return self.model_copy(update={"up": up})
 
 
-class Light(_Model):
+class Light(_Coloured, _Model):
     """A directional light. ``direction`` points from the surface towards the light."""
 
     direction: tuple[Number, Number, Number] = Field(
@@ -202,18 +214,12 @@ class Light(_Model):
             raise ValueError("must not be the zero vector")
         return v
 
-    def linear_color(self) -> np.ndarray:
-        return linear_rgb(self.color)
 
-
-class Line(_Model):
+class Line(_Coloured, _Model):
     """One kind of outline. A width of 0 turns it off."""
 
     width: Number = Field(1.0, ge=0, le=MAX_LINE_WIDTH, description="output pixels")
     color: Hex = Field("#000000", description="sRGB")
-
-    def linear_color(self) -> np.ndarray:
-        return linear_rgb(self.color)
 
 
 class SilhouetteLine(Line):
@@ -233,10 +239,6 @@ class CreaseLine(Line):
     )
 
 
-def _zero_width_off(line: Line | None) -> Line | None:
-    return None if line is not None and line.width == 0 else line
-
-
 class Outline(_Model):
     """Lines drawn over the shaded mesh; each kind ``true``, ``false``/``null`` or an object."""
 
@@ -254,7 +256,11 @@ class Outline(_Model):
     @field_validator("silhouette", "crease", "material", "boundary")
     @classmethod
     def _width_zero_is_off(cls, line: Line | None) -> Line | None:
-        return _zero_width_off(line)
+        return None if line is not None and line.width == 0 else line
+
+
+#: the kinds of line, in the order the G-buffer numbers them (shaders/flat.frag)
+LINE_KINDS = tuple(Outline.model_fields)
 
 
 class Antialias(_Model):
@@ -268,17 +274,14 @@ class Antialias(_Model):
     )
 
 
-class Specular(_Model):
+class Specular(_Coloured, _Model):
     """A hard highlight band: where N·H ≥ threshold the colour is added."""
 
     color: Hex = Field("#ffffff", description="sRGB")
     threshold: Number = Field(0.95, ge=0, le=1, description="N·H above which the band shows")
 
-    def linear_color(self) -> np.ndarray:
-        return linear_rgb(self.color)
 
-
-class Rim(_Model):
+class Rim(_Coloured, _Model):
     """A hard rim band: where 1 − N·V ≥ 1 − width the colour is added."""
 
     color: Hex = Field("#ffffff", description="sRGB")
@@ -286,9 +289,6 @@ class Rim(_Model):
         0.25, ge=0, le=1, description="fraction of the N·V range, from the silhouette in"
     )
     lit_only: bool = Field(True, strict=True, description="only on the side facing the light")
-
-    def linear_color(self) -> np.ndarray:
-        return linear_rgb(self.color)
 
 
 # --- styles: the look each sample of the surface gets from the ramp -------------------------
@@ -471,6 +471,8 @@ def _background(value: object) -> object:
 
 
 Side = Annotated[Whole, Field(ge=1, le=MAX_SIZE)]
+#: [width, height]; a number is a square
+Size = Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)]
 
 
 class RenderParams(_Model):
@@ -480,16 +482,12 @@ class RenderParams(_Model):
     light: Light = Field(Light(), description="the directional light")
     outline: Annotated[
         Outline,
-        BeforeValidator(
-            lambda v: {k: None for k in Outline.model_fields} if v is None or v is False else v
-        ),
+        BeforeValidator(lambda v: dict.fromkeys(LINE_KINDS) if v is None or v is False else v),
     ] = Field(
         Outline(),
         description="silhouette, crease, material and boundary lines; false turns all off",
     )
-    size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
-        (512, 512), description="[width, height] in pixels (a number: square)"
-    )
+    size: Size = Field((512, 512), description="[width, height] in pixels (a number: square)")
     background: Annotated[Hex | None, BeforeValidator(_background)] = Field(
         "#ffffff", description='"#rrggbb", "#rrggbbaa", or "transparent" (null)'
     )
@@ -586,6 +584,14 @@ class RenderParams(_Model):
         """The canonical JSON form; ``from_dict`` of it gives these parameters back."""
         return self.model_dump(mode="json")
 
+    def params(self) -> RenderParams:
+        """The render parameters alone (a request body less its mesh, ramp and format)."""
+        if type(self) is RenderParams:
+            return self
+        return RenderParams.model_validate(
+            self.model_dump(include=set(RenderParams.model_fields), mode="json")
+        )
+
     def with_camera(self, **changes: Any) -> RenderParams:
         """These parameters with camera fields changed, validated."""
         return self.model_validate(
@@ -607,7 +613,7 @@ COMPOSITE_ONLY: dict[str, Any] = {
     "light": {"color"},
     "specular": {"color"},
     "rim": {"color"},
-    "outline": {kind: {"color"} for kind in ("silhouette", "crease", "material", "boundary")},
+    "outline": {kind: {"color"} for kind in LINE_KINDS},
 }
 
 
@@ -667,7 +673,6 @@ class RampDocument(BaseModel):
         "srgb", description="where colours are mixed between stops"
     )
     width: int = Field(32, ge=2, le=4096, description="texels in the table")
-    _raw: dict = PrivateAttr(default_factory=dict)
     _ramp: Any = PrivateAttr(None)
 
     @model_validator(mode="wrap")
@@ -683,12 +688,8 @@ class RampDocument(BaseModel):
         except ShadeTableError as e:
             raise _Breach(e.message, e.field, type(e)) from None
         model = handler(data)
-        model._raw, model._ramp = doc, ramp
+        model._ramp = ramp
         return model
-
-    def raw(self) -> dict:
-        """The document as it was sent."""
-        return dict(self._raw)
 
     def to_ramp(self):
         """The validated ``renderer.ramp.Ramp``."""
@@ -726,11 +727,6 @@ class RenderRequest(RenderParams, _Subject, _OneRamp):
 
     format: ImageFormat = Field("png", description="image encoding")
 
-    def params(self) -> RenderParams:
-        return RenderParams.model_validate(
-            self.model_dump(include=set(RenderParams.model_fields), mode="json")
-        )
-
 
 class View(_Model):
     """One column of a sheet: the camera fields that differ from the request's camera."""
@@ -752,9 +748,7 @@ class View(_Model):
 class SheetRequest(RenderParams, _Subject):
     """``POST /api/render/sheet``: ramps (rows) × views (columns) in one labelled grid."""
 
-    size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
-        (256, 256), description="one cell, [width, height] in pixels"
-    )
+    size: Size = Field((256, 256), description="one cell, [width, height] in pixels")
     ramps: list[RampRef] = Field(
         min_length=1, description="ramp documents, preset or saved-ramp ids (rows)"
     )
@@ -766,9 +760,7 @@ class SheetRequest(RenderParams, _Subject):
 
     def cell_params(self) -> list[RenderParams]:
         """One RenderParams per view (column)."""
-        base = RenderParams.model_validate(
-            self.model_dump(include=set(RenderParams.model_fields), mode="json")
-        )
+        base = self.params()
         views = self.views or [View()]
         return [base.with_camera(**v.model_dump(exclude_none=True)) for v in views]
 
@@ -776,17 +768,13 @@ class SheetRequest(RenderParams, _Subject):
 class TurntableRequest(RenderParams, _Subject, _OneRamp):
     """``POST /api/render/turntable``: one orbit from camera.yaw, as an animation."""
 
-    size: Annotated[tuple[Side, Side], BeforeValidator(_size_shorthand)] = Field(
-        (256, 256), description="[width, height] in pixels"
-    )
+    size: Size = Field((256, 256), description="[width, height] in pixels")
     frames: Whole = Field(24, ge=1, le=360, description="frames in one orbit")
     fps: Number = Field(12.0, ge=1, le=60, description="frames a second")
     format: AnimationFormat = Field("webp", description="animation encoding")
 
     def frame_params(self) -> list[RenderParams]:
-        base = RenderParams.model_validate(
-            self.model_dump(include=set(RenderParams.model_fields), mode="json")
-        )
+        base = self.params()
         yaw = base.camera.yaw
         return [
             base.model_copy(

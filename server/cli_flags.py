@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel
 
-from renderer.params import fields_of, is_model, unwrap
+from renderer.params import LINE_KINDS, fields_of, is_model, unwrap
 
 #: short spellings kept from earlier versions of the CLI
 ALIASES = {
@@ -34,7 +34,6 @@ ALIASES = {
     "outline.material.width": ["--material-lines"],
     "quality": ["--quality"],
 }
-LINE_KINDS = ("silhouette", "crease", "material", "boundary")
 
 
 def _choices(annotation: Any) -> list | None:

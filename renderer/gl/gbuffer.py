@@ -25,13 +25,15 @@ from collections.abc import Callable
 
 import moderngl
 
+from renderer.cost import GBUFFER_BYTES_PER_SAMPLE
 from renderer.gl.errors import GpuAllocationError
 
 log = logging.getLogger("shade_table.gl")
 
 DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
-BYTES_PER_SAMPLE = 16 + 4 + 4  # surface RGBA32F + fwidth/material RG16F + depth
+# surface RGBA32F + fwidth/material RG16F + depth: declared once, with the cost model
+BYTES_PER_SAMPLE = GBUFFER_BYTES_PER_SAMPLE
 AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/styles.py aux)
 UNIFORM_BYTES = 16  # per output pixel: uniform.frag's map, RGBA32F
 MiB = 1024 * 1024

@@ -43,15 +43,15 @@ from renderer.gl.gbuffer import (
     max_samples,
 )
 from renderer.gl.result import RenderResult, Timings
-from renderer.params import ParamsError, RampDocument, RenderParams, linear_rgb
+
+# The G-buffer records a line sample's kind by its index in LINE_KINDS; the composite colours it.
+from renderer.params import LINE_KINDS, ParamsError, RampDocument, RenderParams, linear_rgb
 from renderer.scene import Frame, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
 # the bounding radius wins the depth test against their own faces without showing edges that
 # are really hidden.
 LINE_PULL = 0.004
-#: the G-buffer records a line sample's kind by its index here; the composite colours it
-LINE_KINDS = ("silhouette", "crease", "material", "boundary")
 HULL_PUSH = 0.002  # clip-space depth push of the inverted hull, times w
 MAX_ATLAS_WIDTH = 4096  # material_ramps: past this common width, rows are resampled
 

@@ -1,7 +1,7 @@
 #version 330 core
 // Lines and silhouettes: the sample records which kind of line covers it; the composite
 // colours it, so a line-colour change does not redraw the geometry.
-uniform int u_line_kind;   // LINE_KINDS in pipeline.py: silhouette, crease, material, boundary
+uniform int u_line_kind;   // renderer.params.LINE_KINDS: silhouette, crease, material, boundary
 
 #include "gbuffer.glsl"
 
