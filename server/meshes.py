@@ -141,12 +141,14 @@ class MeshService:
     def _info(r: MeshRecord) -> MeshInfo:
         return MeshInfo(r.id, r.name, r.format, False, r.stats, r.size_bytes)
 
-    def mesh(self, mesh_id: str):
-        """The Mesh for an id (built-in name or upload id); NotFoundError if unknown."""
+    def mesh(self, mesh_id: str) -> tuple[Mesh, str]:
+        """The Mesh for an id (built-in name or upload id) and its GPU cache key (the content
+        hash, stored for uploads), from one look at the shared record; NotFoundError if
+        unknown."""
         if not isinstance(mesh_id, str) or not mesh_id:
             raise ShadeTableError("must be a mesh id or built-in name", "mesh")
-        if mesh_id in self.builtin_names():
-            return self._builtin(mesh_id)
+        if mesh_id in builtins.BUILTINS:
+            return self._builtin(mesh_id), f"builtin:{mesh_id}"
         try:
             record = self.store.get(mesh_id)  # before any cache: another server may have deleted it
         except NotFoundError:
@@ -156,19 +158,13 @@ class MeshService:
         if mesh is None:
             mesh = self._load_arrays(record)
             self.cache.put(mesh_id, mesh)
-        return mesh
+        return mesh, record.content_hash
 
     def _forget(self, mesh_id: str) -> None:
         """Drop this server's copies of a mesh that is gone from the shared metadata."""
         self.cache.discard(mesh_id)
         with contextlib.suppress(ValueError):  # not a well-formed id: nothing was cached
             self.blobs.evict(ARRAYS, mesh_id, ".npz")
-
-    def content_key(self, mesh_id: str, mesh) -> str:
-        """The GPU cache key: the mesh content hash (stored for uploads, computed once)."""
-        if mesh_id in self.builtin_names():
-            return f"builtin:{mesh_id}"
-        return self.store.get(mesh_id).content_hash
 
     def _load_arrays(self, record: MeshRecord) -> Mesh:
         try:

@@ -66,7 +66,7 @@ def _version(if_match: str | None) -> int | None:
 def create_ramp(
     body: RampDocument, store: RampStoreDep, request: Request, response: Response
 ) -> dict:
-    doc = parse_ramp(body.raw()).to_dict()
+    doc = body.to_ramp().to_dict()
     saved, token = store.create(doc)
     out = _out(request, saved)
     response.headers["Location"] = out["url"]
@@ -113,7 +113,7 @@ def update_ramp(
     token: EditToken = None,
     if_match: IfMatch = None,
 ) -> dict:
-    doc = parse_ramp(body.raw()).to_dict()
+    doc = body.to_ramp().to_dict()
     saved = store.update(ramp_id, token, doc, _version(if_match))
     response.headers.update(_etag(saved))
     return _out(request, saved)

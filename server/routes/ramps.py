@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from renderer import formats, presets
 from renderer.errors import FormatError, NotFoundError, UnsupportedFormatError
 from renderer.formats import atlas
-from server.documents import content_disposition, file_stem, media_type_of, parse_ramp, sampled
+from server.documents import content_disposition, file_stem, media_type_of, sampled
 from server.jsonbody import JSONRoute
 from server.schemas import RampDocument, SampledTable, SampleRequest
 
@@ -68,8 +68,7 @@ def export_ramp(
         ),
     ] = "json",
 ) -> Response:
-    ramp = parse_ramp(body.raw())
-    return ramp_file(ramp, format, export_options(request, format))
+    return ramp_file(body.to_ramp(), format, export_options(request, format))
 
 
 class AtlasRequest(BaseModel):

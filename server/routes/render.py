@@ -1,9 +1,10 @@
 """Renders: one image, a ramps × views contact sheet, an animated turntable.
 
-The handlers resolve the mesh (in-process LRU, then the .npz cache), the ramp (inline, a saved
-id or a preset name) and the parameters (``RenderParams.from_dict``, so errors match the CLI),
-then await the GL worker. Only the 1D table changes when only the ramp does: the worker keeps
-the mesh on the GPU under its content hash.
+The request bodies are renderer.params' models (FastAPI validates them, in the CLI's words);
+the handlers check the request's cost, resolve the mesh (in-process LRU, then the .npz cache)
+and the ramp (inline, a saved id or a preset name), then await the GL worker. Only the 1D
+table changes when only the ramp does: the worker keeps the mesh on the GPU under its content
+hash.
 """
 
 import asyncio
@@ -68,21 +69,18 @@ def resolve_ramp(
         return parse_ramp(saved.doc)
     if not isinstance(ramp, RampDocument):
         return presets.PRESETS[DEFAULT_RAMP]
-    return parse_ramp(ramp.raw(), field)
+    return ramp.to_ramp()  # checked as the request was
 
 
-def resolve_material_ramps(params: RenderParams, store) -> RenderParams:
+def resolve_material_ramps(refs: dict, store) -> dict[str, RampDocument]:
     """``material_ramps`` with every preset or saved-ramp id resolved as ``ramp`` is, so the
     renderer (which has no store) gets documents."""
-    if not params.material_ramps:
-        return params
-    docs = {
+    return {
         name: RampDocument.model_validate(
             resolve_ramp(ref, None, store, f"material_ramps.{name}").to_dict()
         )
-        for name, ref in params.material_ramps.items()
+        for name, ref in refs.items()
     }
-    return params.model_copy(update={"material_ramps": docs})
 
 
 def _wants_json(accept: str | None) -> bool:
@@ -124,10 +122,15 @@ class RenderContext:
         results = []
         try:
             async with asyncio.timeout(timeout):
-                mesh = await run_in_threadpool(self.meshes.mesh, mesh_id)
-                key = await run_in_threadpool(self.meshes.content_key, mesh_id, mesh)
+                mesh, key = await run_in_threadpool(self.meshes.mesh, mesh_id)
+                # Every job of a request shares its material_ramps: resolved once, not a frame.
+                refs = jobs[0][1].material_ramps if jobs else None
+                docs = None
+                if refs:
+                    docs = await run_in_threadpool(resolve_material_ramps, refs, self.store)
                 for ramp, params in jobs:
-                    params = await run_in_threadpool(resolve_material_ramps, params, self.store)
+                    if docs is not None:
+                        params = params.model_copy(update={"material_ramps": docs})
                     results.append(await self.renderer.render(mesh, key, sample(ramp), params))
         except TimeoutError:
             raise RenderTimeoutError(
