@@ -70,6 +70,14 @@ def _pixels(response: httpx.Response) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(response.content)).convert("RGBA"))
 
 
+def _wait_ready(client: httpx.Client, limit_s: float = 30.0) -> None:
+    t0 = time.perf_counter()
+    while (r := client.get("api/health/ready")).status_code != 200:
+        assert r.status_code == 503 and r.json()["error"]["code"] == "not_ready", r.text
+        assert time.perf_counter() - t0 < limit_s, f"not ready after {limit_s:g} s: {r.text}"
+        time.sleep(0.1)
+
+
 def _upload(client: httpx.Client, name: str, data: bytes) -> str:
     r = client.post("api/meshes", files={"file": (name, data)})
     assert r.status_code in (200, 201), r.text
@@ -155,6 +163,9 @@ def test_a_render_past_the_timeout_is_stopped_and_the_next_renders(tmp_path_fact
             assert err["code"] == "render_timeout"
             assert "render timeout of 2 s" in err["message"] or "its 2 s limit" in err["message"]
             assert 1.9 < elapsed < 3.0
+            # A client (or a balancer) told Retry-After waits until the node is ready again:
+            # a fresh render process, its programs compiled, draws the same picture in time.
+            _wait_ready(c)
             assert np.array_equal(_pixels(c.post("api/render", json=SMALL)), before)
             stats = c.get("api/health").json()["gl"]["stats"]
             assert stats["timed_out"] == 1 and stats["restarts"] == 1
@@ -182,6 +193,7 @@ def test_the_timeout_is_for_the_whole_turntable_not_each_frame(tmp_path_factory)
             err = r.json()["error"]
             assert err["code"] == "render_timeout" and "of 120 images done" in err["message"]
             assert elapsed < 3.5
+            _wait_ready(c)
             assert np.array_equal(_pixels(c.post("api/render", json=SMALL)), before)
     finally:
         s.close()

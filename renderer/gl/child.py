@@ -57,6 +57,10 @@ def main(conn, cache_bytes: int, parent_pid: int) -> None:
         ctx = create_context()
         renderer = CelRenderer(ctx, cache_bytes)
         info = renderer_info(ctx)
+        # The probe compiles the default programs now, so their cost (half a second on
+        # llvmpipe) is part of the start, not of the first client's render after a restart.
+        if not probe(renderer):
+            raise RuntimeError("the new GL context could not draw a test image")
     except BaseException as e:  # any reason is reported to the parent as text
         conn.send(("failed", str(e) or type(e).__name__))
         return
@@ -107,8 +111,13 @@ def run_job(renderer, key, mesh, table, params) -> tuple:
 
 def recover(renderer) -> bool:
     """Clear the error flag (reading it does) and check that the context still draws."""
-    ctx = renderer.ctx
-    ctx.error  # noqa: B018 - glGetError clears the flag it returns
+    renderer.ctx.error  # noqa: B018 - glGetError clears the flag it returns
+    return probe(renderer)
+
+
+def probe(renderer) -> bool:
+    """Draw a small cube with a one-texel red table: True when it comes out lit red and GL
+    reports no error."""
     try:
         from renderer import builtins
         from renderer.gl import pipeline
@@ -122,7 +131,7 @@ def recover(renderer) -> bool:
         return False
     rgb = probe.image[..., :3].reshape(-1, 3).astype(int)
     lit = (np.abs(rgb - PROBE_COLOR).max(axis=1) <= 8).any()
-    return bool(lit) and ctx.error == "GL_NO_ERROR"
+    return bool(lit) and renderer.ctx.error == "GL_NO_ERROR"
 
 
 def portable(e: BaseException) -> BaseException:
