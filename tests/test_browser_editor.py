@@ -334,12 +334,13 @@ def test_dragging_the_preview_orbits_and_the_right_button_moves_the_light(editor
     assert editor.is_disabled("#undo")  # view changes are not undo steps
 
 
-def preview_png(page):
-    """The preview's image as it is shown: the PNG bytes of its data: URL."""
+def preview_image(page):
+    """The preview's image as it is shown: the bytes of its data: URL (lossless WebP, the
+    editor's preview format)."""
     import base64
 
     src = page.evaluate("document.querySelector('#view').image.src")
-    assert src.startswith("data:image/png;base64,")
+    assert src.startswith("data:image/webp;base64,")
     return base64.b64decode(src.split(",", 1)[1])
 
 
@@ -395,7 +396,7 @@ def test_a_preview_drag_sends_drafts_and_the_release_a_full_frame(editor, sessio
         assert final["light"]["azimuth"] != 39  # the light moved
     assert editor.get_attribute("#view", "data-quality") == "full"
     # the image left on screen is the full render of where the drag stopped, pixel for pixel
-    shown = rgba(preview_png(editor))
+    shown = rgba(preview_image(editor))
     assert np.array_equal(shown, rgba(api_render_png(editor, final)))
     draft = rgba(api_render_png(editor, {**final, "quality": "draft"}))
     assert not np.array_equal(shown, draft)  # (so the comparison can tell them apart)
@@ -411,21 +412,21 @@ def test_a_world_space_light_stays_with_the_mesh_as_the_camera_orbits(editor, se
     _, log, _ = session
     use_sphere_white(editor)
     # In view space (the default) orbiting a sphere leaves the picture as it was.
-    before = rgba(preview_png(editor))
+    before = rgba(preview_image(editor))
     drag(editor, "#view", 100)
     wait_settled(editor)
     assert render_bodies(log)[-1]["light"]["space"] == "view"
-    assert changed_fraction(before, rgba(preview_png(editor))) < 0.01
+    assert changed_fraction(before, rgba(preview_image(editor))) < 0.01
     # In world space the same orbit moves the terminator across the sphere.
     editor.select_option("#light-space", "world")
     wait_settled(editor)
     body = render_bodies(log)[-1]
     assert body["light"]["space"] == "world" and body["camera"]["yaw"] == 30 - 45
-    before = rgba(preview_png(editor))
+    before = rgba(preview_image(editor))
     drag(editor, "#view", 100)
     wait_settled(editor)
     assert render_bodies(log)[-1]["camera"]["yaw"] == 30 - 90
-    moved = changed_fraction(before, rgba(preview_png(editor)))
+    moved = changed_fraction(before, rgba(preview_image(editor)))
     assert moved > 0.05, f"only {moved:.1%} of the pixels changed"
 
 
@@ -460,7 +461,7 @@ def test_the_light_widget_aims_the_light(editor, session):
 def test_choosing_halftone_sends_its_style_and_changes_the_preview(editor, session):
     _, log, _ = session
     use_sphere_white(editor)
-    cel = rgba(preview_png(editor))
+    cel = rgba(preview_image(editor))
     kinds = editor.eval_on_selector_all("#style-kind option", "os => os.map(o => o.value)")
     assert kinds == ["cel", "halftone", "hatching", "textured", "matcap"]  # from the schema
     editor.select_option("#style-kind", "halftone")
@@ -474,7 +475,7 @@ def test_choosing_halftone_sends_its_style_and_changes_the_preview(editor, sessi
         "ink": "#000000",
         "paper": "#ffffff",
     }
-    halftone = rgba(preview_png(editor))
+    halftone = rgba(preview_image(editor))
     assert changed_fraction(cel, halftone) > 0.05
     cell = editor.locator("#style-options input[name=cell]")
     assert (cell.get_attribute("min"), cell.get_attribute("max")) == ("2", "256")
@@ -482,7 +483,7 @@ def test_choosing_halftone_sends_its_style_and_changes_the_preview(editor, sessi
     cell.fill("16")
     wait_settled(editor)
     assert render_bodies(log)[-1]["style"]["cell"] == 16
-    assert changed_fraction(halftone, rgba(preview_png(editor))) > 0.02
+    assert changed_fraction(halftone, rgba(preview_image(editor))) > 0.02
     # out of range: said next to the field, nothing sent
     sent = len(render_bodies(log))
     cell.fill("1")
@@ -506,7 +507,7 @@ def test_the_textured_style_takes_an_image_file(editor, session, tmp_path):
     use_sphere_white(editor)
     editor.select_option("#style-kind", "textured")
     wait_settled(editor)
-    before = rgba(preview_png(editor))
+    before = rgba(preview_image(editor))
     picture = tmp_path / "stripes.png"
     stripes = np.zeros((8, 8), np.uint8)
     stripes[:, ::2] = 255
@@ -520,7 +521,7 @@ def test_the_textured_style_takes_an_image_file(editor, session, tmp_path):
     # The server took it (the style blends by the ramp's alpha, which this ramp keeps at 1, so
     # the picture itself stays cel: tests/test_styles.py checks where the image shows).
     assert editor.inner_text("#style-error") == ""
-    assert rgba(preview_png(editor)).shape == before.shape
+    assert rgba(preview_image(editor)).shape == before.shape
     editor.click("#style-options label:has(input[name=image]) button")
     wait_settled(editor)
     assert render_bodies(log)[-1]["style"]["image"] is None

@@ -230,23 +230,52 @@ def test_session_renderer_keeps_the_gbuffer_cache_bounded(renderer):
 
 
 @pytest.mark.parametrize(
-    "antialias", [{"msaa": 4, "supersample": 2}, {"msaa": 1, "supersample": 3}]
+    "antialias",
+    [{"msaa": 4}, {"msaa": 4, "supersample": 2}, {"msaa": 1, "supersample": 3}],
 )
-def test_the_uniform_pixel_shortcut_is_exact(renderer, antialias):
-    """Supersampled, a pixel whose samples are all alike is shaded once (shaders/uniform.frag);
-    the picture is the one shading every sample gives, bit for bit."""
+@pytest.mark.parametrize("ramp", [A, B, SMOOTH], ids=["A-256", "B-64", "smooth-16"])
+def test_the_split_composite_is_exact(renderer, antialias, ramp):
+    """With several samples a pixel, the first composite over a G-buffer classifies its
+    pixels and the next ones shade the interior ones once (composite.frag, CLASSIFY and
+    UNIFORM): the two pictures are the same bytes, and the one shading every sample gives
+    within 1/255 (its sum of equal samples rounds), at a few pixels."""
     mesh = builtins.knot()
+    key = f"split-test/knot/{ramp.width}"
     params = RenderParams.from_dict(
         {"size": [96, 80], "antialias": antialias, "specular": True, "rim": True}
     )
-    fast = renderer.render(mesh, "uniform-test/knot", _table(A), params)
-    gb = next(g for g in renderer.gbuffers._entries.values() if g.factor > 1)
-    uniform = np.frombuffer(gb.uniform.read(), np.float32).reshape(80, 96, 4)[..., 3]
-    assert 0.02 < (uniform < -2.5).mean() < 0.5  # edges mixed, most of the picture not
-    kept, gb.uniform = gb.uniform, None
+    first = renderer.render(mesh, key, _table(ramp), params)
+    split = renderer.render(mesh, key, _table(ramp), params)
+    out = renderer._targets[(96, 80)]
+    assert out.classified is not None and split.info["gbuffer_hit"]
+    mixed = np.frombuffer(out.uniform.read(), np.float32).reshape(80, 96, 4)[..., 3] < -2.5
+    assert 0.005 < mixed.mean() < 0.5  # silhouettes, lines and band edges, not the surface
+    renderer.split_composite = False
     try:
-        every = renderer.render(mesh, "uniform-test/knot", _table(A), params)
+        every = renderer.render(mesh, key, _table(ramp), params)
     finally:
-        gb.uniform = kept
+        renderer.split_composite = True
     assert every.info["gbuffer_hit"]
-    assert np.array_equal(fast.image, every.image)
+    assert np.array_equal(first.image, split.image)
+    off = np.abs(split.image.astype(int) - every.image).max(axis=2)
+    assert off.max() <= 1 and (off > 0).mean() < 0.03
+
+
+def test_a_ramp_of_another_width_or_a_redrawn_frame_is_classified_again(renderer):
+    """The classification holds for one G-buffer's contents and one table width: a band edge
+    falls elsewhere in a table of another width, and a moved camera moves every edge."""
+    mesh = builtins.torus()
+    steps = [(0, A), (0, B), (0, A), (15, A), (15, B)]
+
+    def params(yaw):
+        return RenderParams.from_dict({"size": [64, 64], "camera": {"yaw": yaw}})
+
+    renderer.split_composite = False
+    try:
+        every = [renderer.render(mesh, "reclassify", _table(r), params(y)).image for y, r in steps]
+    finally:
+        renderer.split_composite = True
+    for (yaw, ramp), want in zip(steps, every, strict=True):
+        for _ in range(2):  # the classifying composite, then the split one
+            got = renderer.render(mesh, "reclassify", _table(ramp), params(yaw)).image
+            assert np.abs(got.astype(int) - want).max() <= 1, (yaw, ramp.width)

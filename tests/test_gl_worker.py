@@ -283,13 +283,13 @@ def test_a_killed_render_process_is_replaced(fresh_worker, renderer):
 
 # -- GL that recovers --------------------------------------------------------------------
 
-HUGE = {"size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}  # 8192² x 4: 5.5 GiB
+HUGE = {"size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}  # 8192² x 4: 6 GiB
 
 
 def _needs_llvmpipe(info: str) -> None:
     # A GPU with enough memory may simply draw it; llvmpipe refuses any texture over 1 GiB.
     if "llvmpipe" not in info:
-        pytest.skip(f"the 5.5 GiB G-buffer may fit on {info}")
+        pytest.skip(f"the 6 GiB G-buffer may fit on {info}")
 
 
 def test_a_target_the_driver_refuses_leaves_nothing_behind(renderer, gl_ctx):
@@ -303,7 +303,7 @@ def test_a_target_the_driver_refuses_leaves_nothing_behind(renderer, gl_ctx):
     with pytest.raises(GpuAllocationError) as err:
         renderer.render(cube, None, A.sample(), RenderParams.from_dict(HUGE))
     assert isinstance(err.value, LimitError) and err.value.field == "size"
-    assert "could not allocate a 8192×8192×4 render target (6400 MiB)" in err.value.message
+    assert "could not allocate a 8192×8192×4 render target (6144 MiB)" in err.value.message
     assert gl_ctx.error == "GL_NO_ERROR"
     # The largest part is asked for first; once refused, nothing else is allocated.
     assert vm_kib("self", "VmRSS") - rss < 200 * 1024
@@ -344,7 +344,7 @@ def test_worker_refuses_an_unallocatable_render_and_renders_the_next(worker, ren
     rss = vm_kib(pid, "VmRSS")
     with pytest.raises(LimitError, match="could not allocate a 8192×8192×4 render target"):
         worker.render(builtins.cube(), None, A.sample(), RenderParams.from_dict(HUGE)).result(60)
-    # The render process never held even part of the 5.5 GiB, and needed no restart.
+    # The render process never held even part of the 6 GiB, and needed no restart.
     assert vm_kib(pid, "VmHWM") - rss < 200 * 1024
     assert worker.pid == pid
     res = worker.render(builtins.cube(), None, A.sample(), SMALL).result(60)

@@ -27,7 +27,7 @@ pytestmark = pytest.mark.gl
 
 MiB = 1024 * 1024
 SMALL = {"mesh": "cube", "size": [64, 64]}
-# 8192² × 4 samples: a 5.5 GiB G-buffer. The server's budget is raised to let it reach the
+# 8192² × 4 samples: a 6 GiB G-buffer. The server's budget is raised to let it reach the
 # driver (its default refuses it before any work): llvmpipe refuses any texture over 1 GiB.
 HUGE = {"mesh": "cube", "size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}
 HUGE_BUDGET = {"max_frame_samples": 8192 * 8192 * 4, "max_request_samples": 8192 * 8192 * 4}
@@ -87,7 +87,7 @@ def _upload(client: httpx.Client, name: str, data: bytes) -> str:
 def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
     with server.client() as c:
         if "llvmpipe" not in (server.health["renderer"] or ""):
-            pytest.skip("a GPU with enough memory may draw the 5.5 GiB G-buffer")
+            pytest.skip("a GPU with enough memory may draw the 6 GiB G-buffer")
         before = _pixels(c.post("api/render", json=SMALL))
         assert (before[..., :3] != 255).any()  # the cube is drawn, not just background
         with PeakGrowth(server.proc.pid) as grew:  # the server and its render process
@@ -98,7 +98,7 @@ def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
         err = r.json()["error"]
         assert err["code"] == "gpu_out_of_memory" and err["field"] == "size"
         assert err["message"].startswith(
-            "the GPU could not allocate a 8192×8192×4 render target (6400 MiB)"
+            "the GPU could not allocate a 8192×8192×4 render target (6144 MiB)"
         )
         assert elapsed < 5.0
         assert grew.kib < 300 * 1024, f"a process peaked {grew.kib // 1024} MiB above its RSS"

@@ -35,7 +35,6 @@ DEFAULT_GBUFFER_ENTRIES = 3
 # surface RGBA32F + fwidth/material RG16F + depth: declared once, with the cost model
 BYTES_PER_SAMPLE = GBUFFER_BYTES_PER_SAMPLE
 AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/styles.py aux)
-UNIFORM_BYTES = 16  # per output pixel: uniform.frag's map, RGBA32F
 MiB = 1024 * 1024
 
 
@@ -53,12 +52,9 @@ def max_samples(ctx: moderngl.Context) -> int:
     return max(min((c for c in counts if c > 0), default=1), 1)
 
 
-def nbytes(size: tuple[int, int], samples: int, aux: bool = False, factor: int = 1) -> int:
+def nbytes(size: tuple[int, int], samples: int, aux: bool = False) -> int:
     per_sample = BYTES_PER_SAMPLE + (AUX_BYTES_PER_SAMPLE if aux else 0)
-    per_pixel = size[0] * size[1] * max(samples, 1) * per_sample
-    # the uniform-sample map at output size, when the frame is supersampled
-    uniform = UNIFORM_BYTES * (size[0] // factor) * (size[1] // factor)
-    return per_pixel + (uniform if factor > 1 else 0)
+    return size[0] * size[1] * max(samples, 1) * per_sample
 
 
 def describe(size: tuple[int, int], samples: int, nbytes: int) -> str:
@@ -120,18 +116,14 @@ def release_all(objects) -> None:
 
 class GBuffer:
     """The per-sample inputs of one frame. ``samples`` is 1 without MSAA (plain textures).
-    Supersampled (``factor`` > 1), it also holds ``uniform``, at output size: which pixels'
-    samples are all alike (shaders/uniform.frag). Measured on llvmpipe at 1024²: MSAA 4 ×
-    supersample 2 composites in 113 ms with it, 349 ms without; with MSAA alone the extra
-    fetch costs more than the four samples it saves (9.5 against 7.4 ms at 512²)."""
+    ``drawn`` is the renderer's number for the geometry pass that filled it (0: none yet), so
+    what was derived from its contents (the output's uniform-pixel map) can name them."""
 
     surface: moderngl.Texture
     fwidth: moderngl.Texture
     depth: moderngl.Renderbuffer
     aux: moderngl.Texture | None
     fbo: moderngl.Framebuffer
-    uniform: moderngl.Texture | None
-    uniform_fbo: moderngl.Framebuffer | None  # made with ``uniform``: both or neither
 
     def __init__(
         self,
@@ -146,10 +138,9 @@ class GBuffer:
         self.samples = samples
         self.has_aux = aux
         self.factor = factor
+        self.drawn = 0
         ms = samples if samples > 1 else 0
-        self.nbytes = nbytes(size, samples, aux, factor)
-        out = (size[0] // factor, size[1] // factor)
-        several = factor > 1
+        self.nbytes = nbytes(size, samples, aux)
         # The surface first: it is the largest, so a refusal comes before the rest is made.
         self.surface, self.fwidth, self.depth, self.aux, self.fbo = allocate(
             ctx,
@@ -164,21 +155,6 @@ class GBuffer:
             max_side,
             size,
         )
-        self.uniform = self.uniform_fbo = None
-        if several:
-            try:
-                self.uniform, self.uniform_fbo = allocate(
-                    ctx,
-                    f"a {out[0]}×{out[1]} uniform-sample map",
-                    [
-                        lambda _: ctx.texture(out, 4, dtype="f4"),
-                        lambda made: ctx.framebuffer([made[0]]),
-                    ],
-                )
-            except BaseException:
-                self.release()
-                raise
-            self.uniform.filter = (moderngl.NEAREST, moderngl.NEAREST)
         if not ms:
             for t in (self.surface, self.fwidth, self.aux):
                 if t is not None:
@@ -195,8 +171,6 @@ class GBuffer:
             self.fwidth,
             self.depth,
             self.aux,
-            getattr(self, "uniform_fbo", None),
-            getattr(self, "uniform", None),
         ):
             if o is not None:
                 o.release()
@@ -245,7 +219,7 @@ class GBufferCache:
         self.misses += 1
         if g is not None:  # same key, other shape: cannot happen with the params in the key
             self._release(self._entries.pop(key))
-        need = nbytes(size, samples, aux, factor)
+        need = nbytes(size, samples, aux)
         spare = None
         while self._entries and (
             len(self._entries) >= self.max_entries or self.nbytes + need > self.max_bytes

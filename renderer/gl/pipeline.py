@@ -122,6 +122,9 @@ class CelRenderer:
         self.table_writes = 0
         self._white = ctx.texture((1, 1), 4, bytes([255, 255, 255, 255]))
         self._targets: OrderedDict[tuple, _Output] = OrderedDict()
+        # False: every composite shades every sample (the reference the split one is tested
+        # and measured against; _draw_composite)
+        self.split_composite = True
         self._style_tex: tuple[tuple, moderngl.Texture | moderngl.TextureArray] | None = None
         self._table_srgb = np.ones((1, 4))
         # a target's lookup (renderer/targets.py) or the material_ramps atlas: rows of tables
@@ -205,15 +208,18 @@ class CelRenderer:
         factor: int,
         soften: bool,
         style: int = 0,
-        uniform: bool = False,
         target: bool = False,
         atlas: bool = False,
+        *,
+        uniform: bool = False,
+        classify: bool = False,
     ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
-        loop bounds), with or without soften, and for a style (``renderer.styles.CODES``: cel
-        compiles none of the others' code). Each is its own program because llvmpipe pays for
-        a branch on a uniform nearly as much as for both of its sides."""
-        key = (samples, factor, soften, style, uniform, target, atlas)
+        loop bounds), with or without soften, for a style (``renderer.styles.CODES``: cel
+        compiles none of the others' code), and for one part of a split composite
+        (``_draw_composite``). Each is its own program because llvmpipe pays for a branch on a
+        uniform nearly as much as for both of its sides."""
+        key = (samples, factor, soften, style, target, atlas, uniform, classify)
         entry = self._composite.get(key)
         if entry is None:
             frag = _shader_source(
@@ -224,6 +230,7 @@ class CelRenderer:
                     "FACTOR": factor,
                     "SOFTEN": int(soften),
                     "UNIFORM": int(uniform),
+                    "CLASSIFY": int(classify),
                     "STYLE": style,
                     "TARGET": int(target),
                     "ATLAS": int(atlas),
@@ -287,11 +294,13 @@ class CelRenderer:
         gb, hit = self.gbuffers.get(gkey, size, samples, aux != styles.AUX_NONE, ss)
         hit = hit and not uploaded
         # A G-buffer whose job failed anywhere is dropped: its contents are not to be trusted.
+        out: _Output | None = None
         try:
             if not hit:
+                gb.drawn = 0  # half drawn, should this fail
                 self._draw_geometry(gm, params, gb, ss, aux)
-                self._find_uniform_pixels(gb)
                 self.geometry_passes += 1
+                gb.drawn = self.geometry_passes
                 ctx.finish()
             t2 = time.perf_counter()
 
@@ -320,6 +329,8 @@ class CelRenderer:
                 raise GLError(f"OpenGL error after render: {err}")
         except BaseException:
             self.gbuffers.invalidate(gkey)
+            if out is not None:
+                out.classified = None
             raise
         t4 = time.perf_counter()
         ms = 1000.0
@@ -424,30 +435,6 @@ class CelRenderer:
         finally:
             ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
 
-    def _find_uniform_pixels(self, gb: GBuffer) -> None:
-        """uniform.frag into ``gb.uniform``: once a geometry pass, so every composite over this
-        G-buffer shades an interior pixel once instead of once a sample."""
-        if gb.uniform is None or gb.uniform_fbo is None:
-            return
-        key = ("uniform", gb.samples, gb.factor)
-        entry = self._composite.get(key)
-        if entry is None:
-            frag = _shader_source(
-                "uniform.frag",
-                {"MSAA": int(gb.samples > 1), "SAMPLES": max(gb.samples, 1), "FACTOR": gb.factor},
-            )
-            prog = self.ctx.program(
-                vertex_shader=_shader_source("fullscreen.vert"), fragment_shader=frag
-            )
-            entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
-        prog, vao = entry
-        gb.uniform_fbo.use()
-        self.ctx.viewport = (0, 0, *gb.uniform.size)
-        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        gb.surface.use(0)
-        self._set(prog, "u_gsurface", 0)
-        vao.render(moderngl.TRIANGLES, vertices=3)
-
     def _draw_composite(
         self,
         gb: GBuffer,
@@ -458,46 +445,85 @@ class CelRenderer:
         lookup: "targets.Lookup | MaterialAtlas | None" = None,
     ) -> None:
         """Pass 4: shade table (or a target's lookup) × G-buffer, resolve, background, sRGB
-        encode."""
+        encode.
+
+        Cel without soften, with several samples a pixel, shades a pixel whose samples all
+        agree once (composite.frag): the first composite over a G-buffer also classifies its
+        pixels into ``out``; the later ones (a ramp or colour change) draw the interior pixels
+        from that map and the edge pixels sample by sample, the depth test choosing which
+        (measured on llvmpipe, 512² MSAA 4: 13 ms a composite for every sample, ~6 split).
+        The other looks vary per sample, a target's mip level per pixel, a material's row per
+        sample: they shade every sample."""
         ctx = self.ctx
         style = styles.code(params.style)
-        # The uniform-sample map serves cel without soften (the other looks vary per sample,
-        # and a target's mip level per pixel).
         atlas = isinstance(lookup, MaterialAtlas)
-        # (and a material's row is per sample, which the map does not hold)
-        uniform = gb.uniform if style == 0 and params.soften == 0 and lookup is None else None
+        several = gb.samples > 1 or ss > 1
+        split = self.split_composite and several and style == 0 and params.soften == 0
+        split = split and lookup is None
         soften = params.soften > 0 and (lookup is None or atlas)  # an engine does not soften
-        prog, vao = self._composite_program(
-            gb.samples,
-            ss,
-            soften,
-            style,
-            uniform is not None,
-            lookup is not None and not atlas,
-            atlas,
-        )
-        out.fbo.use()
-        ctx.viewport = (0, 0, *out.size)
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        s = self._set
+        variant = (gb.samples, ss, soften, style, lookup is not None and not atlas, atlas)
         table = self._table if lookup is None else self._lookup_texture(lookup)
         assert table is not None  # render() sets the table first
+        whole = self._composite_program(*variant)
+        if not split:
+            passes = [(whole, None)]
+            fbo = out.fbo
+        elif out.classified == (gb.drawn, table.width):
+            # interior pixels (stored depth 0.25) pass ">" at 0.5; edge pixels (0.75) "<"
+            passes = [(self._composite_program(*variant, uniform=True), ">"), (whole, "<")]
+            fbo = out.fbo
+        else:
+            passes = [(self._composite_program(*variant, classify=True), "1")]
+            fbo = out.classify_fbo
+        fbo.depth_mask = passes[0][1] == "1"
+        fbo.use()
+        ctx.viewport = (0, 0, *out.size)
+        ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        gb.surface.use(0)
+        gb.fwidth.use(1)
+        table.use(2)
+        if split:
+            out.uniform.use(5)
+        tex = self._style_texture(params)
+        if tex is not None:
+            tex.use(3)
+        if gb.aux is not None:
+            gb.aux.use(4)
+        out.classified = None  # until the draw below is done
+        for (prog, vao), depth in passes:
+            if depth is None:
+                ctx.disable(moderngl.DEPTH_TEST)
+            else:
+                ctx.enable(moderngl.DEPTH_TEST)
+                ctx.depth_func = depth
+            self._composite_uniforms(prog, params, lookup, table.width, ss, aux)
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        ctx.disable(moderngl.DEPTH_TEST)
+        if split:
+            out.classified = (gb.drawn, table.width)
+
+    def _composite_uniforms(
+        self,
+        prog: moderngl.Program,
+        params: RenderParams,
+        lookup: "targets.Lookup | MaterialAtlas | None",
+        table_width: int,
+        ss: int,
+        aux: int,
+    ) -> None:
+        """Texture units 0-5 (bound by ``_draw_composite``) and the look's values."""
+        s = self._set
         if isinstance(lookup, MaterialAtlas):
             s(prog, "u_rows", len(lookup.rows))
         elif lookup is not None:
             s(prog, "u_target_rows", len(lookup.rows))
             s(prog, "u_lod_scale", float(lookup.lod_scale) * ss)
             s(prog, "u_mip_linear", int(lookup.mip_linear))
-        gb.surface.use(0)
-        gb.fwidth.use(1)
-        table.use(2)
         s(prog, "u_gsurface", 0)
         s(prog, "u_gfwidth", 1)
         s(prog, "u_ramp", 2)
-        if uniform is not None:
-            uniform.use(3)
-            s(prog, "u_guniform", 3)
-        s(prog, "u_ramp_width", table.width)
+        s(prog, "u_guniform", 5)
+        s(prog, "u_ramp_width", table_width)
         s(prog, "u_soften", float(params.soften) * ss)
         light = params.light.linear_color()
         sp, rim = params.specular, params.rim
@@ -528,17 +554,11 @@ class CelRenderer:
         for name, value in styles.uniforms(params.style).items():
             s(prog, name, value)
         s(prog, "u_tam_space", int(aux == styles.AUX_UV))
-        tex = self._style_texture(params)
-        if tex is not None:
-            tex.use(3)
-            s(prog, "u_tam", 3)
-            s(prog, "u_matcap", 3)
+        s(prog, "u_tam", 3)
+        s(prog, "u_matcap", 3)
         # Always a unit of its own: a sampler left on unit 0 would meet u_gsurface's type there.
         s(prog, "u_image", 3)
-        if gb.aux is not None:
-            gb.aux.use(4)
-            s(prog, "u_gaux", 4)
-        vao.render(moderngl.TRIANGLES, vertices=3)
+        s(prog, "u_gaux", 4)
 
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:
         _uniform(prog, "u_view").write(np.ascontiguousarray(fr.view.T, dtype=np.float32).tobytes())
@@ -682,19 +702,29 @@ class MaterialAtlas:
 
 
 class _Output:
-    """The RGBA8 sRGB target of one output size that the composite pass writes."""
+    """The composite's target at one output size: the RGBA8 sRGB image, and what a split
+    composite (``CelRenderer._draw_composite``) keeps: ``uniform``, each pixel's common G-buffer
+    value (or a = -3 where its samples differ), and a depth buffer holding the same division
+    for the depth test. ``classified`` is the ``GBuffer.drawn`` and the table width they were
+    made for (None: none), so a G-buffer redrawn, another one at this size, or a table of
+    another width is classified again."""
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int]):
         self.size = size
-        self.color, self.fbo = allocate(
+        self.classified: tuple[int, int] | None = None
+        self.color, self.uniform, self.depth, self.fbo, self.classify_fbo = allocate(
             ctx,
             f"a {size[0]}×{size[1]} output image",
             [
                 lambda _: ctx.texture(size, 4, dtype="f1"),
-                lambda made: ctx.framebuffer(made),
+                lambda _: ctx.texture(size, 4, dtype="f4"),
+                lambda _: ctx.depth_renderbuffer(size),
+                lambda made: ctx.framebuffer([made[0]], made[2]),
+                lambda made: ctx.framebuffer([made[0], made[1]], made[2]),
             ],
         )
+        self.uniform.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     def release(self) -> None:
-        self.fbo.release()
-        self.color.release()
+        for o in (self.classify_fbo, self.fbo, self.depth, self.uniform, self.color):
+            o.release()

@@ -7,11 +7,17 @@
 // filter in linear light), the composite over the background (or un-premultiplied, straight
 // alpha for PNG with a transparent background) and the sRGB encode, into an RGBA8 target.
 // A ramp-only change runs only this pass: O(pixels x samples), whatever the triangle count.
-// MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0), UNIFORM (1: read
-// uniform.frag's map: cel, supersampled, without soften), STYLE (renderer/styles.py CODES; 0 is
-// cel), TARGET (1: u_ramp is an engine's lookup, renderer/targets.py) and ATLAS (1: u_ramp has
-// a row per material, material_ramps; the G-buffer gives each sample's) are defined by the
-// renderer when it compiles this shader; the other styles' looks are in styles.glsl.
+// With several samples a pixel, cel without soften runs it in two parts (renderer/gl/pipeline.py
+// _draw_composite): the first composite over a G-buffer (CLASSIFY 1) also writes, per pixel,
+// whether all its samples shade alike (u_guniform: the first one, or a = -3 where they differ)
+// and sorts the two kinds into the depth buffer; every later one shades an interior pixel once
+// from that map (UNIFORM 1) and, in a second draw, only the edge pixels sample by sample: the
+// depth test skips the others before this shader runs, which llvmpipe does not do for a branch.
+// MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0), CLASSIFY, UNIFORM, STYLE
+// (renderer/styles.py CODES; 0 is cel), TARGET (1: u_ramp is an engine's lookup,
+// renderer/targets.py) and ATLAS (1: u_ramp has a row per material, material_ramps; the G-buffer
+// gives each sample's) are defined by the renderer when it compiles this shader; the other
+// styles' looks are in styles.glsl.
 
 #if MSAA
 uniform sampler2DMS u_gsurface;
@@ -26,6 +32,9 @@ uniform sampler2D u_gfwidth;
 #if UNIFORM
 uniform sampler2D u_guniform; // output size: a pixel's common sample value, or a = -3
 #endif
+#define MIXED -3.0
+#define UNIFORM_DEPTH 0.25    // the depth CLASSIFY gives a pixel whose samples agree
+#define MIXED_DEPTH 0.75      // ... and one whose samples differ (the draws test against 0.5)
 uniform sampler2D u_ramp;     // W x 1, linear light, read with texelFetch (GL_NEAREST)
 uniform int u_ramp_width;
 #if TARGET
@@ -45,7 +54,10 @@ const int u_factor = FACTOR;
 uniform int u_transparent;
 uniform vec3 u_background;    // linear
 
-out vec4 f_color;
+layout(location = 0) out vec4 f_color;
+#if CLASSIFY
+layout(location = 1) out vec4 f_uniform;
+#endif
 
 #if ATLAS
 uniform int u_rows;
@@ -119,32 +131,53 @@ vec4 shade(vec4 g, ivec2 p, int s) {
     return vec4(look * u_light_color + mod(k, 2.0) * u_spec + floor(k * 0.5) * u_rim, 1.0);
 }
 
-vec4 shade_all(ivec2 o) {
-    vec4 acc = vec4(0.0);
-    for (int y = 0; y < u_factor; ++y) {
-        for (int x = 0; x < u_factor; ++x) {
-            ivec2 p = o + ivec2(x, y);
-            for (int s = 0; s < SAMPLES; ++s) {
-                acc += shade(FETCH(u_gsurface, p, s), p, s);
-            }
-        }
-    }
-    return acc / float(u_factor * u_factor * SAMPLES);
+#if CLASSIFY
+// What cel shading without soften reads of a sample, so that two samples alike here shade
+// alike for any table of this width: its colour, and its kind of sample (line and its kind,
+// nothing, or a surface with its specular/rim bands and shade-table texel). Samples from two
+// triangles of a smooth surface differ in u by a hair and so mostly land in one texel; compared
+// raw, every pixel on a triangle edge of a dense mesh would count as mixed.
+vec4 look_key(vec4 g) {
+    if (g.a < 0.5) return g;                       // a line or nothing: as written
+    float k = floor((g.a - 1.0) * 0.5);
+    float u = g.a - 1.0 - 2.0 * k;
+    float i = float(clamp(int(floor(u * float(u_ramp_width))), 0, u_ramp_width - 1));
+    return vec4(g.rgb, 1.0 + k * 65536.0 + i);
 }
+#endif
 
 void main() {
     ivec2 o = ivec2(gl_FragCoord.xy) * u_factor;
 #if UNIFORM
-    // A pixel whose samples are all alike (uniform.frag) is shaded once.
-    vec4 same = texelFetch(u_guniform, ivec2(gl_FragCoord.xy), 0);
-    vec4 acc;
-    if (same.a > -2.5) {
-        acc = shade(same, o, 0);
-    } else {
-        acc = shade_all(o);
-    }
+    // Only pixels whose samples all agree reach here (the depth test): shaded once.
+    vec4 acc = shade(texelFetch(u_guniform, ivec2(gl_FragCoord.xy), 0), o, 0);
 #else
-    vec4 acc = shade_all(o);
+    vec4 acc = vec4(0.0);
+    vec4 first = FETCH(u_gsurface, o, 0);
+#if CLASSIFY
+    vec4 key = look_key(first);
+#endif
+    bool same = true;
+    for (int y = 0; y < u_factor; ++y) {
+        for (int x = 0; x < u_factor; ++x) {
+            ivec2 p = o + ivec2(x, y);
+            for (int s = 0; s < SAMPLES; ++s) {
+                vec4 g = FETCH(u_gsurface, p, s);
+#if CLASSIFY
+                same = same && look_key(g) == key;
+#endif
+                acc += shade(g, p, s);
+            }
+        }
+    }
+    acc /= float(u_factor * u_factor * SAMPLES);
+#if CLASSIFY
+    // Shaded once, as the split composite will: a sum of equal floats is not exactly their
+    // count times one, and the same request must give the same bytes the next time.
+    acc = same ? shade(first, o, 0) : acc;
+    f_uniform = same ? first : vec4(0.0, 0.0, 0.0, MIXED);
+    gl_FragDepth = same ? UNIFORM_DEPTH : MIXED_DEPTH;
+#endif
 #endif
     vec3 rgb;
     float a;

@@ -40,8 +40,8 @@ export function install(store) {
     }
     clearFieldErrors(el.meshError, el.outlineError);
     const { body, response } = r.value;
-    const { image, timings } = response;
-    const src = image.startsWith("data:") ? image : `data:image/png;base64,${image}`;
+    const { image, timings, media_type: type } = response;
+    const src = image.startsWith("data:") ? image : `data:${type};base64,${image}`;
     el.view.show(src, { seq: r.seq, timings });
     // What the image shows, for anyone checking that the newest edit won.
     el.view.dataset.stops = JSON.stringify(body.ramp.stops);
