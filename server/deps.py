@@ -1,4 +1,8 @@
-"""Dependency aliases. Handlers declare what they need as ``Annotated`` types from here."""
+"""Dependency aliases. Handlers declare what they need as ``Annotated`` types from here.
+
+Each is ``async def``: FastAPI runs a plain ``def`` dependency on its thread pool, and a hop
+there and back (about a third of a millisecond on a busy 2-core machine) for an attribute read
+is most of what these cost; a render request has five of them."""
 
 import secrets
 from typing import Annotated
@@ -13,23 +17,23 @@ from server.settings import Settings
 from server.storage import BlobStore, RampStore
 
 
-def _settings(request: Request) -> Settings:
+async def _settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def _ramps(request: Request) -> RampStore:
+async def _ramps(request: Request) -> RampStore:
     return request.app.state.ramps
 
 
-def _meshes(request: Request) -> MeshService:
+async def _meshes(request: Request) -> MeshService:
     return request.app.state.meshes
 
 
-def _renderer(request: Request) -> RenderService:
+async def _renderer(request: Request) -> RenderService:
     return request.app.state.renderer
 
 
-def _blobs(request: Request) -> BlobStore:
+async def _blobs(request: Request) -> BlobStore:
     return request.app.state.blobs
 
 
@@ -41,7 +45,7 @@ def check_api_key(settings: Settings, x_api_key: str | None) -> None:
         raise UnauthorizedError("this server needs an X-API-Key header for writes", "X-API-Key")
 
 
-def require_write_access(
+async def require_write_access(
     request: Request,
     x_api_key: Annotated[
         str | None, Header(description="needed for writes when the server sets SHADE_TABLE_API_KEY")

@@ -109,6 +109,10 @@ class RenderContext:
         self.store = store
 
     async def ramp(self, ramp: Any, ramp_id: str | None = None, field: str = "ramp") -> Ramp:
+        """Only a saved ramp reads the store (on the thread pool); an inline document or a
+        preset is resolved here, without the hop."""
+        if ramp_id is None and not (isinstance(ramp, str) and ramp not in presets.PRESETS):
+            return resolve_ramp(ramp, None, self.store, field)
         return await run_in_threadpool(resolve_ramp, ramp, ramp_id, self.store, field)
 
     def check(self, params: RenderParams, frames: int = 1, what: str = "render") -> None:
@@ -159,7 +163,14 @@ class RenderContext:
         return Response(data, media_type=media_type, headers=self.headers(results, encode_ms))
 
 
-Context = Annotated[RenderContext, Depends()]
+async def _render_context(
+    settings: SettingsDep, renderer: RendererDep, meshes: MeshServiceDep, store: RampStoreDep
+) -> RenderContext:
+    """An ``async`` factory: FastAPI would build the class itself on its thread pool."""
+    return RenderContext(settings, renderer, meshes, store)
+
+
+Context = Annotated[RenderContext, Depends(_render_context)]
 
 
 class RenderDefaults(BaseModel):
