@@ -332,10 +332,19 @@ def test_render_request_names_every_outline_and_the_light(js):
     }
     assert body["light"] == {"azimuth": 39, "elevation": 37, "space": "view"}
     assert body["size"] == [320, 240] and body["base_color"] == "#ffffff"
+    assert body["format"] == "webp"  # lossless, a third of PNG's encode time
     assert body["ramp"]["stops"] == [{"position": 0, "color": "#000000"}]
     assert d0 == [0, 0, 1] and d90 == [1, 0, 0]
     assert w190 == -170 and w180 == 180
     assert s1 == [600, 696] and s2 == [768, 384] and s3 == [64, 64]
+
+
+def test_drag_frames_are_drafts_at_half_the_preview_size(js):
+    out = js(
+        """const Q = M.renderRequest;
+                return [Q.draftSize([768, 384]), Q.draftSize([600, 696]), Q.draftSize([64, 64])];"""
+    )
+    assert out == [[384, 192], [296, 344], [64, 64]]  # multiples of 8, at least 64
 
 
 def test_render_request_sends_the_camera_up_axis(js):

@@ -88,6 +88,16 @@ export function previewSize(width, height, dpr = 1, max = 768) {
   return [w, h];
 }
 
+/** Frames during a drag are drafts at half the preview's size on each side, which the browser
+ * scales up: a quarter of the pixels to draw, encode and send, so the view keeps up with the
+ * pointer (the release asks for the full frame). Each side a multiple of 8, at least 64. */
+export const DRAFT_SCALE = 0.5;
+
+export function draftSize([w, h], scale = DRAFT_SCALE) {
+  const side = (s) => Math.max(64, Math.floor((s * scale) / 8) * 8);
+  return [side(w), side(h)];
+}
+
 export function renderRequest(ramp, view, size) {
   // Every kind is named: an absent one would get the server's default (crease is on there).
   const outline = {};

@@ -1,11 +1,12 @@
 // Preview rendering: server renders as the ramp/view change (latest wins) at the box's size, separate because it owns render scheduling.
 //
-// While the preview is dragged (orbit, light; the light widget too) frames are asked for as `quality: "draft"` (no
-// multisampling or supersampling, several times cheaper on a CPU renderer), and the release
-// asks for the full frame of where the drag stopped.
+// While the preview is dragged (orbit, light; the light widget too) frames are asked for as
+// `quality: "draft"` (no multisampling or supersampling) at half the size (render-request.js
+// draftSize; the browser scales them up), several times cheaper on a CPU renderer, and the
+// release asks for the full frame of where the drag stopped.
 
 import { api } from "../api.js";
-import { previewSize, renderRequest } from "../render-request.js";
+import { draftSize, previewSize, renderRequest } from "../render-request.js";
 import { liveRequest } from "../schedule.js";
 import { $ } from "./dom.js";
 import { clearFieldErrors, showFieldError } from "./notify.js";
@@ -23,11 +24,11 @@ export function install(store) {
   let answeredRenderKey = null; // the request the preview (or its error) last answered for
   let dragging = false; // a preview drag is under way: frames are drafts
 
-  /** The render request for the current state at ``size``. */
+  /** The render request for the current state: while dragging, a draft at a smaller size. */
   function requestBody(size = renderSize) {
     const { ramp, view } = store.get();
-    const body = renderRequest(ramp, view, size);
-    return dragging ? { ...body, quality: "draft" } : body;
+    if (!dragging) return renderRequest(ramp, view, size);
+    return { ...renderRequest(ramp, view, draftSize(size)), quality: "draft" };
   }
 
   function onRendered(r) {
