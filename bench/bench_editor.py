@@ -128,6 +128,11 @@ def figures(trace: dict, seconds: float) -> dict:
         # the server's own share: its render, and the whole request as it measured it
         "server_render_ms": _median(f["timings"].get("total_ms") for f in during),
         "server_request_ms": _median(f["timings"].get("request_ms") for f in during),
+        # where the server's time went (medians of each phase)
+        "server_phases_ms": {
+            k: _median(f["timings"].get(f"{k}_ms") for f in during)
+            for k in ("queue", "geometry", "composite", "readback", "ipc", "encode")
+        },
     }
     after = [f for f in trace["frames"] if f["t"] > trace["release"] and f["quality"] == "full"]
     if after:

@@ -1,4 +1,5 @@
-"""Images out of rendered pixels, with PIL: encoding, contact sheets, animations. No GL.
+"""Images out of rendered pixels, with PIL (and imagecodecs' libpng for previews): encoding,
+contact sheets, animations. No GL.
 
 Images are (h, w, 4) uint8 sRGB RGBA arrays, as ``RenderResult.image`` holds them.
 """
@@ -6,6 +7,7 @@ Images are (h, w, 4) uint8 sRGB RGBA arrays, as ``RenderResult.image`` holds the
 import io
 from collections.abc import Sequence
 
+import imagecodecs
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
@@ -32,10 +34,15 @@ def image_format(
     return key
 
 
-def _pil(image: np.ndarray) -> Image.Image:
+def _array(image: np.ndarray) -> np.ndarray:
     a = np.ascontiguousarray(image, dtype=np.uint8)
     if a.ndim != 3 or a.shape[2] not in (3, 4):
         raise ValueError(f"expected (h, w, 3|4) uint8, got {a.shape}")
+    return a
+
+
+def _pil(image: np.ndarray) -> Image.Image:
+    a = _array(image)
     return Image.fromarray(a, "RGBA" if a.shape[2] == 4 else "RGB")
 
 
@@ -51,15 +58,17 @@ def _flatten(img: Image.Image, background=(255, 255, 255)) -> Image.Image:
 def encode(image: np.ndarray, fmt: str = "png", quality: int = 92) -> bytes:
     """(h, w, 4) uint8 -> file bytes. WebP is lossless (band edges stay exact)."""
     fmt = image_format(fmt)
+    if fmt == "png":
+        # libpng (imagecodecs) at zlib level 1 with no row filter: a preview is flat bands,
+        # which deflate well unfiltered, and the editor waits for every one. 3 ms at 576×728
+        # (a knot, 25 KiB) where Pillow, which tries each filter on each row, takes 13 ms.
+        a = _array(image)
+        return bytes(imagecodecs.png_encode(a, level=1, filter=imagecodecs.PNG.FILTER.NONE))
     img = _pil(image)
     buf = io.BytesIO()
-    if fmt == "png":
-        # Level 1: previews are flat bands, which deflate well even at the fastest level, and
-        # the editor waits for each one (6 ms at 512², against 9 ms at level 4).
-        img.save(buf, "PNG", compress_level=1)
-    elif fmt == "webp":
-        # Lossless at the fastest effort (method 0): 3-4 ms at 512², a third of PNG level 1's
-        # time and size on cel bands; exact keeps the colour under transparent pixels.
+    if fmt == "webp":
+        # Lossless at the fastest effort (method 0); exact keeps the colour under transparent
+        # pixels.
         img.save(buf, "WEBP", lossless=True, quality=0, method=0, exact=True)
     else:
         _flatten(img).save(buf, "JPEG", quality=quality)

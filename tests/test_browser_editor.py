@@ -335,12 +335,11 @@ def test_dragging_the_preview_orbits_and_the_right_button_moves_the_light(editor
 
 
 def preview_image(page):
-    """The preview's image as it is shown: the bytes of its data: URL (lossless WebP, the
-    editor's preview format)."""
+    """The preview's image as it is shown: the PNG bytes of its data: URL."""
     import base64
 
     src = page.evaluate("document.querySelector('#view').image.src")
-    assert src.startswith("data:image/webp;base64,")
+    assert src.startswith("data:image/png;base64,")
     return base64.b64decode(src.split(",", 1)[1])
 
 

@@ -332,7 +332,7 @@ def test_render_request_names_every_outline_and_the_light(js):
     }
     assert body["light"] == {"azimuth": 39, "elevation": 37, "space": "view"}
     assert body["size"] == [320, 240] and body["base_color"] == "#ffffff"
-    assert body["format"] == "webp"  # lossless, a third of PNG's encode time
+    assert body["format"] == "png"
     assert body["ramp"]["stops"] == [{"position": 0, "color": "#000000"}]
     assert d0 == [0, 0, 1] and d90 == [1, 0, 0]
     assert w190 == -170 and w180 == 180

@@ -114,9 +114,9 @@ export function renderRequest(ramp, view, size) {
     mesh: view.mesh,
     ramp: toDocument(ramp),
     size,
-    // Lossless WebP at its fastest effort: the same pixels as PNG, encoded in a third of the
-    // time and a third of the bytes for cel bands (the preview waits for every one).
-    format: "webp",
+    // The server's fastest encoding of a cel preview (unfiltered PNG at deflate level 1:
+    // 3 ms at 576×728, where lossless WebP at its fastest takes 8 ms).
+    format: "png",
     background: view.background,
     shading: view.shading,
     mapping: view.mapping,
