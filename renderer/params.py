@@ -50,6 +50,10 @@ Shading = Literal["pixel", "vertex"]
 Mapping_ = Literal["clamped", "half_lambert"]
 SilhouetteMethod = Literal["edges", "hull", "backface"]
 Quality = Literal["full", "draft"]
+#: a draft of an untextured mesh of more than DRAFT_ABOVE triangles draws a copy of about
+#: DRAFT_TRIANGLES (renderer/mesh/draft.py), once the server has made it; below that a copy
+#: would save too little to be worth a second GPU mesh
+DRAFT_ABOVE, DRAFT_TRIANGLES = 75_000, 60_000
 
 
 def _format_name(value: object) -> object:
@@ -521,7 +525,11 @@ class RenderParams(_Model):
         None, description="a hard rim-light band (true for the defaults)"
     )
     quality: Quality = Field(
-        "full", description="draft: no antialiasing, for frames during a drag; full: as requested"
+        "full",
+        description="draft: for frames during a drag: no antialiasing, and an untextured mesh "
+        f"of more than {DRAFT_ABOVE:,} triangles drawn from a simplified copy of about "
+        f"{DRAFT_TRIANGLES:,} (once the server has made it, in the background after the "
+        "mesh's first frame); full: as requested",
     )
     style: Annotated[Style, BeforeValidator(_style_shorthand)] = Field(
         CelStyle(),

@@ -77,6 +77,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         finally:
             restore_sigterm()
             renderer.close()
+            app.state.meshes.drafts.close()
             engine.dispose()
 
     app = FastAPI(

@@ -13,8 +13,10 @@ server that finds the row gone drops what it cached.
 
 import contextlib
 import hashlib
+import logging
 import threading
 from collections import OrderedDict
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
@@ -28,12 +30,14 @@ from renderer.errors import (
     ShadeTableError,
 )
 from renderer.mesh import Mesh, load
+from renderer.mesh.draft import draft_mesh, needs_draft
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
 from server.storage.meshes import mesh_id_for
 
 UPLOADS, ARRAYS = "uploads", "meshes"
 COPY_CHUNK = 1024 * 1024
+log = logging.getLogger("shade_table.server")
 
 
 class BuiltinMeshError(ConflictError):
@@ -93,12 +97,61 @@ class MeshLRU:
             self._items.pop(key, None)
 
 
+class DraftCopies:
+    """Simplified copies of big meshes for draft frames (``renderer.mesh.draft``), by GPU key.
+
+    ``for_frame(mesh, key, draft)`` starts making a mesh's copy the first time any frame of it
+    is asked for (the editor's first preview of an upload), on a thread of its own, one at a
+    time, so no request waits for a simplification (a second or two at 330k triangles): until
+    the copy is ready a draft draws the mesh itself. A copy that can't be made is logged and
+    not tried again; its drafts draw the mesh."""
+
+    def __init__(self, capacity: int):
+        self._ready = MeshLRU(capacity)
+        self._started: dict[str, Future] = {}
+        self._lock = threading.Lock()
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="shade-table-draft")
+
+    def for_frame(self, mesh: Mesh, key: str, draft: bool) -> tuple[Mesh, str]:
+        """What a frame of ``mesh`` draws: for a draft its copy once ready, else the mesh."""
+        if not needs_draft(mesh):
+            return mesh, key
+        copy = self._ready.get(key)
+        if copy is None:
+            with self._lock:
+                if key not in self._started:
+                    self._started[key] = self._pool.submit(self._make, mesh, key)
+            return mesh, key
+        return (copy, f"{key}/draft") if draft else (mesh, key)
+
+    def wait(self, key: str, timeout: float | None = None) -> bool:
+        """Block until ``key``'s copy is made (or has failed): True if it is ready."""
+        with self._lock:
+            started = self._started.get(key)
+        if started is not None:
+            started.result(timeout)
+        return self._ready.get(key) is not None
+
+    def _make(self, mesh: Mesh, key: str) -> None:
+        try:
+            self._ready.put(key, draft_mesh(mesh))
+        except Exception:
+            log.exception("no draft copy of mesh %s: its drafts draw the mesh itself", key)
+            return
+        with self._lock:  # a copy the LRU drops later is made again on its next frame
+            self._started.pop(key, None)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
 class MeshService:
     def __init__(self, settings: Settings, store: MeshStore, blobs: BlobStore):
         self.settings = settings
         self.store = store
         self.blobs = blobs
         self.cache = MeshLRU(settings.mesh_cache_items)
+        self.drafts = DraftCopies(settings.mesh_cache_items)
         self._builtin_info: dict[str, MeshInfo] = {}
         self._parse_lock = threading.Lock()
         self._parsing: dict[str, threading.Lock] = {}

@@ -465,6 +465,8 @@ class CelRenderer:
         table = self._table if lookup is None else self._lookup_texture(lookup)
         assert table is not None  # render() sets the table first
         whole = self._composite_program(*variant)
+        # (program, depth test): None draws every pixel, "1" every pixel writing its class
+        passes: list[tuple[tuple[moderngl.Program, moderngl.VertexArray], str | None]]
         if not split:
             passes = [(whole, None)]
             fbo = out.fbo

@@ -135,7 +135,12 @@ class RenderContext:
                 for ramp, params in jobs:
                     if docs is not None:
                         params = params.model_copy(update={"material_ramps": docs})
-                    results.append(await self.renderer.render(mesh, key, sample(ramp), params))
+                    # a draft of a big mesh draws its simplified copy, once one is made
+                    drawn, drawn_key = self.meshes.drafts.for_frame(
+                        mesh, key, params.quality == "draft"
+                    )
+                    table = sample(ramp)
+                    results.append(await self.renderer.render(drawn, drawn_key, table, params))
         except TimeoutError:
             raise RenderTimeoutError(
                 f"the request took longer than this server's render timeout of {timeout:g} s "
@@ -223,6 +228,8 @@ async def render(
                 "size": [int(result.image.shape[1]), int(result.image.shape[0])],
                 "ramp": sampled(ramp),
                 "mesh": {"id": body.mesh, **mesh.stats()},
+                # fewer than the mesh's for a draft drawn from its simplified copy
+                "triangles_drawn": result.info["triangles"],
                 "params": params.to_dict(),
                 # with params.target: the drift from the canonical render (renderer/targets.py)
                 **({"target": result.info["target"]} if "target" in result.info else {}),

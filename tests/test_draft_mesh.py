@@ -1,0 +1,143 @@
+"""Big meshes' drafts draw a simplified copy (renderer/mesh/draft.py; issue 12): about
+DRAFT_TRIANGLES triangles that look like the mesh — its bands, its hard edges, its materials and
+vertex colours — and the server makes it in the background and draws it only for drafts."""
+
+import io
+import time
+
+import numpy as np
+from PIL import Image
+
+from bench.bench_http import ply_bytes
+from renderer import builtins
+from renderer.mesh import Material, Mesh
+from renderer.mesh.draft import draft_mesh, needs_draft
+from renderer.params import DRAFT_ABOVE, DRAFT_TRIANGLES, RenderParams
+from renderer.ramp import Ramp
+
+BANDS = Ramp.create([(0.0, (0.2, 0.2, 0.35)), (0.4, (0.7, 0.7, 0.8)), (0.8, (1.0, 1.0, 1.0))])
+
+
+def big_sphere() -> Mesh:
+    return builtins.sphere(300, 151)  # 89,700 triangles
+
+
+def big_box(n: int = 92) -> Mesh:
+    """A cube of 6 × n² × 2 triangles, each side its own vertices (hard edges)."""
+    g = np.linspace(-1, 1, n + 1)
+    u, v = (a.reshape(-1) for a in np.meshgrid(g, g, indexing="ij"))
+    i = np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]
+    quad = np.stack([i, i + n + 1, i + n + 2, i + 1], -1).reshape(-1, 4)
+    grid = np.concatenate([quad[:, [0, 1, 2]], quad[:, [0, 2, 3]]])
+    positions, normals, faces = [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            p = np.zeros((len(u), 3))
+            p[:, axis] = sign
+            p[:, (axis + 1) % 3], p[:, (axis + 2) % 3] = u, v
+            nrm = np.zeros_like(p)
+            nrm[:, axis] = sign
+            f = grid if sign > 0 else grid[:, ::-1]
+            faces.append(f + sum(len(q) for q in positions))
+            positions.append(p)
+            normals.append(nrm)
+    faces = np.concatenate(faces)
+    return Mesh(
+        np.concatenate(positions),
+        np.concatenate(normals),
+        None,
+        None,
+        faces,
+        np.zeros(len(faces), np.uint16),
+        [Material("box")],
+    )
+
+
+def test_only_big_untextured_meshes_get_a_copy():
+    assert needs_draft(big_sphere())
+    assert not needs_draft(builtins.sphere(64, 32))  # 4k triangles: drawn as it is
+    textured = big_sphere()
+    textured.materials[0].texture = np.zeros((4, 4, 4), np.uint8)
+    assert textured.uv is not None and not needs_draft(textured)  # uv would smear at seams
+    assert DRAFT_ABOVE > DRAFT_TRIANGLES
+
+
+def test_the_copy_has_about_the_target_count_and_draws_like_the_mesh(renderer):
+    mesh = big_sphere()
+    copy = draft_mesh(mesh)
+    assert 0.8 * DRAFT_TRIANGLES <= copy.triangles <= 1.05 * DRAFT_TRIANGLES
+    params = RenderParams.from_dict({"size": [160, 160], "quality": "draft"})
+    full = renderer.render(mesh, "draft-test/sphere", BANDS.sample(), params).image
+    drawn = renderer.render(copy, "draft-test/sphere-copy", BANDS.sample(), params).image
+    # the same bands in the same places: only pixels along a band edge or the outline differ
+    off = np.abs(full.astype(int) - drawn).max(axis=2) > 8
+    assert off.mean() < 0.01, f"{off.mean():.2%} of the pixels differ"
+
+
+def test_hard_edges_stay_hard():
+    box = big_box()
+    assert box.triangles > DRAFT_ABOVE
+    copy = draft_mesh(box)
+    assert copy.triangles < 0.7 * box.triangles
+    # every normal of the copy is its side's: none is averaged across a cube edge
+    assert np.allclose(np.abs(copy.normals).max(axis=1), 1.0, atol=1e-6)
+    corners = copy.positions[copy.indices]
+    axis = np.abs(copy.normals[copy.indices[:, 0]]).argmax(axis=1)
+    on_side = np.abs(corners[np.arange(len(axis)), :, axis]) > 1 - 1e-5
+    assert on_side.all()  # each triangle still lies on its side's plane
+
+
+def test_materials_and_vertex_colours_carry_over():
+    mesh = big_sphere()
+    top = mesh.positions[:, 1] > 0
+    colors = np.where(top[:, None], [1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0])
+    faces_top = top[mesh.indices].all(axis=1)
+    mesh = Mesh(
+        mesh.positions,
+        mesh.normals,
+        None,
+        colors,
+        mesh.indices,
+        np.where(faces_top, 0, 1).astype(np.uint16),
+        [Material("north"), Material("south")],
+    )
+    copy = draft_mesh(mesh)
+    share = np.bincount(copy.face_materials, minlength=2) / copy.triangles
+    assert abs(share[0] - faces_top.mean()) < 0.05  # each material simplified on its own
+    centre_y = copy.positions[copy.indices].mean(axis=1)[:, 1]
+    north = copy.face_materials == 0
+    assert (centre_y[north] > -0.02).all() and (centre_y[~north] < 0.02).all()
+    red = copy.colors[:, 0] > 0.5
+    assert (copy.positions[red, 1] > -0.02).all() and (copy.positions[~red, 1] < 0.02).all()
+
+
+def test_the_server_draws_the_copy_for_drafts_once_it_is_made(render_client):
+    r = render_client.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
+    assert r.status_code in (200, 201), r.text
+    body = {"mesh": r.json()["id"], "size": [96, 96]}
+    json_accept = {"Accept": "application/json"}
+
+    def render(**extra):
+        r = render_client.post("api/render", json={**body, **extra}, headers=json_accept)
+        assert r.status_code == 200, r.text
+        return r.json()
+
+    first = render(quality="draft")  # the copy is being made: this draft draws the mesh
+    n = first["mesh"]["triangles"]
+    assert first["triangles_drawn"] == n > DRAFT_ABOVE
+    deadline = time.monotonic() + 60
+    while (got := render(quality="draft"))["triangles_drawn"] == n:
+        assert time.monotonic() < deadline, "no simplified copy after 60 s"
+        time.sleep(0.2)
+    assert 0.8 * DRAFT_TRIANGLES <= got["triangles_drawn"] <= 1.05 * DRAFT_TRIANGLES
+    assert got["mesh"]["triangles"] == n  # the mesh is still described as it is
+    assert render()["triangles_drawn"] == n  # a full frame always draws the mesh
+    shown = np.asarray(Image.open(io.BytesIO(_image(got))).convert("RGB")).astype(int)
+    mesh_draft = np.asarray(Image.open(io.BytesIO(_image(first))).convert("RGB"))
+    assert (np.abs(shown - mesh_draft).max(axis=2) > 8).mean() < 0.02
+
+
+def _image(response: dict) -> bytes:
+    import base64
+
+    return base64.b64decode(response["image"])
