@@ -8,7 +8,10 @@ render, encode, receive), median of --repeats:
 
   ramp      ramp-only: the last request with a different ramp (an artist dragging a stop)
   colour    composite-only: the last request with a different background colour
-  draft     an orbit frame during a drag: camera nudged, "quality": "draft"
+  draft     an orbit frame during a drag: camera nudged, "quality": "draft" (the 330k sphere's
+            from its simplified copy: the bench waits for the server to make it first)
+  drag      the editor's drag frame: the same draft at half the size (256², which the editor
+            shows scaled up to its 512² preview)
   orbit     the full frame on release: camera nudged, full quality
   pyrender  pyrender 0.1.45's render call alone (no HTTP, no encode), same mesh and size, in
             the same run (bench/bench_render.py's child process)
@@ -37,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.bench_render import fmt_load, machine, run_pyrender, sphere  # noqa: E402
+from renderer.params import DRAFT_ABOVE  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
 
 RAMPS = [
@@ -85,7 +89,8 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
             assert r.status_code == 200, r.text
             return r
 
-        render({})  # upload to the GPU, fill the G-buffer
+        render({})  # upload to the GPU, fill the G-buffer; a big mesh's draft copy starts
+        drawn = _wait_for_draft_copy(c, base)
         row = {
             "ramp": timed(lambda i, render=render: render({"ramp": RAMPS[(i + 1) % 2]}), repeats),
             "colour": timed(
@@ -98,9 +103,16 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
                 ),
                 repeats,
             ),
+            "drag": timed(
+                lambda i, render=render: render(
+                    {"quality": "draft", "size": [256, 256], "camera": {"yaw": 10 + 0.5 * i}}
+                ),
+                repeats,
+            ),
             "orbit": timed(
                 lambda i, render=render: render({"camera": {"yaw": 30 - 0.5 * (i + 1)}}), repeats
             ),
+            "draft_triangles": drawn,
         }
         timing = render({"ramp": RAMPS[1]}).headers.get("server-timing", "")
         row["server_timing"] = timing
@@ -111,6 +123,24 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
             flush=True,
         )
     return rows
+
+
+def _wait_for_draft_copy(c, base: dict, limit_s: float = 60.0) -> int:
+    """The triangles a draft of ``base``'s mesh draws, once the server's simplified copy of a
+    big mesh is ready (at once for a small mesh, which has none)."""
+    deadline = time.monotonic() + limit_s
+    while True:
+        r = c.post(
+            "api/render",
+            json={**base, "quality": "draft", "size": [64, 64]},
+            headers={"Accept": "application/json"},
+        )
+        assert r.status_code == 200, r.text
+        got = r.json()
+        copied = got["triangles_drawn"] < got["mesh"]["triangles"]
+        if copied or got["mesh"]["triangles"] <= DRAFT_ABOVE or time.monotonic() > deadline:
+            return got["triangles_drawn"]
+        time.sleep(0.2)
 
 
 def big_stl(c, tmp: Path) -> dict:
@@ -268,20 +298,23 @@ def print_table(report: dict) -> None:
     )
     print(
         "\n| mesh | triangles | ramp-only (ms) | background-only (ms) | draft orbit (ms) | "
-        "full orbit (ms) | pyrender render call (ms) | pyrender / ramp-only | "
-        "pyrender / draft |"
+        "drawn in a draft | editor drag frame, 256² (ms) | full orbit (ms) | "
+        "pyrender render call (ms) | pyrender / ramp-only | pyrender / draft | "
+        "pyrender / drag frame | pyrender / full orbit |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, row in report["requests"].items():
         pyr = report["pyrender"].get(f"{name}/512", {}).get("median")
-        shown = f"{pyr:.1f}" if pyr else "n/a"
-        ramp_ratio = f"{pyr / row['ramp']:.1f}×" if pyr else "n/a"
-        draft_ratio = f"{pyr / row['draft']:.1f}×" if pyr else "n/a"
+
+        def ratio(key, pyr=pyr, row=row):
+            return f"{pyr / row[key]:.1f}×" if pyr else "n/a"
+
         tri = len(sphere(name).indices)
         print(
             f"| sphere {name} | {tri:,} | {row['ramp']:.1f} | {row['colour']:.1f} | "
-            f"{row['draft']:.1f} | {row['orbit']:.1f} | {shown} | {ramp_ratio} | "
-            f"{draft_ratio} |"
+            f"{row['draft']:.1f} | {row['draft_triangles']:,} | {row['drag']:.1f} | "
+            f"{row['orbit']:.1f} | {f'{pyr:.1f}' if pyr else 'n/a'} | {ratio('ramp')} | "
+            f"{ratio('draft')} | {ratio('drag')} | {ratio('orbit')} |"
         )
     if "big_stl" in report:
         b = report["big_stl"]

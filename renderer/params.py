@@ -53,7 +53,7 @@ Quality = Literal["full", "draft"]
 #: a draft of an untextured mesh of more than DRAFT_ABOVE triangles draws a copy of about
 #: DRAFT_TRIANGLES (renderer/mesh/draft.py), once the server has made it; below that a copy
 #: would save too little to be worth a second GPU mesh
-DRAFT_ABOVE, DRAFT_TRIANGLES = 75_000, 60_000
+DRAFT_ABOVE, DRAFT_TRIANGLES = 40_000, 30_000
 
 
 def _format_name(value: object) -> object:

@@ -12,11 +12,15 @@ server that finds the row gone drops what it cached.
 """
 
 import contextlib
+import dataclasses
 import hashlib
 import logging
+import multiprocessing
+import os
 import threading
 from collections import OrderedDict
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
@@ -101,16 +105,18 @@ class DraftCopies:
     """Simplified copies of big meshes for draft frames (``renderer.mesh.draft``), by GPU key.
 
     ``for_frame(mesh, key, draft)`` starts making a mesh's copy the first time any frame of it
-    is asked for (the editor's first preview of an upload), on a thread of its own, one at a
-    time, so no request waits for a simplification (a second or two at 330k triangles): until
-    the copy is ready a draft draws the mesh itself. A copy that can't be made is logged and
-    not tried again; its drafts draw the mesh."""
+    is asked for (the editor's first preview of an upload), so no request waits for a
+    simplification (a second or two at 330k triangles): until the copy is ready a draft draws
+    the mesh itself. The copies are made one at a time in a process of their own, at a lower
+    CPU priority: the simplification holds the GIL (for 0.4-0.6 s at a time at 330k), which in
+    the server's process would stall every request meanwhile. A copy that can't be made is
+    logged and not tried again; its drafts draw the mesh."""
 
     def __init__(self, capacity: int):
         self._ready = MeshLRU(capacity)
         self._started: dict[str, Future] = {}
         self._lock = threading.Lock()
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="shade-table-draft")
+        self._pool: ProcessPoolExecutor | None = None
 
     def for_frame(self, mesh: Mesh, key: str, draft: bool) -> tuple[Mesh, str]:
         """What a frame of ``mesh`` draws: for a draft its copy once ready, else the mesh."""
@@ -120,7 +126,7 @@ class DraftCopies:
         if copy is None:
             with self._lock:
                 if key not in self._started:
-                    self._started[key] = self._pool.submit(self._make, mesh, key)
+                    self._started[key] = self._start(mesh, key)
             return mesh, key
         return (copy, f"{key}/draft") if draft else (mesh, key)
 
@@ -129,12 +135,29 @@ class DraftCopies:
         with self._lock:
             started = self._started.get(key)
         if started is not None:
-            started.result(timeout)
+            with contextlib.suppress(Exception):
+                started.result(timeout)
         return self._ready.get(key) is not None
 
-    def _make(self, mesh: Mesh, key: str) -> None:
+    def _start(self, mesh: Mesh, key: str) -> Future:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(
+                1, mp_context=multiprocessing.get_context("spawn"), initializer=_lower_priority
+            )
+        # the arrays only: feature edges are derived, and the copy makes its own
+        future = self._pool.submit(draft_mesh, dataclasses.replace(mesh, edges=None))
+        future.add_done_callback(lambda f: self._done(key, f))
+        return future
+
+    def _done(self, key: str, future: Future) -> None:
         try:
-            self._ready.put(key, draft_mesh(mesh))
+            self._ready.put(key, future.result())
+        except BrokenProcessPool:  # the process died (the OOM killer): a later frame retries
+            log.warning("the draft process stopped making a copy of mesh %s", key)
+            with self._lock:
+                self._pool = None
+                self._started.pop(key, None)
+            return
         except Exception:
             log.exception("no draft copy of mesh %s: its drafts draw the mesh itself", key)
             return
@@ -142,7 +165,13 @@ class DraftCopies:
             self._started.pop(key, None)
 
     def close(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _lower_priority() -> None:
+    with contextlib.suppress(OSError):
+        os.nice(10)
 
 
 class MeshService:

@@ -81,8 +81,9 @@ def draft_mesh(mesh: Mesh, triangles: int = DRAFT_TRIANGLES) -> Mesh:
 
 def _simplify(points: np.ndarray, faces: np.ndarray, target: int):
     """fast_simplification at aggressiveness 2 first: its default 7 leaves folds (62 edges over
-    40° on a 330k sphere's 60k copy, each drawn as a crease line) where 2 leaves none in the same
-    time; but 2 may stop short of the target (a cow: 5,772 of 1,500), and then 7 does it."""
+    40° on a 330k sphere's 60k-triangle copy, each drawn as a crease line) where 2 leaves none
+    in the same time; but 2 may stop short of the target (a cow: 5,772 of 1,500), and then 7
+    does it."""
     with _lock:
         for agg in (2.0, 7.0):
             p, f = fast_simplification.simplify(points, faces, target_count=target, agg=agg)
