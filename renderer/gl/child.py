@@ -12,7 +12,14 @@ Messages are pickled tuples:
   is None when the parent believes it is cached here.
 - replies: ``("ok", image, timings, info, keys)``, ``("miss", keys)`` (the mesh was not sent
   and is not cached: send it) or ``("error", exception, keys, healthy)``; ``keys`` are the
-  GPU cache's keys after the job, so the parent knows what it need not send again.
+  GPU cache's keys after the job, so the parent knows what it need not send again. ``image``
+  is ``("shared", shape)`` when the pixels are in the image buffer (below), else the array.
+
+The image buffer is a memory file the parent makes and hands over at start (a file descriptor,
+mapped by both): the pixels of a finished render are copied into it once instead of pickled
+through the socket (1-2 ms at 512², several times that on a busy machine). One job at a time,
+so the parent has copied them out before it sends the next job. An image too big for it goes
+through the socket.
 
 After a failed job the error flag is cleared and a small probe render checks the context; if
 it fails the reply says ``healthy=False`` and this process exits, so the parent starts a new
@@ -22,6 +29,7 @@ This module imports no GL at import time: the parent imports it to name the targ
 """
 
 import contextlib
+import mmap
 import os
 import pickle
 import signal
@@ -39,16 +47,17 @@ PROBE_COLOR = (255, 0, 0)  # a one-texel red table: every lit pixel of the probe
 
 
 def run(argv: list[str]) -> None:
-    """The entry point: ``run([socket fd, cache bytes, parent pid])``."""
-    fd, cache_bytes, parent_pid = (int(a) for a in argv)
+    """The entry point: ``run([socket fd, image buffer fd, cache bytes, parent pid])``."""
+    fd, image_fd, cache_bytes, parent_pid = (int(a) for a in argv)
     # Ctrl-C in a terminal reaches the whole process group; the parent decides when to stop.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from multiprocessing.connection import Connection
 
-    main(Connection(fd), cache_bytes, parent_pid)
+    with mmap.mmap(image_fd, 0) as image_buffer:
+        main(Connection(fd), image_buffer, cache_bytes, parent_pid)
 
 
-def main(conn, cache_bytes: int, parent_pid: int) -> None:
+def main(conn, image_buffer, cache_bytes: int, parent_pid: int) -> None:
     _die_with_parent(parent_pid)
     try:
         from renderer.gl.context import create_context, renderer_info
@@ -66,14 +75,14 @@ def main(conn, cache_bytes: int, parent_pid: int) -> None:
         return
     conn.send(("ready", info))
     try:
-        serve(conn, renderer)
+        serve(conn, renderer, image_buffer)
     finally:
         with contextlib.suppress(Exception):
             renderer.release()
             ctx.release()
 
 
-def serve(conn, renderer) -> None:
+def serve(conn, renderer, image_buffer) -> None:
     while True:
         try:
             msg = conn.recv()
@@ -93,6 +102,10 @@ def serve(conn, renderer) -> None:
             return
         _, key, mesh, table, params = msg
         reply = run_job(renderer, key, mesh, table, params)
+        if reply[0] == "ok" and reply[1].nbytes <= len(image_buffer):
+            image = reply[1]
+            np.frombuffer(image_buffer, np.uint8, image.size).reshape(image.shape)[...] = image
+            reply = ("ok", ("shared", image.shape), *reply[2:])
         conn.send(reply)
         if reply[0] == "error" and not reply[3]:
             return  # the context is bad: exit, the parent starts a new process

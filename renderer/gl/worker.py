@@ -23,6 +23,7 @@ This module does not import moderngl; only the child process does.
 
 import contextlib
 import json
+import mmap
 import os
 import queue
 import socket
@@ -34,6 +35,8 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from renderer.errors import ShadeTableError
 from renderer.gl.errors import (
@@ -49,6 +52,8 @@ if TYPE_CHECKING:
     from renderer.mesh import Mesh
 
 DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
+#: the render process's image buffer: a 4096² RGBA image; a bigger one crosses the socket
+IMAGE_BUFFER_BYTES = 4096 * 4096 * 4
 
 __all__ = [
     "DEFAULT_CACHE_BYTES",
@@ -96,7 +101,12 @@ class _Child:
     def __init__(self, cache_bytes: int, start_timeout: float):
         t0 = time.perf_counter()
         ours, theirs = socket.socketpair()
+        # The render process's image buffer (renderer/gl/child.py): a memory file, so nothing is
+        # left behind however the process ends; pages are only allocated as they are written.
+        image_fd = os.memfd_create("shade-table-image")
         try:
+            os.ftruncate(image_fd, IMAGE_BUFFER_BYTES)
+            self.image_buffer = mmap.mmap(image_fd, IMAGE_BUFFER_BYTES)
             self.process = subprocess.Popen(
                 [
                     sys.executable,
@@ -104,14 +114,16 @@ class _Child:
                     _BOOT,
                     json.dumps(sys.path),
                     str(theirs.fileno()),
+                    str(image_fd),
                     str(int(cache_bytes)),
                     str(os.getpid()),
                 ],
-                pass_fds=(theirs.fileno(),),
+                pass_fds=(theirs.fileno(), image_fd),
                 stdin=subprocess.DEVNULL,
             )
         finally:
             theirs.close()
+            os.close(image_fd)
         self.conn = Connection(ours.detach())
         self.keys: set[str] = set()
         try:
@@ -144,11 +156,16 @@ class _Child:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def image(self, shape: tuple) -> np.ndarray:
+        """A copy of the image the process left in the buffer (before the next job)."""
+        count = int(np.prod(shape))
+        return np.frombuffer(self.image_buffer, np.uint8, count).reshape(shape).copy()
+
     def kill(self) -> None:
         self.process.kill()
         with contextlib.suppress(subprocess.TimeoutExpired):
             self.process.wait(10)
-        self.conn.close()
+        self._close()
 
     def stop(self, timeout: float) -> None:
         try:
@@ -159,7 +176,12 @@ class _Child:
         if self.alive():
             self.kill()
         else:
-            self.conn.close()
+            self._close()
+
+    def _close(self) -> None:
+        self.conn.close()
+        with contextlib.suppress(BufferError):  # an image view not yet collected
+            self.image_buffer.close()
 
 
 class RenderWorker:
@@ -389,6 +411,8 @@ class RenderWorker:
         if reply[0] == "ok":
             _, image, timings, info, keys = reply
             child.keys = set(keys)
+            if isinstance(image, tuple):  # ("shared", shape): in the image buffer
+                image = child.image(image[1])
             return image, timings, info
         _, exc, keys, healthy = reply
         child.keys = set(keys)
