@@ -596,8 +596,11 @@ class RenderParams(_Model):
         """The render parameters alone (a request body less its mesh, ramp and format)."""
         if type(self) is RenderParams:
             return self
-        return RenderParams.model_validate(
-            self.model_dump(include=set(RenderParams.model_fields), mode="json")
+        # The fields as they are: validated with the request (RenderParams' validators ran
+        # on it, a subclass), so not dumped and checked again (a millisecond a request).
+        names = RenderParams.model_fields.keys()
+        return RenderParams.model_construct(
+            self.model_fields_set & names, **{name: getattr(self, name) for name in names}
         )
 
     def with_camera(self, **changes: Any) -> RenderParams:
