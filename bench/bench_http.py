@@ -14,7 +14,8 @@ render, encode, receive), median of --repeats:
             shows scaled up to its 512² preview)
   orbit     the full frame on release: camera nudged, full quality
   pyrender  pyrender 0.1.45's render call alone (no HTTP, no encode), same mesh and size, in
-            the same run (bench/bench_render.py's child process)
+            the same run (bench/bench_render.py's child process), run before and after the
+            server's part: the lower of its two medians
 
 then a 1M-triangle binary STL (upload + first preview against trimesh.load of the same file)
 and N concurrent clients at 256² (renders per second, and the statuses they got), with one
@@ -215,6 +216,10 @@ def main() -> int:
     meshes = MESHES[:1] if args.quick else MESHES
     load_before = os.getloadavg()
     report: dict = {}
+    # pyrender before and after the server's part, its better median kept: on a shared
+    # 2-core machine one sitting of it varies by half, and the ratios must not flatter us
+    pyr_repeats = max(3, args.repeats // 3)
+    pyr_before, _ = run_pyrender(list(meshes), [512], pyr_repeats)
     with tempfile.TemporaryDirectory(prefix="shade-table-bench-") as tmp:
         server = LiveServer(
             Path(tmp) / "one", max_upload_bytes=256 * 1024 * 1024, max_queue=64
@@ -240,7 +245,11 @@ def main() -> int:
         if not args.quick:
             two = LiveServer(Path(tmp) / "two", max_queue=64, workers=2)
             report["concurrency_2"] = _with_workers(two, clients)
-    pyr, why = run_pyrender(list(meshes), [512], max(3, args.repeats // 3))
+    pyr, why = run_pyrender(list(meshes), [512], pyr_repeats)
+    if pyr and pyr_before:
+        for key, got in pyr.items():
+            if isinstance(got, dict) and isinstance(pyr_before.get(key), dict):
+                got["median"] = min(got["median"], pyr_before[key]["median"])
     report["pyrender"] = pyr or {"error": why}
     report["machine"] |= {"loadavg_before": load_before, "loadavg_after": os.getloadavg()}
     if args.json:

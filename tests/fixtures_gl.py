@@ -1,7 +1,7 @@
 """GL fixtures (owned by the renderer work).
 
 ``gl_ctx``: one headless EGL context for the whole session (skipped locally, a failure in CI
-when EGL is missing). ``renderer``: the session's ``CelRenderer``; after each test that uses it
+when EGL is missing), made current for each test that uses it. ``renderer``: the session's ``CelRenderer``; after each test that uses it
 the context must report ``GL_NO_ERROR``. ``render``: ``render(mesh, ramp_or_table, **params)``
 -> RenderResult, params as the ``POST /api/render`` body.
 """
@@ -22,6 +22,19 @@ def gl_ctx():
         skip_or_fail(f"headless EGL OpenGL is unavailable: {e}")
     yield ctx
     ctx.release()
+
+
+@pytest.fixture(autouse=True)
+def _gl_ctx_current(request):
+    """The session's context, current for every test that uses it. A command run in this
+    process (the CLI's render, ``renderer.batch``) makes and releases a context of its own,
+    which leaves none current: the next GL test then failed with GL_INVALID_VALUE, or not,
+    depending on the order the files ran in."""
+    if "gl_ctx" not in request.fixturenames:
+        yield
+        return
+    with request.getfixturevalue("gl_ctx"):
+        yield
 
 
 @pytest.fixture(scope="session")
