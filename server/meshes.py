@@ -35,6 +35,7 @@ from renderer.errors import (
 )
 from renderer.mesh import Mesh, load
 from renderer.mesh.draft import draft_mesh, needs_draft
+from renderer.proc import background_worker
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
 from server.storage.meshes import mesh_id_for
@@ -108,9 +109,9 @@ class DraftCopies:
     is asked for (the editor's first preview of an upload), so no request waits for a
     simplification (a second or two at 330k triangles): until the copy is ready a draft draws
     the mesh itself. The copies are made one at a time in a process of their own, at a lower
-    CPU priority: the simplification holds the GIL (for 0.4-0.6 s at a time at 330k), which in
-    the server's process would stall every request meanwhile. A copy that can't be made is
-    logged and not tried again; its drafts draw the mesh."""
+    CPU priority and killed with the server: the simplification holds the GIL (for 0.4-0.6 s
+    at a time at 330k), which in the server's process would stall every request meanwhile. A
+    copy that can't be made is logged and not tried again; its drafts draw the mesh."""
 
     def __init__(self, capacity: int):
         self._ready = MeshLRU(capacity)
@@ -142,7 +143,10 @@ class DraftCopies:
     def _start(self, mesh: Mesh, key: str) -> Future:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
-                1, mp_context=multiprocessing.get_context("spawn"), initializer=_lower_priority
+                1,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=background_worker,
+                initargs=(os.getpid(),),
             )
         # the arrays only: feature edges are derived, and the copy makes its own
         future = self._pool.submit(draft_mesh, dataclasses.replace(mesh, edges=None))
@@ -167,11 +171,6 @@ class DraftCopies:
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
-
-
-def _lower_priority() -> None:
-    with contextlib.suppress(OSError):
-        os.nice(10)
 
 
 class MeshService:

@@ -1,9 +1,10 @@
 """GL fixtures (owned by the renderer work).
 
 ``gl_ctx``: one headless EGL context for the whole session (skipped locally, a failure in CI
-when EGL is missing), made current for each test that uses it. ``renderer``: the session's ``CelRenderer``; after each test that uses it
-the context must report ``GL_NO_ERROR``. ``render``: ``render(mesh, ramp_or_table, **params)``
--> RenderResult, params as the ``POST /api/render`` body.
+when EGL is missing), made current for each test that uses it. ``renderer``: the session's
+``CelRenderer``; after each test that uses it the context must report ``GL_NO_ERROR``.
+``render``: ``render(mesh, ramp_or_table, **params)`` -> RenderResult, params as the
+``POST /api/render`` body.
 """
 
 import numpy as np

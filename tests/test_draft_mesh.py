@@ -141,3 +141,49 @@ def _image(response: dict) -> bytes:
     import base64
 
     return base64.b64decode(response["image"])
+
+
+def test_the_draft_process_dies_with_the_server(tmp_path):
+    """The copies are made in a process beside the server's: a server killed outright (the
+    OOM killer, kill -9) must not leave it running, holding the mesh and a core."""
+    import os
+    import signal
+    from pathlib import Path
+
+    from tests.conftest import skip_or_fail
+    from tests.fixtures_server import LiveServer
+
+    server = LiveServer(tmp_path).start()
+    try:
+        if not server.renders:
+            skip_or_fail(f"the server has no renderer: {server.health['gl']}")
+        with server.client() as c:
+            r = c.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
+            assert r.status_code in (200, 201), r.text
+            r = c.post("api/render", json={"mesh": r.json()["id"], "size": [64, 64]})
+            assert r.status_code == 200, r.text
+
+        def drafters() -> list[int]:
+            found = []
+            for stat in Path("/proc").glob("[0-9]*/stat"):
+                try:
+                    ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+                    cmdline = (stat.parent / "cmdline").read_bytes()
+                except (OSError, ValueError, IndexError):
+                    continue
+                if ppid == server.proc.pid and b"multiprocessing.spawn" in cmdline:
+                    found.append(int(stat.parent.name))
+            return found
+
+        deadline = time.monotonic() + 30
+        while not (started := drafters()):
+            assert time.monotonic() < deadline, "no draft process after the mesh's first frame"
+            time.sleep(0.1)
+        os.kill(server.proc.pid, signal.SIGKILL)
+        server.proc.wait(10)
+        deadline = time.monotonic() + 10
+        while any(Path(f"/proc/{pid}").exists() for pid in started):
+            assert time.monotonic() < deadline, f"draft process {started} outlived its server"
+            time.sleep(0.1)
+    finally:
+        server.close()

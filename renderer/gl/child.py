@@ -30,7 +30,6 @@ This module imports no GL at import time: the parent imports it to name the targ
 
 import contextlib
 import mmap
-import os
 import pickle
 import signal
 import sys
@@ -40,6 +39,7 @@ import numpy as np
 
 from renderer.errors import ShadeTableError
 from renderer.gl.errors import RenderFailedError
+from renderer.proc import die_with_parent
 
 PROBE_KEY = "shade-table:probe"
 PROBE_SIZE = 16
@@ -58,7 +58,7 @@ def run(argv: list[str]) -> None:
 
 
 def main(conn, image_buffer, cache_bytes: int, parent_pid: int) -> None:
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     try:
         from renderer.gl.context import create_context, renderer_info
         from renderer.gl.pipeline import CelRenderer
@@ -156,15 +156,3 @@ def portable(e: BaseException) -> BaseException:
             return e
     traceback.print_exception(e, file=sys.stderr)
     return RenderFailedError(f"{type(e).__name__}: {e}")
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """Linux: be killed with the server (even by SIGKILL), not left rendering for nobody."""
-    if sys.platform != "linux":
-        return
-    import ctypes
-
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if os.getppid() != parent_pid:  # the parent died before the prctl took effect
-        os._exit(0)
