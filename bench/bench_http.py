@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.bench_render import fmt_load, machine, run_pyrender, sphere  # noqa: E402
-from renderer.params import DRAFT_ABOVE  # noqa: E402
+from renderer.params import DRAFT_ABOVE, DRAFT_MAX  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
 
 RAMPS = [
@@ -139,7 +139,8 @@ def _wait_for_draft_copy(c, base: dict, limit_s: float = 60.0) -> int:
         assert r.status_code == 200, r.text
         got = r.json()
         copied = got["triangles_drawn"] < got["mesh"]["triangles"]
-        if copied or got["mesh"]["triangles"] <= DRAFT_ABOVE or time.monotonic() > deadline:
+        has_copy = DRAFT_ABOVE < got["mesh"]["triangles"] <= DRAFT_MAX
+        if copied or not has_copy or time.monotonic() > deadline:
             return got["triangles_drawn"]
         time.sleep(0.2)
 

@@ -52,8 +52,10 @@ SilhouetteMethod = Literal["edges", "hull", "backface"]
 Quality = Literal["full", "draft"]
 #: a draft of an untextured mesh of more than DRAFT_ABOVE triangles draws a copy of about
 #: DRAFT_TRIANGLES (renderer/mesh/draft.py), once the server has made it; below that a copy
-#: would save too little to be worth a second GPU mesh
-DRAFT_ABOVE, DRAFT_TRIANGLES = 40_000, 30_000
+#: would save too little to be worth a second GPU mesh. Above DRAFT_MAX none is made: the
+#: simplification of 1M triangles peaks near 1.5 GB and takes seconds; at the 5M upload limit
+#: it would be several GB and most of a minute for one mesh.
+DRAFT_ABOVE, DRAFT_TRIANGLES, DRAFT_MAX = 40_000, 30_000, 2_000_000
 
 
 def _format_name(value: object) -> object:
@@ -527,9 +529,9 @@ class RenderParams(_Model):
     quality: Quality = Field(
         "full",
         description="draft: for frames during a drag: no antialiasing, and an untextured mesh "
-        f"of more than {DRAFT_ABOVE:,} triangles drawn from a simplified copy of about "
-        f"{DRAFT_TRIANGLES:,} (once the server has made it, in the background after the "
-        "mesh's first frame); full: as requested",
+        f"of {DRAFT_ABOVE:,} to {DRAFT_MAX:,} triangles drawn from a simplified copy of "
+        f"about {DRAFT_TRIANGLES:,} (once the server has made it, in the background after "
+        "the mesh's first frame); full: as requested",
     )
     style: Annotated[Style, BeforeValidator(_style_shorthand)] = Field(
         CelStyle(),

@@ -25,23 +25,28 @@ def gl_ctx():
     ctx.release()
 
 
-@pytest.fixture(autouse=True)
-def _gl_ctx_current(request):
-    """The session's context, current for every test that uses it. A command run in this
+def _make_current(ctx) -> None:
+    """Make ``ctx`` the thread's current context and leave it so. A command run in this
     process (the CLI's render, ``renderer.batch``) makes and releases a context of its own,
     which leaves none current: the next GL test then failed with GL_INVALID_VALUE, or not,
-    depending on the order the files ran in."""
-    if "gl_ctx" not in request.fixturenames:
-        yield
-        return
-    with request.getfixturevalue("gl_ctx"):
-        yield
+    depending on the order the files ran in. (Not ``with ctx``: its exit would make current
+    again whatever was before, which may be that released context.)"""
+    ctx.__enter__()
+
+
+@pytest.fixture(autouse=True)
+def _gl_ctx_current(request):
+    """The session's context, current for every test that uses it."""
+    if "gl_ctx" in request.fixturenames:
+        _make_current(request.getfixturevalue("gl_ctx"))
 
 
 @pytest.fixture(scope="session")
 def _session_renderer(gl_ctx):
     from renderer.gl.pipeline import CelRenderer
 
+    # session fixtures are made before any test's own: this one must not meet another's context
+    _make_current(gl_ctx)
     r = CelRenderer(gl_ctx)
     yield r
     r.release()

@@ -12,7 +12,7 @@ from bench.bench_http import ply_bytes
 from renderer import builtins
 from renderer.mesh import Material, Mesh
 from renderer.mesh.draft import draft_mesh, needs_draft
-from renderer.params import DRAFT_ABOVE, DRAFT_TRIANGLES, RenderParams
+from renderer.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES, RenderParams
 from renderer.ramp import Ramp
 
 BANDS = Ramp.create([(0.0, (0.2, 0.2, 0.35)), (0.4, (0.7, 0.7, 0.8)), (0.8, (1.0, 1.0, 1.0))])
@@ -56,6 +56,8 @@ def big_box(n: int = 92) -> Mesh:
 def test_only_big_untextured_meshes_get_a_copy():
     assert needs_draft(big_sphere())
     assert not needs_draft(builtins.sphere(64, 32))  # 4k triangles: drawn as it is
+    huge = builtins.sphere(1500, 700)  # 2.1M: too costly to simplify, its drafts draw it
+    assert huge.triangles > DRAFT_MAX and not needs_draft(huge)
     textured = big_sphere()
     textured.materials[0].texture = np.zeros((4, 4, 4), np.uint8)
     assert textured.uv is not None and not needs_draft(textured)  # uv would smear at seams

@@ -24,7 +24,7 @@ from scipy.spatial import cKDTree
 from renderer import topology
 from renderer.mesh._normals import row_ids
 from renderer.mesh._types import Mesh
-from renderer.params import DRAFT_ABOVE, DRAFT_TRIANGLES
+from renderer.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES
 
 #: original vertices considered for each corner of the copy
 _CANDIDATES = 8
@@ -35,9 +35,9 @@ _lock = threading.Lock()
 
 def needs_draft(mesh: Mesh) -> bool:
     """Whether a draft of ``mesh`` draws a simplified copy: an untextured mesh of more than
-    ``DRAFT_ABOVE`` triangles."""
+    ``DRAFT_ABOVE`` triangles and at most ``DRAFT_MAX``."""
     textured = mesh.uv is not None and any(m.texture is not None for m in mesh.materials)
-    return mesh.triangles > DRAFT_ABOVE and not textured
+    return DRAFT_ABOVE < mesh.triangles <= DRAFT_MAX and not textured
 
 
 def draft_mesh(mesh: Mesh, triangles: int = DRAFT_TRIANGLES) -> Mesh:
