@@ -52,9 +52,9 @@ SilhouetteMethod = Literal["edges", "hull", "backface"]
 Quality = Literal["full", "draft"]
 #: a draft of an untextured mesh of more than DRAFT_ABOVE triangles draws a copy of about
 #: DRAFT_TRIANGLES (renderer/mesh/draft.py), once the server has made it; below that a copy
-#: would save too little to be worth a second GPU mesh. Above DRAFT_MAX none is made: the
-#: simplification of 1M triangles peaks near 1.5 GB and takes seconds; at the 5M upload limit
-#: it would be several GB and most of a minute for one mesh.
+#: would save too little to be worth a second GPU mesh. Above DRAFT_MAX none is made: the copy
+#: of a 1M-triangle sphere took 10 s of a core (and 200 MB over the mesh's own arrays); at the
+#: 5M upload limit it would be a minute or more of a core for one mesh.
 DRAFT_ABOVE, DRAFT_TRIANGLES, DRAFT_MAX = 40_000, 30_000, 2_000_000
 
 

@@ -107,7 +107,7 @@ class DraftCopies:
 
     ``for_frame(mesh, key, draft)`` starts making a mesh's copy the first time any frame of it
     is asked for (the editor's first preview of an upload), so no request waits for a
-    simplification (a second or two at 330k triangles): until the copy is ready a draft draws
+    simplification (1-2 s at 330k triangles, 10 s at 1M): until the copy is ready a draft draws
     the mesh itself. The copies are made one at a time in a process of their own, at a lower
     CPU priority and killed with the server: the simplification holds the GIL (for 0.4-0.6 s
     at a time at 330k), which in the server's process would stall every request meanwhile. A
