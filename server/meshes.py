@@ -116,7 +116,8 @@ class DraftCopies:
     def __init__(self, capacity: int):
         self._ready = MeshLRU(capacity)
         self._started: dict[str, Future] = {}
-        self._lock = threading.Lock()
+        # re-entrant: a future already finished runs its callback (which takes it) at once
+        self._lock = threading.RLock()
         self._pool: ProcessPoolExecutor | None = None
 
     def for_frame(self, mesh: Mesh, key: str, draft: bool) -> tuple[Mesh, str]:
@@ -141,6 +142,17 @@ class DraftCopies:
         return self._ready.get(key) is not None
 
     def _start(self, mesh: Mesh, key: str) -> Future:
+        # the arrays only: feature edges are derived, and the copy makes its own
+        arrays = dataclasses.replace(mesh, edges=None)
+        try:
+            future = self._process().submit(draft_mesh, arrays)
+        except BrokenProcessPool:  # it died since the last copy, before anyone noticed
+            self._pool = None
+            future = self._process().submit(draft_mesh, arrays)
+        future.add_done_callback(lambda f: self._done(key, f))
+        return future
+
+    def _process(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
                 1,
@@ -148,19 +160,17 @@ class DraftCopies:
                 initializer=background_worker,
                 initargs=(os.getpid(),),
             )
-        # the arrays only: feature edges are derived, and the copy makes its own
-        future = self._pool.submit(draft_mesh, dataclasses.replace(mesh, edges=None))
-        future.add_done_callback(lambda f: self._done(key, f))
-        return future
+        return self._pool
 
     def _done(self, key: str, future: Future) -> None:
         try:
             self._ready.put(key, future.result())
-        except BrokenProcessPool:  # the process died (the OOM killer): a later frame retries
-            log.warning("the draft process stopped making a copy of mesh %s", key)
+        except BrokenProcessPool:
+            # The process died under it (a crash in the simplifier, the OOM killer): this mesh
+            # is not tried again (it may be what kills it); the next mesh gets a new process.
+            log.warning("the draft process died making a copy of mesh %s; its drafts draw it", key)
             with self._lock:
                 self._pool = None
-                self._started.pop(key, None)
             return
         except Exception:
             log.exception("no draft copy of mesh %s: its drafts draw the mesh itself", key)

@@ -145,6 +145,75 @@ def _image(response: dict) -> bytes:
     return base64.b64decode(response["image"])
 
 
+def _drafters(server_pid: int) -> list[int]:
+    """The draft processes of a server (its multiprocessing children)."""
+    from pathlib import Path
+
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (stat.parent / "cmdline").read_bytes()
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == server_pid and b"multiprocessing.spawn" in cmdline:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _wait_for(what: str, get, limit_s: float = 60.0):
+    deadline = time.monotonic() + limit_s
+    while not (got := get()):
+        assert time.monotonic() < deadline, f"no {what} after {limit_s:g} s"
+        time.sleep(0.05)
+    return got
+
+
+def test_a_draft_process_that_dies_costs_only_its_mesh_its_copy(tmp_path):
+    """Killed while it simplifies (a crash in the simplifier, the OOM killer), the draft process
+    takes no request with it: that mesh's drafts draw the mesh from then on (it is not tried
+    again: it may be what kills it) and the next big mesh gets a new process and its copy."""
+    import os
+    import signal
+
+    from tests.conftest import skip_or_fail
+    from tests.fixtures_server import LiveServer
+
+    server = LiveServer(tmp_path).start()
+    try:
+        if not server.renders:
+            skip_or_fail(f"the server has no renderer: {server.health['gl']}")
+        with server.client() as c:
+
+            def draft(mesh_id: str) -> dict:
+                r = c.post(
+                    "api/render",
+                    json={"mesh": mesh_id, "size": [64, 64], "quality": "draft"},
+                    headers={"Accept": "application/json"},
+                )
+                assert r.status_code == 200, r.text
+                return r.json()
+
+            def upload(mesh: Mesh, name: str) -> str:
+                r = c.post("api/meshes", files={"file": (name, ply_bytes(mesh))})
+                assert r.status_code in (200, 201), r.text
+                return r.json()["id"]
+
+            doomed = upload(builtins.sphere(575, 288), "doomed.ply")  # 330k: seconds of work
+            n = draft(doomed)["triangles_drawn"]
+            [pid] = _wait_for("draft process", lambda: _drafters(server.proc.pid))
+            os.kill(pid, signal.SIGKILL)
+            time.sleep(1.0)
+            for _ in range(20):  # never its copy (a retry would finish in ~3 s), every answer 200
+                assert draft(doomed)["triangles_drawn"] == n
+                time.sleep(0.2)
+            other = upload(big_sphere(), "other.ply")
+            m = draft(other)["triangles_drawn"]
+            _wait_for("copy of the next mesh", lambda: draft(other)["triangles_drawn"] < m)
+    finally:
+        server.close()
+
+
 def test_the_draft_process_dies_with_the_server(tmp_path):
     """The copies are made in a process beside the server's: a server killed outright (the
     OOM killer, kill -9) must not leave it running, holding the mesh and a core."""
@@ -165,22 +234,7 @@ def test_the_draft_process_dies_with_the_server(tmp_path):
             r = c.post("api/render", json={"mesh": r.json()["id"], "size": [64, 64]})
             assert r.status_code == 200, r.text
 
-        def drafters() -> list[int]:
-            found = []
-            for stat in Path("/proc").glob("[0-9]*/stat"):
-                try:
-                    ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
-                    cmdline = (stat.parent / "cmdline").read_bytes()
-                except (OSError, ValueError, IndexError):
-                    continue
-                if ppid == server.proc.pid and b"multiprocessing.spawn" in cmdline:
-                    found.append(int(stat.parent.name))
-            return found
-
-        deadline = time.monotonic() + 30
-        while not (started := drafters()):
-            assert time.monotonic() < deadline, "no draft process after the mesh's first frame"
-            time.sleep(0.1)
+        started = _wait_for("draft process", lambda: _drafters(server.proc.pid))
         os.kill(server.proc.pid, signal.SIGKILL)
         server.proc.wait(10)
         deadline = time.monotonic() + 10
