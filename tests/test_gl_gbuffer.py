@@ -279,3 +279,24 @@ def test_a_ramp_of_another_width_or_a_redrawn_frame_is_classified_again(renderer
         for _ in range(2):  # the classifying composite, then the split one
             got = renderer.render(mesh, "reclassify", _table(ramp), params(yaw)).image
             assert np.abs(got.astype(int) - want).max() <= 1, (yaw, ramp.width)
+
+
+def test_another_look_between_two_ramp_changes_keeps_the_classification(renderer):
+    """Only the classifying composite writes the map and its depth: a halftone frame over the
+    same G-buffer leaves them, so the next cel frame is split at once, and still exact."""
+    mesh = builtins.torus()
+    cel = RenderParams.from_dict({"size": [64, 64]})
+    dots = RenderParams.from_dict({"size": [64, 64], "style": "halftone"})
+    renderer.render(mesh, "keep-class", _table(A), cel)  # classifies
+    out = renderer._targets[(64, 64)]
+    classified = out.classified
+    assert classified is not None
+    renderer.render(mesh, "keep-class", _table(A), dots)
+    assert out.classified == classified
+    got = renderer.render(mesh, "keep-class", _table(A), cel).image
+    renderer.split_composite = False
+    try:
+        want = renderer.render(mesh, "keep-class", _table(A), cel).image
+    finally:
+        renderer.split_composite = True
+    assert np.abs(got.astype(int) - want).max() <= 1

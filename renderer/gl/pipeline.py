@@ -477,6 +477,8 @@ class CelRenderer:
         else:
             passes = [(self._composite_program(*variant, classify=True), "1")]
             fbo = out.classify_fbo
+            out.classified = None  # until the draw below is done
+        # only classifying writes the map and the depth: another look's composite leaves them
         fbo.depth_mask = passes[0][1] == "1"
         fbo.use()
         ctx.viewport = (0, 0, *out.size)
@@ -491,7 +493,6 @@ class CelRenderer:
             tex.use(3)
         if gb.aux is not None:
             gb.aux.use(4)
-        out.classified = None  # until the draw below is done
         for (prog, vao), depth in passes:
             if depth is None:
                 ctx.disable(moderngl.DEPTH_TEST)
