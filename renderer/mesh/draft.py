@@ -36,7 +36,8 @@ _lock = threading.Lock()
 def needs_draft(mesh: Mesh) -> bool:
     """Whether a draft of ``mesh`` draws a simplified copy: an untextured mesh of more than
     ``DRAFT_ABOVE`` triangles and at most ``DRAFT_MAX``."""
-    textured = mesh.uv is not None and any(m.texture is not None for m in mesh.materials)
+    # any texture, read or not: the copy's materials cross to the draft process and back
+    textured = any(m.texture is not None for m in mesh.materials)
     return DRAFT_ABOVE < mesh.triangles <= DRAFT_MAX and not textured
 
 
