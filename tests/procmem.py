@@ -1,4 +1,5 @@
-"""Memory of a process tree from /proc (Linux): what the hostile-input tests measure a server by."""
+"""Processes from /proc (Linux): a server's children, and the memory of a process tree (what the
+hostile-input tests measure a server by)."""
 
 import contextlib
 from pathlib import Path
@@ -14,6 +15,29 @@ def vm_kib(pid: int | str, field: str = "VmHWM") -> int:
 
 def reset_peak(pid: int | str) -> None:
     Path(f"/proc/{pid}/clear_refs").write_text("5")  # Linux: VmHWM := VmRSS
+
+
+def children(pid: int, cmdline_has: bytes = b"") -> list[int]:
+    """The processes whose parent is ``pid`` (and whose command line holds ``cmdline_has``)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (stat.parent / "cmdline").read_bytes() if cmdline_has else b""
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == pid and cmdline_has in cmdline:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def running(pid: int) -> bool:
+    """Exists and is not a zombie waiting to be reaped."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
 
 
 def tree(pid: int) -> list[int]:

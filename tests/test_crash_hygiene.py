@@ -13,6 +13,7 @@ import httpx
 import numpy as np
 
 from server.storage.blobs import _HOST, FolderBlobStore
+from tests.procmem import children, running
 
 MiB = 1024 * 1024
 
@@ -40,31 +41,11 @@ def _dead_pid() -> int:
     return p.pid
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
-                out.append(int(stat.parent.name))
-        except (OSError, ValueError, IndexError):
-            continue
-    return out
-
-
-def _running(pid: int) -> bool:
-    """Exists and is not a zombie waiting to be reaped."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state != "Z"
-
-
 def test_a_kill_during_an_upload_leaves_no_temp_file_after_restart(start_server):
     server = start_server(max_upload_bytes=64 * MiB)
     blobs = server.data_dir / "blobs"
     data = _grid_obj(700)  # ~1M triangles, ~35 MB of OBJ text
-    children = _children(server.proc.pid)
+    helpers = children(server.proc.pid)
     answers: list = []
 
     def upload():
@@ -89,7 +70,7 @@ def test_a_kill_during_an_upload_leaves_no_temp_file_after_restart(start_server)
     left = _temp_files(blobs)
     assert left, "the kill left no temp file: the test proves nothing"
     deadline = time.monotonic() + 5
-    while (alive := [pid for pid in children if _running(pid)]) and time.monotonic() < deadline:
+    while (alive := [pid for pid in helpers if running(pid)]) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not alive, "the render process outlived its server"
     server.start()

@@ -2,7 +2,10 @@
 DRAFT_TRIANGLES triangles that look like the mesh — its bands, its hard edges, its materials and
 vertex colours — and the server makes it in the background and draws it only for drafts."""
 
+import base64
 import io
+import os
+import signal
 import time
 
 import numpy as np
@@ -14,6 +17,9 @@ from renderer.mesh import Material, Mesh
 from renderer.mesh.draft import draft_mesh, needs_draft
 from renderer.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES, RenderParams
 from renderer.ramp import Ramp
+from tests.conftest import skip_or_fail
+from tests.fixtures_server import LiveServer
+from tests.procmem import children, running
 
 BANDS = Ramp.create([(0.0, (0.2, 0.2, 0.35)), (0.4, (0.7, 0.7, 0.8)), (0.8, (1.0, 1.0, 1.0))])
 
@@ -140,25 +146,12 @@ def test_the_server_draws_the_copy_for_drafts_once_it_is_made(render_client):
 
 
 def _image(response: dict) -> bytes:
-    import base64
-
     return base64.b64decode(response["image"])
 
 
 def _drafters(server_pid: int) -> list[int]:
     """The draft processes of a server (its multiprocessing children)."""
-    from pathlib import Path
-
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
-            cmdline = (stat.parent / "cmdline").read_bytes()
-        except (OSError, ValueError, IndexError):
-            continue
-        if ppid == server_pid and b"multiprocessing.spawn" in cmdline:
-            found.append(int(stat.parent.name))
-    return found
+    return children(server_pid, b"multiprocessing.spawn")
 
 
 def _wait_for(what: str, get, limit_s: float = 60.0):
@@ -173,12 +166,6 @@ def test_a_draft_process_that_dies_costs_only_its_mesh_its_copy(tmp_path):
     """Killed while it simplifies (a crash in the simplifier, the OOM killer), the draft process
     takes no request with it: that mesh's drafts draw the mesh from then on (it is not tried
     again: it may be what kills it) and the next big mesh gets a new process and its copy."""
-    import os
-    import signal
-
-    from tests.conftest import skip_or_fail
-    from tests.fixtures_server import LiveServer
-
     server = LiveServer(tmp_path).start()
     try:
         if not server.renders:
@@ -217,13 +204,6 @@ def test_a_draft_process_that_dies_costs_only_its_mesh_its_copy(tmp_path):
 def test_the_draft_process_dies_with_the_server(tmp_path):
     """The copies are made in a process beside the server's: a server killed outright (the
     OOM killer, kill -9) must not leave it running, holding the mesh and a core."""
-    import os
-    import signal
-    from pathlib import Path
-
-    from tests.conftest import skip_or_fail
-    from tests.fixtures_server import LiveServer
-
     server = LiveServer(tmp_path).start()
     try:
         if not server.renders:
@@ -238,7 +218,7 @@ def test_the_draft_process_dies_with_the_server(tmp_path):
         os.kill(server.proc.pid, signal.SIGKILL)
         server.proc.wait(10)
         deadline = time.monotonic() + 10
-        while any(Path(f"/proc/{pid}").exists() for pid in started):
+        while any(running(pid) for pid in started):
             assert time.monotonic() < deadline, f"draft process {started} outlived its server"
             time.sleep(0.1)
     finally:

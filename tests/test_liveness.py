@@ -11,7 +11,6 @@ HTTP against a real server process whose GL runs in its own render process.
 import io
 import threading
 import time
-from pathlib import Path
 
 import httpx
 import numpy as np
@@ -20,7 +19,7 @@ from PIL import Image
 
 from tests.conftest import skip_or_fail
 from tests.fixtures_server import LiveServer
-from tests.procmem import PeakGrowth
+from tests.procmem import PeakGrowth, children
 from tests.slow_mesh import squares_obj
 
 pytestmark = pytest.mark.gl
@@ -52,15 +51,7 @@ def server(tmp_path_factory):
 
 def _render_process(server_pid: int) -> int:
     """The server's GL child process."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
-            cmdline = (stat.parent / "cmdline").read_bytes()
-        except (OSError, ValueError, IndexError):
-            continue
-        if ppid == server_pid and b"renderer.gl.child" in cmdline:
-            found.append(int(stat.parent.name))
+    found = children(server_pid, b"renderer.gl.child")
     assert len(found) == 1, f"expected one render process under {server_pid}, found {found}"
     return found[0]
 
