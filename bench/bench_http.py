@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.bench_render import fmt_load, machine, run_pyrender, sphere  # noqa: E402
-from renderer.params import DRAFT_ABOVE, DRAFT_MAX  # noqa: E402
+from renderer.mesh.draft import needs_draft  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
 
 RAMPS = [
@@ -91,7 +91,7 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
             return r
 
         render({})  # upload to the GPU, fill the G-buffer; a big mesh's draft copy starts
-        drawn = _wait_for_draft_copy(c, base)
+        drawn = _wait_for_draft_copy(c, base, needs_draft(sphere(name)))
         row = {
             "ramp": timed(lambda i, render=render: render({"ramp": RAMPS[(i + 1) % 2]}), repeats),
             "colour": timed(
@@ -126,9 +126,9 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
     return rows
 
 
-def _wait_for_draft_copy(c, base: dict, limit_s: float = 60.0) -> int:
+def _wait_for_draft_copy(c, base: dict, copied_soon: bool, limit_s: float = 60.0) -> int:
     """The triangles a draft of ``base``'s mesh draws, once the server's simplified copy of a
-    big mesh is ready (at once for a small mesh, which has none)."""
+    big mesh is ready (``copied_soon``; at once for a mesh that gets none)."""
     deadline = time.monotonic() + limit_s
     while True:
         r = c.post(
@@ -139,8 +139,7 @@ def _wait_for_draft_copy(c, base: dict, limit_s: float = 60.0) -> int:
         assert r.status_code == 200, r.text
         got = r.json()
         copied = got["triangles_drawn"] < got["mesh"]["triangles"]
-        has_copy = DRAFT_ABOVE < got["mesh"]["triangles"] <= DRAFT_MAX
-        if copied or not has_copy or time.monotonic() > deadline:
+        if copied or not copied_soon or time.monotonic() > deadline:
             return got["triangles_drawn"]
         time.sleep(0.2)
 

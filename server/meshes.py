@@ -132,15 +132,6 @@ class DraftCopies:
             return mesh, key
         return (copy, f"{key}/draft") if draft else (mesh, key)
 
-    def wait(self, key: str, timeout: float | None = None) -> bool:
-        """Block until ``key``'s copy is made (or has failed): True if it is ready."""
-        with self._lock:
-            started = self._started.get(key)
-        if started is not None:
-            with contextlib.suppress(Exception):
-                started.result(timeout)
-        return self._ready.get(key) is not None
-
     def _start(self, mesh: Mesh, key: str) -> Future:
         # the arrays only: feature edges are derived, and the copy makes its own
         arrays = dataclasses.replace(mesh, edges=None)

@@ -297,7 +297,6 @@ class CelRenderer:
         out: _Output | None = None
         try:
             if not hit:
-                gb.drawn = 0  # half drawn, should this fail
                 self._draw_geometry(gm, params, gb, ss, aux)
                 self.geometry_passes += 1
                 gb.drawn = self.geometry_passes

@@ -49,27 +49,34 @@ IMAGE_RESPONSES: dict[int | str, dict[str, Any]] = {
 }
 
 
+def ramp_without_store(ramp: RampDocument | str | None, ramp_id: str | None) -> Ramp | None:
+    """An inline document, a preset name, or (neither given) the default; None when it names a
+    saved ramp, which only the store has."""
+    if ramp_id is not None:
+        return None
+    if isinstance(ramp, str):
+        return presets.PRESETS.get(ramp)
+    if not isinstance(ramp, RampDocument):
+        return presets.PRESETS[DEFAULT_RAMP]
+    return ramp.to_ramp()  # checked as the request was
+
+
 def resolve_ramp(
     ramp: RampDocument | str | None, ramp_id: str | None, store, field: str = "ramp"
 ) -> Ramp:
     """An inline document, a preset name, a saved ramp's id, or (neither given) the default."""
-    if ramp_id is None and isinstance(ramp, str):
-        preset = presets.PRESETS.get(ramp)
-        if preset is not None:
-            return preset
-        ramp_id = ramp
-    if ramp_id is not None:
-        try:
-            saved = store.get(ramp_id)
-        except NotFoundError:
-            raise NotFoundError(
-                f"no saved ramp or preset with id {ramp_id!r:.80}",
-                "ramp_id" if field == "ramp" else field,
-            ) from None
-        return parse_ramp(saved.doc)
-    if not isinstance(ramp, RampDocument):
-        return presets.PRESETS[DEFAULT_RAMP]
-    return ramp.to_ramp()  # checked as the request was
+    found = ramp_without_store(ramp, ramp_id)
+    if found is not None:
+        return found
+    saved_id = ramp_id if ramp_id is not None else ramp  # a name no preset has
+    try:
+        saved = store.get(saved_id)
+    except NotFoundError:
+        raise NotFoundError(
+            f"no saved ramp or preset with id {saved_id!r:.80}",
+            "ramp_id" if field == "ramp" else field,
+        ) from None
+    return parse_ramp(saved.doc)
 
 
 def resolve_material_ramps(refs: dict, store) -> dict[str, RampDocument]:
@@ -111,8 +118,9 @@ class RenderContext:
     async def ramp(self, ramp: Any, ramp_id: str | None = None, field: str = "ramp") -> Ramp:
         """Only a saved ramp reads the store (on the thread pool); an inline document or a
         preset is resolved here, without the hop."""
-        if ramp_id is None and not (isinstance(ramp, str) and ramp not in presets.PRESETS):
-            return resolve_ramp(ramp, None, self.store, field)
+        found = ramp_without_store(ramp, ramp_id)
+        if found is not None:
+            return found
         return await run_in_threadpool(resolve_ramp, ramp, ramp_id, self.store, field)
 
     def check(self, params: RenderParams, frames: int = 1, what: str = "render") -> None:
