@@ -14,6 +14,8 @@ representative per welded position), so the GPU draws them from the mesh's own v
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from renderer.topology import Welded, norm3, welded
 
@@ -35,6 +37,10 @@ class FeatureEdges:
     welded_vertices : int      distinct positions
     inconsistent : int         edges whose two faces are wound in opposite directions
     nonmanifold : int          edges shared by more than two faces
+    closed_side : int          +1 when every connected piece is closed and wound outwards
+                               (a camera outside the mesh sees front faces only, so back
+                               faces may be culled), -1 when every piece is wound inwards
+                               (front faces may be culled), 0 otherwise (``closed_side``)
     """
 
     boundary: np.ndarray
@@ -47,6 +53,7 @@ class FeatureEdges:
     welded_vertices: int
     inconsistent: int
     nonmanifold: int
+    closed_side: int = 0
 
     def crease_count(self, angle: float) -> int:
         """How many of ``crease`` (a prefix) have a dihedral angle strictly above ``angle``."""
@@ -171,6 +178,7 @@ def feature_edges(
     )
 
     return FeatureEdges(
+        closed_side=closed_side(positions, indices, t, n_boundary=len(boundary)),
         boundary=np.ascontiguousarray(boundary),
         boundary_opposite=boundary_opposite,
         material=np.ascontiguousarray(material),
@@ -182,6 +190,38 @@ def feature_edges(
         inconsistent=int(np.count_nonzero(~consistent)),
         nonmanifold=int(np.count_nonzero(counts > 2)),
     )
+
+
+def closed_side(positions: np.ndarray, indices: np.ndarray, t: Welded, n_boundary: int) -> int:
+    """Which faces a camera outside a mesh can never see: +1 back faces, -1 front faces, 0
+    either may show (``FeatureEdges.closed_side``).
+
+    A ray from outside a closed surface enters it first, through a face that faces the ray
+    when the surface is wound outwards. That holds piece by piece, so each face-connected
+    piece must be closed (every edge between exactly two faces, wound consistently, no
+    degenerate face) and its signed volume must have the same sign as every other piece's.
+    Closed means closed after welding: a gap welding closes is under a millionth of the
+    mesh's diagonal (``renderer.topology.WELD_TOLERANCE``), far below a pixel at any size
+    a render may have.
+    """
+    he = t.half
+    m = len(indices)
+    if m == 0 or n_boundary or not t.good.all() or (he.counts != 2).any():
+        return 0
+    h0, h1 = he.pairs()
+    if (he.start[h0] == he.start[h1]).any():
+        return 0
+    fa, fb = he.face[h0], he.face[h1]
+    graph = coo_matrix((np.ones(len(fa), dtype=np.int8), (fa, fb)), shape=(m, m))
+    pieces, piece = connected_components(graph.tocsr(), directed=False)
+    # six times each face's signed volume against the origin: p0 . ((p1 - p0) x (p2 - p0))
+    volume = np.einsum("ij,ij->i", positions[indices[:, 0]], t.unit * t.area2[:, None])
+    per_piece = np.bincount(piece, weights=volume, minlength=pieces)
+    if (per_piece > 0).all():
+        return 1
+    if (per_piece < 0).all():
+        return -1
+    return 0
 
 
 def edges_of(mesh) -> FeatureEdges:

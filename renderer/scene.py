@@ -66,9 +66,7 @@ def projection_matrix(
     """(4, 4) float64 view -> clip, with near and far planes hugging the sphere."""
     radius = max(float(radius), 1e-12)
     d = distance(camera, radius, aspect, margin)
-    # Slack beyond the sphere so that outlines pulled towards the camera are not clipped.
-    near = max(d - radius * 1.1, d * 1e-3)
-    far = d + radius * 1.1
+    near, far = _near_far(d, radius)
     if camera.projection == "orthographic":
         half_h = radius * margin / camera.zoom
         if aspect < 1.0:
@@ -97,6 +95,14 @@ class Frame:
     orthographic: bool
     radius: float
     distance: float
+
+    @property
+    def outside(self) -> bool:
+        """The near plane (so the camera too) is outside the bounding sphere: nothing of the
+        mesh is clipped open, so a closed mesh shows only the faces on its near side
+        (``renderer.edges.closed_side``)."""
+        # the sphere's nearest point is at depth distance - radius
+        return _near_far(self.distance, self.radius)[0] < self.distance - self.radius
 
 
 def frame(params: RenderParams, center, radius: float) -> Frame:
@@ -158,6 +164,17 @@ def _rot_y(a: float) -> np.ndarray:
 def _rot_x(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+# Slack beyond the sphere so that outlines pulled towards the camera are not clipped.
+_SLACK = 1.1
+# The near plane never comes closer than this fraction of the camera's distance (depth
+# precision).
+_NEAREST = 1e-3
+
+
+def _near_far(d: float, radius: float) -> tuple[float, float]:
+    return max(d - radius * _SLACK, d * _NEAREST), d + radius * _SLACK
 
 
 def _perspective(tx: float, ty: float, near: float, far: float) -> np.ndarray:

@@ -69,3 +69,21 @@ def test_smooth_normals_are_welded_and_symmetric_at_corners():
     e = feature_edges(positions, faces)
     corner = np.abs(e.smooth_normals)
     assert np.allclose(corner, 1 / np.sqrt(3), atol=1e-6)
+
+
+def test_closed_side_says_which_faces_a_camera_outside_never_sees():
+    box = trimesh.creation.box()
+    two = trimesh.util.concatenate([box, box.copy().apply_translation([3, 0, 0])])
+    flipped = two.faces[:12][:, ::-1]
+    cases = {
+        "outward box": (box.vertices, box.faces, 1),
+        "STL-style soup of it (welded)": (*_split(box), 1),
+        "inward box": (box.vertices, box.faces[:, ::-1], -1),
+        "two outward pieces": (two.vertices, two.faces, 1),
+        # each piece closed and consistent, but one inside out: either side may show
+        "one piece inverted": (two.vertices, np.r_[flipped, two.faces[12:]], 0),
+        "open box": (box.vertices, box.faces[box.face_normals[:, 2] < 0.5], 0),
+        "inconsistent winding": (box.vertices, np.r_[box.faces[:1, ::-1], box.faces[1:]], 0),
+    }
+    for name, (positions, faces, side) in cases.items():
+        assert feature_edges(positions, faces).closed_side == side, name

@@ -384,3 +384,47 @@ def test_line_widths_hold_regardless_of_mesh_scale(render):
     a = render(small, TWO_TONE, **body).image
     b = render(big, TWO_TONE, **body).image
     assert np.abs(a.astype(int) - b.astype(int)).max() <= 2
+
+
+@pytest.mark.parametrize("inward", [False, True])
+def test_culling_a_closed_mesh_changes_no_pixel(render, inward):
+    """A closed mesh seen from outside draws only its near side's faces (back faces, or front
+    faces of one wound inwards, are culled): the picture is the one all faces make."""
+    from dataclasses import replace
+
+    knot = builtins.knot()
+    faces = knot.indices[:, ::-1] if inward else knot.indices
+    mesh = replace(knot, indices=np.ascontiguousarray(faces), edges=None)
+    edges = edges_of(mesh)
+    assert edges.closed_side == (-1 if inward else 1)
+    every_face = replace(mesh, edges=replace(edges, closed_side=0))
+    params = {"size": [200, 160], "camera": {"yaw": 30, "pitch": 20}}
+    assert frame(RenderParams.from_dict(params), *mesh.bounding_sphere()).outside
+    culled = render(mesh, TWO_TONE, f"closed-{inward}", **params).image
+    drawn = render(every_face, TWO_TONE, f"every-face-{inward}", **params).image
+    assert (culled[..., :3] != drawn[..., :3]).any(axis=-1).sum() == 0
+    # the inward knot is lit as its outside (two-sided shading), so both look alike
+    assert (culled[..., 3] > 0).sum() > 5000
+
+
+def test_every_camera_the_request_allows_is_outside_the_mesh():
+    """Zoom narrows the lens and the framing distance grows with the field of view's
+    narrowness, so no allowed camera clips a mesh open (which would make culling wrong)."""
+    mesh = builtins.sphere(16, 8)
+    for projection in ("perspective", "orthographic"):
+        for fov in (1, 35, 150):  # the request's range and its default
+            for zoom in (0.05, 1, 50):
+                for size in ([64, 256], [256, 64], [8, 8]):
+                    cam = {"projection": projection, "fov": fov, "zoom": zoom}
+                    params = RenderParams.from_dict({"size": size, "camera": cam})
+                    assert frame(params, *mesh.bounding_sphere()).outside, (cam, size)
+
+
+def test_every_cel_switch_is_an_int_uniform_of_the_cel_shaders():
+    """The cel pass's switches are compiled in as constants by name: a renamed uniform would
+    otherwise silently stay a uniform (never set, so 0)."""
+    from renderer.gl.pipeline import CEL_SWITCHES, _shader_source
+
+    source = _shader_source("cel.vert") + _shader_source("cel.frag")
+    for name in CEL_SWITCHES:
+        assert f"uniform int {name};" in source, name

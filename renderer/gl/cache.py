@@ -46,7 +46,7 @@ class GpuMesh:
     has_colors: bool
     nbytes: int
     format: str = ""  # the file extension it came from: the camera's "auto" up axis needs it
-    vaos: dict[str, moderngl.VertexArray] = field(default_factory=dict)
+    vaos: dict[tuple, moderngl.VertexArray] = field(default_factory=dict)
 
     def crease_range(self, angle: float) -> tuple[int, int]:
         first, _ = self.line_ranges["crease"]

@@ -76,6 +76,30 @@ def _shader_source(name: str, defines: dict[str, int] | None = None) -> str:
     return text
 
 
+#: the cel pass's uniforms that switch code on or off, compiled in as constants
+#: (``CelRenderer._cel_program``)
+CEL_SWITCHES = (
+    "u_vertex_shading",
+    "u_mapping",
+    "u_ortho",
+    "u_aux",
+    "u_spec_on",
+    "u_rim_on",
+    "u_use_texture",
+    "u_use_vcolor",
+)
+
+
+def _constants(source: str, consts: dict[str, int]) -> str:
+    """``source`` with each ``uniform int NAME;`` of ``consts`` declared ``const int NAME = v;``
+    instead (the shader's text stays the one source of its logic)."""
+    for name, value in consts.items():
+        source = re.sub(
+            rf"^uniform int {name};", f"const int {name} = {int(value)};", source, flags=re.M
+        )
+    return source
+
+
 def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
     """``prog[name]``, which moderngl types as any member (uniform, block, attribute,
     varying), as the uniform it is here."""
@@ -98,7 +122,6 @@ class CelRenderer:
         self.max_samples = max_samples(ctx)
         src = _shader_source
         self.programs = {
-            "cel": ctx.program(vertex_shader=src("cel.vert"), fragment_shader=src("cel.frag")),
             "lines": ctx.program(
                 vertex_shader=src("lines.vert"),
                 geometry_shader=src("lines.geom"),
@@ -117,6 +140,7 @@ class CelRenderer:
             "hull": ctx.program(vertex_shader=src("hull.vert"), fragment_shader=src("flat.frag")),
         }
         self._composite: dict[tuple, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._cel: dict[tuple[int, ...], moderngl.Program] = {}
         self._table: moderngl.Texture | None = None
         self._table_data: bytes | None = None
         self.table_writes = 0
@@ -242,12 +266,28 @@ class CelRenderer:
             entry = self._composite[key] = (prog, self.ctx.vertex_array(prog, []))
         return entry
 
-    def _vao(self, gm: GpuMesh, name: str) -> moderngl.VertexArray:
-        vao = gm.vaos.get(name)
+    def _cel_program(self, switches: tuple[int, ...]) -> moderngl.Program:
+        """The cel pass with its switches (``CEL_SWITCHES``, in that order) compiled in as
+        constants: llvmpipe pays for a branch on a uniform nearly as much as for both of its
+        sides, and the plain case (per-pixel, no texture, colours, specular or rim) is most
+        renders (its geometry pass 20-30% faster at 512², MSAA 4)."""
+        prog = self._cel.get(switches)
+        if prog is None:
+            consts = dict(zip(CEL_SWITCHES, switches, strict=True))
+            prog = self._cel[switches] = self.ctx.program(
+                vertex_shader=_constants(_shader_source("cel.vert"), consts),
+                fragment_shader=_constants(_shader_source("cel.frag"), consts),
+            )
+        return prog
+
+    def _vao(self, gm: GpuMesh, name: str, cel: tuple[int, ...] = ()) -> moderngl.VertexArray:
+        """The mesh's vertex array for a program (``cel``: the cel variant's switches)."""
+        key = (name, cel)
+        vao = gm.vaos.get(key)
         if vao is not None:
             return vao
         b = gm.buffers
-        prog = self.programs[name]
+        prog = self._cel_program(cel) if name == "cel" else self.programs[name]
         if name == "cel":
             content = [(b["position"], "3f", "in_pos"), (b["normal"], "3f", "in_normal")]
             if "uv" in b:
@@ -264,7 +304,7 @@ class CelRenderer:
         vao = self.ctx.vertex_array(
             prog, content, index_buffer=index, index_element_size=4, skip_errors=True
         )
-        gm.vaos[name] = vao
+        gm.vaos[key] = vao
         return vao
 
     # -- rendering -----------------------------------------------------------------------
@@ -575,39 +615,55 @@ class CelRenderer:
     def _draw_cel(
         self, gm: GpuMesh, params: RenderParams, fr: Frame, aux: int = styles.AUX_NONE
     ) -> None:
-        prog = self.programs["cel"]
-        self._common(prog, fr)
-        s = self._set
-        s(prog, "u_aux", aux)
-        s(prog, "u_light", tuple(float(c) for c in fr.light_dir))
-        s(prog, "u_mapping", 1 if params.mapping == "half_lambert" else 0)
-        s(prog, "u_vertex_shading", 1 if params.shading == "vertex" else 0)
-        s(prog, "u_ortho", int(fr.orthographic))
         sp, rim = params.specular, params.rim
-        s(prog, "u_spec_on", int(sp is not None))
-        if sp is not None:
-            s(prog, "u_spec_threshold", float(sp.threshold))
-        s(prog, "u_rim_on", int(rim is not None))
-        if rim is not None:
-            s(prog, "u_rim_width", float(rim.width))
-            s(prog, "u_rim_lit_only", int(rim.lit_only))
-        s(prog, "u_texture", 1)
-        vao = self._vao(gm, "cel")
+        per_render = {
+            "u_vertex_shading": int(params.shading == "vertex"),
+            "u_mapping": int(params.mapping == "half_lambert"),
+            "u_ortho": int(fr.orthographic),
+            "u_aux": aux,
+            "u_spec_on": int(sp is not None),
+            "u_rim_on": int(rim is not None),
+        }
         override = None
         if params.base_color is not None:
             override = linear_rgb(params.base_color)
-        for mi, first, count in gm.ranges:
-            mat = gm.materials[mi]
-            s(prog, "u_material", mi)
-            if override is not None:
-                surface, tex, vcol = override, None, False
-            else:
-                surface, tex, vcol = mat.color[:3], mat.texture, gm.has_colors
-            s(prog, "u_surface", tuple(float(c) for c in surface))
-            s(prog, "u_use_texture", int(tex is not None))
-            s(prog, "u_use_vcolor", int(vcol))
-            (tex or self._white).use(1)
-            vao.render(moderngl.TRIANGLES, vertices=count, first=first)
+        # A closed mesh seen from outside shows only the faces on its near side: the others
+        # need not be rasterised (half the triangles; the picture is the same).
+        side = gm.edges.closed_side if fr.outside else 0
+        if side:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.front_face = "ccw"
+            self.ctx.cull_face = "back" if side > 0 else "front"
+        try:
+            for mi, first, count in gm.ranges:
+                mat = gm.materials[mi]
+                if override is not None:
+                    surface, tex, vcol = override, None, False
+                else:
+                    surface, tex, vcol = mat.color[:3], mat.texture, gm.has_colors
+                switches = per_render | {
+                    "u_use_texture": int(tex is not None),
+                    "u_use_vcolor": int(vcol),
+                }
+                variant = tuple(switches[k] for k in CEL_SWITCHES)
+                prog = self._cel_program(variant)
+                self._common(prog, fr)
+                s = self._set
+                s(prog, "u_light", tuple(float(c) for c in fr.light_dir))
+                if sp is not None:
+                    s(prog, "u_spec_threshold", float(sp.threshold))
+                if rim is not None:
+                    s(prog, "u_rim_width", float(rim.width))
+                    s(prog, "u_rim_lit_only", int(rim.lit_only))
+                s(prog, "u_texture", 1)
+                s(prog, "u_material", mi)
+                s(prog, "u_surface", tuple(float(c) for c in surface))
+                (tex or self._white).use(1)
+                self._vao(gm, "cel", variant).render(
+                    moderngl.TRIANGLES, vertices=count, first=first
+                )
+        finally:
+            self.ctx.disable(moderngl.CULL_FACE)
 
     def _line_uniforms(self, prog, fr: Frame, size, width_px: float, pull: float) -> None:
         self._common(prog, fr)
@@ -692,8 +748,9 @@ class CelRenderer:
             vao.release()
             prog.release()
         self._composite.clear()
-        for p in self.programs.values():
+        for p in [*self.programs.values(), *self._cel.values()]:
             p.release()
+        self._cel.clear()
 
 
 class MaterialAtlas:

@@ -29,7 +29,8 @@ _EDGE_ARRAYS = (
     "adjacency",
     "smooth_normals",
 )
-_EDGE_COUNTS = ("welded_vertices", "inconsistent", "nonmanifold")
+# closed_side came later: a cache file without it loads as 0 (never culled), which is safe
+_EDGE_COUNTS = ("welded_vertices", "inconsistent", "nonmanifold", "closed_side")
 
 
 @dataclass(frozen=True)
