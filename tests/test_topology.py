@@ -222,3 +222,19 @@ def test_row_ids_number_rows_as_the_row_unique_does():
         assert np.array_equal(ids, inverse.reshape(-1))
         assert np.array_equal(rows[first] + 0, unique)
         assert all(first[i] == np.flatnonzero(ids == i)[0] for i in (0, len(first) - 1))
+
+
+def test_a_uv_seam_keeps_both_vertices_and_one_smooth_normal():
+    # two coplanar triangles whose shared edge has other texture coordinates on each side
+    positions = np.array(
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float64
+    )
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    uv = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0], [1, 1], [0.5, 1]])
+    out_p, out_n, (out_uv,), out_f, _ = split_normals(positions, faces, [uv], 40.0)
+    assert len(out_p) == 6  # the seam's two corners each keep their own uv
+    assert sorted(map(tuple, out_uv[out_f].reshape(-1, 2))) == sorted(map(tuple, uv))
+    np.testing.assert_array_equal(out_n, np.tile([0.0, 0.0, 1.0], (6, 1)))
+    # without the seam the shared corners are one vertex each
+    out_p, *_ = split_normals(positions, faces, [], 40.0)
+    assert len(out_p) == 4

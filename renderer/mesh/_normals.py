@@ -69,6 +69,47 @@ def _sortable_bits(values: np.ndarray) -> np.ndarray:
     return np.where(negative, ~bits, bits | np.uint32(0x80000000)).astype(np.int64)
 
 
+def _output_vertices(
+    rows: np.ndarray, cell: np.ndarray, n_cells: int, group: np.ndarray, n_groups: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """One output vertex per (exact position and attributes, smoothing group): (the first
+    corner of each, the output vertex of each corner).
+
+    rows : (c, k) each corner's position and attributes; cell : (c,) its weld cell; group :
+    (c,) its smoothing group, which lies inside one cell.
+
+    In most cells every corner has the same row: there the group is the vertex, and no row
+    need be ranked. Only the corners of cells that hold several rows (a UV seam, positions a
+    hair apart) are ranked (``row_ids``) and split by row within their groups.
+    """
+    rep = _first_of_each(cell, n_cells)
+    like = rows[rep[cell]]
+    differs = rows[:, 0] != like[:, 0]
+    for k in range(1, rows.shape[1]):  # column by column: .any(axis=1) is slower
+        differs |= rows[:, k] != like[:, k]
+    mixed = np.zeros(n_cells, dtype=bool)
+    mixed[cell[differs]] = True
+    key = group.copy()
+    sub = np.flatnonzero(mixed[cell])
+    if len(sub):
+        _, row = row_ids(rows[sub])
+        span = int(row.max()) + 1
+        _, pair, _ = topology.dense_ids(group[sub] * span + row, n_groups * span)
+        key[sub] = n_groups + pair
+    used = np.zeros(n_groups + len(sub), dtype=bool)
+    used[key] = True
+    remap = np.cumsum(used) - 1
+    inverse = remap[key]
+    return _first_of_each(inverse, int(remap[-1]) + 1 if len(remap) else 0), inverse
+
+
+def _first_of_each(ids: np.ndarray, count: int) -> np.ndarray:
+    """(count,) the first index at which each of the ids 0 .. count - 1 occurs (each must)."""
+    first = np.empty(count, dtype=np.int64)
+    first[ids[::-1]] = np.arange(len(ids) - 1, -1, -1)
+    return first
+
+
 @dataclass
 class Split:
     """``split``'s result, over the new vertices. ``welded``: the welded topology it built
@@ -106,33 +147,25 @@ def split(
     positions : (n, 3) float64; faces : (m, 3) int64; attributes : per-vertex arrays (n, k)
     """
     m = len(faces)
-    first, pos_id = row_ids(positions)
-    # Output vertices keep the file's own positions (welding only decides which corners meet):
-    # one per exact position and attributes.
-    if attributes:
-        _, attr_id = row_ids(np.hstack([positions, *[a.astype(np.float64) for a in attributes]]))
-    else:
-        attr_id = pos_id
+    corner_vertex = faces.reshape(-1)
+    corner_positions = positions[corner_vertex]
     # Welded as the float32 values the mesh keeps: over the same positions, the same grid as
-    # feature edges weld (``renderer.edges``), so a fold smoothed here is a welded crease there.
-    # Each distinct position once, only those that faces use (they set the grid's bounds).
-    corner_pos = pos_id[faces]
-    used = np.zeros(len(first), dtype=bool)
-    used[corner_pos] = True
-    cell = np.zeros(len(first), dtype=np.int64)
-    cell[used] = topology.weld(positions[first[used]].astype(np.float32))
-    welded = cell[corner_pos]
+    # feature edges weld (``renderer.edges``), so a fold smoothed here is a welded crease
+    # there. Only the positions faces use set the grid's bounds.
+    cell = topology.weld(corner_positions.astype(np.float32))
+    n_welded = int(cell.max()) + 1 if m else 0
+    welded = cell.reshape(m, 3)
     corners = topology.face_corners(positions, faces)
     fn, area2 = topology.face_normals(corners)
     weights = topology.corner_angles(corners)
 
     good = topology.proper(welded, area2)
-    he = topology.half_edges(welded, int(cell.max()) + 1, good)
+    he = topology.half_edges(welded, n_welded, good)
     h0, h1 = he.pairs()
     same_dir = he.start[h0] == he.start[h1]
     fa, fb = he.face[h0], he.face[h1]
     cos_limit = np.cos(np.radians(smoothing_angle))
-    smooth = (fn[fa] * fn[fb]).sum(axis=1) >= cos_limit - 1e-9
+    smooth = np.einsum("ij,ij->i", fn[fa], fn[fb]) >= cos_limit - 1e-9
     smooth &= ~same_dir
     h0, h1, fa, fb = h0[smooth], h1[smooth], fa[smooth], fb[smooth]
     # Union the corners the two faces share: h0's start is h1's end and the other way round.
@@ -155,18 +188,21 @@ def split(
     )
     length = np.linalg.norm(gn, axis=1)
 
-    # one output vertex per (attribute-distinct vertex, smoothing group)
-    key = np.stack([attr_id[faces.reshape(-1)], group], axis=1).astype(np.int64)
-    first, inverse = row_ids(key)
-    src_vertex = faces.reshape(-1)[first]
+    # Output vertices keep the file's own positions (welding only decides which corners meet)
+    rows = (
+        np.hstack([corner_positions, *[a[corner_vertex].astype(np.float64) for a in attributes]])
+        if attributes
+        else corner_positions
+    )
+    first, inverse = _output_vertices(rows, cell, n_welded, group, n_groups)
+    src_vertex = corner_vertex[first]
     out_group = group[first]
     normals = gn[out_group] / np.where(length > 0, length, 1.0)[out_group, None]
     # a group whose weights cancel (slivers) falls back to its face's normal
     bad = length[out_group] <= 1e-12
     normals[bad] = fn[first[bad] // 3]
-    topo = topology.Welded(
-        cell[pos_id[src_vertex]], int(cell.max()) + 1, welded, fn, area2, weights, good, he
-    )
+    ids = welded.reshape(-1)[first]  # each output vertex's weld cell
+    topo = topology.Welded(ids, n_welded, welded, fn, area2, weights, good, he)
     return Split(
         positions[src_vertex],
         normals,

@@ -40,7 +40,7 @@ from renderer.mesh._resolve import ContainedResolver, Reads, directory_resolver
 from renderer.mesh._textures import Textures
 from renderer.mesh._types import Material, Mesh, MeshLimits
 from renderer.mesh._zip import extension, unzip
-from renderer.topology import Welded, face_corners, face_normals
+from renderer.topology import Welded, bounds, face_corners, face_normals
 
 #: extension → the name used in messages
 FORMAT_NAMES = {
@@ -451,7 +451,8 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
     # zero-area triangles draw nothing and poison normals and edge adjacency: drop them
     _, doubled_area = face_normals(face_corners(positions, faces))
     used_pos = positions[faces.reshape(-1)]
-    scale = float(np.abs(used_pos.max(axis=0) - used_pos.min(axis=0)).max())
+    lo, hi = bounds(used_pos)
+    scale = float(np.abs(hi - lo).max())
     keep = doubled_area > (scale * scale) * 1e-14
     if not keep.all():
         counters["degenerate"] += int((~keep).sum())
