@@ -11,6 +11,7 @@ Edges are returned as pairs of indices into the mesh's *original* vertex array (
 representative per welded position), so the GPU draws them from the mesh's own vertex buffer.
 """
 
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,7 +97,6 @@ def feature_edges(
     """
     positions = np.asarray(positions, dtype=np.float64)
     indices = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
-    n = len(positions)
     m = len(indices)
     mats = (
         np.zeros(m, dtype=np.int64)
@@ -105,6 +105,15 @@ def feature_edges(
     )
 
     t = topology if topology is not None else welded(positions, indices)
+    with ThreadPoolExecutor(1) as pool:
+        # independent of the rest, which it runs beside (numpy lets go of the GIL)
+        side = pool.submit(closed_side, positions, indices, t)
+        return _feature_edges(positions, indices, mats, t, side)
+
+
+def _feature_edges(positions, indices, mats, t: Welded, side: Future) -> FeatureEdges:
+    n = len(positions)
+    m = len(indices)
     wid, nw, f, unit_all, good, he = t.ids, t.count, t.faces, t.unit, t.good, t.half
     nw1 = max(nw, 1)
     rep = np.zeros(nw1, dtype=np.int64)
@@ -178,7 +187,7 @@ def feature_edges(
     )
 
     return FeatureEdges(
-        closed_side=closed_side(positions, indices, t, n_boundary=len(boundary)),
+        closed_side=side.result(),
         boundary=np.ascontiguousarray(boundary),
         boundary_opposite=boundary_opposite,
         material=np.ascontiguousarray(material),
@@ -192,7 +201,7 @@ def feature_edges(
     )
 
 
-def closed_side(positions: np.ndarray, indices: np.ndarray, t: Welded, n_boundary: int) -> int:
+def closed_side(positions: np.ndarray, indices: np.ndarray, t: Welded) -> int:
     """Which faces a camera outside a mesh can never see: +1 back faces, -1 front faces, 0
     either may show (``FeatureEdges.closed_side``).
 
@@ -206,7 +215,7 @@ def closed_side(positions: np.ndarray, indices: np.ndarray, t: Welded, n_boundar
     """
     he = t.half
     m = len(indices)
-    if m == 0 or n_boundary or not t.good.all() or (he.counts != 2).any():
+    if m == 0 or not t.good.all() or (he.counts != 2).any():  # open, or not a manifold
         return 0
     h0, h1 = he.pairs()
     if (he.start[h0] == he.start[h1]).any():

@@ -10,6 +10,7 @@ band; fully smooth normals would smear the shading over fandisk's creases.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,6 +104,12 @@ def _output_vertices(
     return _first_of_each(inverse, int(remap[-1]) + 1 if len(remap) else 0), inverse
 
 
+def _face_geometry(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(unit normals, doubled areas, corner angles) of faces given by their corners."""
+    fn, area2 = topology.face_normals(corners)
+    return fn, area2, topology.corner_angles(corners)
+
+
 def _first_of_each(ids: np.ndarray, count: int) -> np.ndarray:
     """(count,) the first index at which each of the ids 0 .. count - 1 occurs (each must)."""
     first = np.empty(count, dtype=np.int64)
@@ -152,12 +159,14 @@ def split(
     # Welded as the float32 values the mesh keeps: over the same positions, the same grid as
     # feature edges weld (``renderer.edges``), so a fold smoothed here is a welded crease
     # there. Only the positions faces use set the grid's bounds.
-    cell = topology.weld(corner_positions.astype(np.float32))
+    # Face geometry on a second thread while the weld sorts (numpy lets go of the GIL in
+    # both): the two are independent, and a big mesh's load is mostly these.
+    with ThreadPoolExecutor(1) as pool:
+        geometry = pool.submit(_face_geometry, corner_positions.reshape(m, 3, 3))
+        cell = topology.weld(corner_positions.astype(np.float32))
+        fn, area2, weights = geometry.result()
     n_welded = int(cell.max()) + 1 if m else 0
     welded = cell.reshape(m, 3)
-    corners = topology.face_corners(positions, faces)
-    fn, area2 = topology.face_normals(corners)
-    weights = topology.corner_angles(corners)
 
     good = topology.proper(welded, area2)
     he = topology.half_edges(welded, n_welded, good)
