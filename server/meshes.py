@@ -231,16 +231,20 @@ class MeshService:
             raise ShadeTableError("must be a mesh id or built-in name", "mesh")
         if mesh_id in builtins.BUILTINS:
             return self._builtin(mesh_id), f"builtin:{mesh_id}"
+        # the record before any cache: another server may have deleted it
+        content_hash = self._recorded(self.store.content_hash, mesh_id)
+        mesh = self.cache.get(mesh_id)
+        if mesh is None:
+            mesh = self._load_arrays(self._recorded(self.store.get, mesh_id))
+            self.cache.put(mesh_id, mesh)
+        return mesh, content_hash
+
+    def _recorded(self, look_up, mesh_id: str):
         try:
-            record = self.store.get(mesh_id)  # before any cache: another server may have deleted it
+            return look_up(mesh_id)
         except NotFoundError:
             self._forget(mesh_id)
             raise
-        mesh = self.cache.get(mesh_id)
-        if mesh is None:
-            mesh = self._load_arrays(record)
-            self.cache.put(mesh_id, mesh)
-        return mesh, record.content_hash
 
     def _forget(self, mesh_id: str) -> None:
         """Drop this server's copies of a mesh that is gone from the shared metadata."""

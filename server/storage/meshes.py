@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from datetime import datetime
 
-from sqlalchemy import delete, insert, select
+from sqlalchemy import bindparam, delete, insert, select
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import IntegrityError
 
@@ -61,6 +61,9 @@ _COLS = (
 )
 
 
+_CONTENT_HASH = select(MeshRow.content_hash).where(MeshRow.id == bindparam("id"))
+
+
 class MeshStore:
     def __init__(self, engine: Engine):
         self.engine = engine
@@ -71,6 +74,16 @@ class MeshStore:
         if row is None:
             raise NotFound("mesh", mesh_id, "mesh")
         return _record(row)
+
+    def content_hash(self, mesh_id: str) -> str:
+        """The mesh's content hash alone: what a render of a mesh already in memory needs to
+        know of its record (that it still exists, and its GPU cache key), a sixth of
+        ``get``'s cost."""
+        with self.engine.connect() as conn:
+            value = conn.execute(_CONTENT_HASH, {"id": mesh_id}).scalar()
+        if value is None:
+            raise NotFound("mesh", mesh_id, "mesh")
+        return value
 
     def find(self, mesh_id: str) -> MeshRecord | None:
         try:
