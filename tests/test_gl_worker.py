@@ -200,6 +200,27 @@ def test_a_cached_mesh_does_not_cross_the_pipe_again(worker):
     assert again.timings.upload_ms == 0.0 and again.timings.total_ms > 0
 
 
+def test_a_big_mesh_crosses_through_the_mesh_buffer_and_draws_as_in_process(worker, renderer):
+    from renderer.gl.worker import MESH_BUFFER_ABOVE
+
+    mesh = builtins.sphere(300, 150)  # ~90k triangles: a few MB of arrays
+    assert sum(a.nbytes for a in (mesh.positions, mesh.normals, mesh.indices)) > MESH_BUFFER_ABOVE
+    assert isinstance(worker._live_child().pack(mesh), tuple)  # ("shared", ...): not inline
+    params = RenderParams.from_dict({"size": [128, 128]})
+    far = worker.render(mesh, "big-through-buffer", A.sample(), params).result(timeout=60)
+    near = renderer.render(mesh, "big-in-process", A.sample(), params)
+    assert far.info["cache_hit"] is False
+    np.testing.assert_array_equal(far.image, near.image)
+    # the buffer's pages went back once the render process had copied the arrays out
+    assert os.fstat(worker._child.mesh_fd).st_size == 0
+    # and the cached copy stays good while another big mesh passes through the buffer
+    worker.render(builtins.sphere(310, 150), "big-2", A.sample(), params).result(timeout=60)
+    again = worker.render(mesh, "big-through-buffer", B.sample(), params).result(timeout=60)
+    np.testing.assert_array_equal(
+        again.image, renderer.render(mesh, "big-in-process", B.sample(), params).image
+    )
+
+
 def test_a_mesh_the_process_lacks_is_sent_after_its_miss(worker):
     worker._child.keys.add("ghost")  # the parent wrongly believes the child holds "ghost"
     res = worker.render(builtins.cube(), "ghost", A.sample(), SMALL).result(timeout=60)

@@ -9,7 +9,8 @@ Messages are pickled tuples:
 
 - to the parent at start: ``("ready", renderer_info)`` or ``("failed", message)``
 - from the parent: ``("render", key, mesh_or_None, table, params)`` or ``("stop",)``. The mesh
-  is None when the parent believes it is cached here.
+  is None when the parent believes it is cached here, and ``("shared", pickle, sizes)`` when
+  its arrays are in the mesh buffer (below).
 - replies: ``("ok", image, timings, info, keys)``, ``("miss", keys)`` (the mesh was not sent
   and is not cached: send it) or ``("error", exception, keys, healthy)``; ``keys`` are the
   GPU cache's keys after the job, so the parent knows what it need not send again. ``image``
@@ -19,7 +20,9 @@ The image buffer is a memory file the parent makes and hands over at start (a fi
 mapped by both): the pixels of a finished render are copied into it once instead of pickled
 through the socket (1-2 ms at 512², several times that on a busy machine). One job at a time,
 so the parent has copied them out before it sends the next job. An image too big for it goes
-through the socket.
+through the socket. A big mesh comes in the same way through a second memory file, the mesh
+buffer: its arrays copied in once by the parent and out once here (pickle protocol 5's
+out-of-band buffers), where the socket took ~300 ms for a 1M-triangle mesh.
 
 After a failed job the error flag is cleared and a small probe render checks the context; if
 it fails the reply says ``healthy=False`` and this process exits, so the parent starts a new
@@ -47,17 +50,18 @@ PROBE_COLOR = (255, 0, 0)  # a one-texel red table: every lit pixel of the probe
 
 
 def run(argv: list[str]) -> None:
-    """The entry point: ``run([socket fd, image buffer fd, cache bytes, parent pid])``."""
-    fd, image_fd, cache_bytes, parent_pid = (int(a) for a in argv)
+    """The entry point: ``run([socket fd, image buffer fd, mesh buffer fd, cache bytes, parent
+    pid])``."""
+    fd, image_fd, mesh_fd, cache_bytes, parent_pid = (int(a) for a in argv)
     # Ctrl-C in a terminal reaches the whole process group; the parent decides when to stop.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from multiprocessing.connection import Connection
 
     with mmap.mmap(image_fd, 0) as image_buffer:
-        main(Connection(fd), image_buffer, cache_bytes, parent_pid)
+        main(Connection(fd), image_buffer, mesh_fd, cache_bytes, parent_pid)
 
 
-def main(conn, image_buffer, cache_bytes: int, parent_pid: int) -> None:
+def main(conn, image_buffer, mesh_fd: int, cache_bytes: int, parent_pid: int) -> None:
     die_with_parent(parent_pid)
     try:
         from renderer.gl.context import create_context, renderer_info
@@ -75,17 +79,19 @@ def main(conn, image_buffer, cache_bytes: int, parent_pid: int) -> None:
         return
     conn.send(("ready", info))
     try:
-        serve(conn, renderer, image_buffer)
+        serve(conn, renderer, image_buffer, mesh_fd)
     finally:
         with contextlib.suppress(Exception):
             renderer.release()
             ctx.release()
 
 
-def serve(conn, renderer, image_buffer) -> None:
+def serve(conn, renderer, image_buffer, mesh_fd: int) -> None:
     while True:
         try:
             msg = conn.recv()
+            if msg[0] == "render" and isinstance(msg[2], tuple):
+                msg = (*msg[:2], unpack(mesh_fd, *msg[2][1:]), *msg[3:])
         except (EOFError, OSError):  # the parent is gone
             return
         except Exception as e:  # a job that does not unpickle here
@@ -109,6 +115,18 @@ def serve(conn, renderer, image_buffer) -> None:
         conn.send(reply)
         if reply[0] == "error" and not reply[3]:
             return  # the context is bad: exit, the parent starts a new process
+
+
+def unpack(mesh_fd: int, rest: bytes, sizes: list[int]):
+    """A mesh the parent put in the mesh buffer (``RenderWorker``'s ``pack``), copied out:
+    the buffer is the next mesh's, and the GPU cache keeps some of the arrays."""
+    arrays = []
+    with mmap.mmap(mesh_fd, sum(sizes), prot=mmap.PROT_READ) as buffer, memoryview(buffer) as v:
+        at = 0
+        for n in sizes:
+            arrays.append(bytearray(v[at : at + n]))
+            at += n
+    return pickle.loads(rest, buffers=arrays)
 
 
 def run_job(renderer, key, mesh, table, params) -> tuple:

@@ -25,6 +25,7 @@ import contextlib
 import json
 import mmap
 import os
+import pickle
 import queue
 import socket
 import subprocess
@@ -54,6 +55,8 @@ if TYPE_CHECKING:
 DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
 #: the render process's image buffer: a 4096² RGBA image; a bigger one crosses the socket
 IMAGE_BUFFER_BYTES = 4096 * 4096 * 4
+#: a mesh whose arrays hold this much goes to the render process through its mesh buffer
+MESH_BUFFER_ABOVE = 1 << 20
 
 __all__ = [
     "DEFAULT_CACHE_BYTES",
@@ -104,6 +107,8 @@ class _Child:
         # The render process's image buffer (renderer/gl/child.py): a memory file, so nothing is
         # left behind however the process ends; pages are only allocated as they are written.
         image_fd = os.memfd_create("shade-table-image")
+        # ... and its mesh buffer: a mesh's arrays on their way in (renderer/gl/child.py)
+        self.mesh_fd = os.memfd_create("shade-table-mesh")
         try:
             os.ftruncate(image_fd, IMAGE_BUFFER_BYTES)
             self.image_buffer = mmap.mmap(image_fd, IMAGE_BUFFER_BYTES)
@@ -115,12 +120,16 @@ class _Child:
                     json.dumps(sys.path),
                     str(theirs.fileno()),
                     str(image_fd),
+                    str(self.mesh_fd),
                     str(int(cache_bytes)),
                     str(os.getpid()),
                 ],
-                pass_fds=(theirs.fileno(), image_fd),
+                pass_fds=(theirs.fileno(), image_fd, self.mesh_fd),
                 stdin=subprocess.DEVNULL,
             )
+        except BaseException:
+            os.close(self.mesh_fd)
+            raise
         finally:
             theirs.close()
             os.close(image_fd)
@@ -156,6 +165,29 @@ class _Child:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def pack(self, mesh: "Mesh"):
+        """The mesh as the job message carries it: its arrays in the mesh buffer and the rest
+        pickled, ``("shared", pickle, sizes)`` (a 1M-triangle mesh's 56 MB crossed the socket
+        in ~300 ms), or the mesh itself when it is small."""
+        arrays: list[pickle.PickleBuffer] = []
+        rest = pickle.dumps(mesh, protocol=5, buffer_callback=arrays.append)
+        raws = [a.raw() for a in arrays]
+        sizes = [r.nbytes for r in raws]
+        if sum(sizes) < MESH_BUFFER_ABOVE:
+            return mesh
+        os.ftruncate(self.mesh_fd, sum(sizes))
+        with mmap.mmap(self.mesh_fd, sum(sizes)) as buffer:
+            at = 0
+            for raw in raws:
+                buffer[at : at + raw.nbytes] = raw
+                at += raw.nbytes
+        return ("shared", rest, sizes)
+
+    def unpack_done(self) -> None:
+        """The job that carried a mesh has its answer: the render process has copied it out,
+        so the buffer's pages go back."""
+        os.ftruncate(self.mesh_fd, 0)
+
     def image(self, shape: tuple) -> np.ndarray:
         """A copy of the image the process left in the buffer (before the next job)."""
         count = int(np.prod(shape))
@@ -180,6 +212,8 @@ class _Child:
 
     def _close(self) -> None:
         self.conn.close()
+        with contextlib.suppress(OSError):
+            os.close(self.mesh_fd)
         with contextlib.suppress(BufferError):  # an image view not yet collected
             self.image_buffer.close()
 
@@ -390,7 +424,8 @@ class RenderWorker:
         send_mesh = key not in child.keys
         retried = False
         while True:
-            job_msg = ("render", key, job.mesh if send_mesh else None, job.table, job.params)
+            mesh = child.pack(job.mesh) if send_mesh else None
+            job_msg = ("render", key, mesh, job.table, job.params)
             try:
                 child.conn.send(job_msg)
             except OSError:
@@ -404,6 +439,8 @@ class RenderWorker:
                 child = self._live_child()
                 continue
             reply = self._wait(child, job)
+            if send_mesh:
+                child.unpack_done()
             if reply[0] == "miss" and not send_mesh:
                 send_mesh = True
                 continue
