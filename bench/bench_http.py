@@ -71,7 +71,11 @@ def stl_bytes(mesh) -> bytes:
     return b"\0" * 80 + struct.pack("<I", len(tri)) + rec.tobytes()
 
 
-def timed(fn, repeats: int) -> float:
+def timed(fn, repeats: int, warmup: int = 3) -> float:
+    """The median of ``repeats`` calls of ``fn(i)``, after ``warmup`` untimed ones (a vCPU of
+    this shared machine idle a moment ago runs the first few requests of a kind slower)."""
+    for i in range(warmup):
+        fn(repeats + i)
     times = []
     for i in range(repeats):
         t = time.perf_counter()

@@ -79,6 +79,8 @@ def pyrender_child(args):
             color, _ = r.render(scene)
             first = (time.perf_counter() - t) * 1000
             assert (color != 255).any(), "pyrender drew nothing"
+            for _ in range(3):  # untimed, as the HTTP benchmark warms each kind of request
+                r.render(scene)
             times = []
             for _ in range(args.repeats):
                 t = time.perf_counter()
