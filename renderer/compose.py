@@ -1,10 +1,12 @@
-"""Images out of rendered pixels, with PIL (and imagecodecs' libpng for previews): encoding,
+"""Images out of rendered pixels, with PIL (and imagecodecs' zlib-ng for previews): encoding,
 contact sheets, animations. No GL.
 
 Images are (h, w, 4) uint8 sRGB RGBA arrays, as ``RenderResult.image`` holds them.
 """
 
 import io
+import struct
+import zlib
 from collections.abc import Sequence
 
 import imagecodecs
@@ -59,11 +61,7 @@ def encode(image: np.ndarray, fmt: str = "png", quality: int = 92) -> bytes:
     """(h, w, 4) uint8 -> file bytes. WebP is lossless (band edges stay exact)."""
     fmt = image_format(fmt)
     if fmt == "png":
-        # libpng (imagecodecs) at zlib level 1 with no row filter: a preview is flat bands,
-        # which deflate well unfiltered, and the editor waits for every one. 3 ms at 576×728
-        # (a knot, 25 KiB) where Pillow, which tries each filter on each row, takes 13 ms.
-        a = _array(image)
-        return bytes(imagecodecs.png_encode(a, level=1, filter=imagecodecs.PNG.FILTER.NONE))
+        return _png(_array(image))
     img = _pil(image)
     buf = io.BytesIO()
     if fmt == "webp":
@@ -73,6 +71,36 @@ def encode(image: np.ndarray, fmt: str = "png", quality: int = 92) -> bytes:
     else:
         _flatten(img).save(buf, "JPEG", quality=quality)
     return buf.getvalue()
+
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _png(a: np.ndarray) -> bytes:
+    """A PNG of (h, w, 3|4) uint8, rows unfiltered, deflated by zlib-ng at level 1.
+
+    A preview is flat bands, which deflate well unfiltered, and the editor waits for every
+    one: 512² in 0.5 ms here, where libpng at zlib level 1 took 1.7-2.5 ms (and Pillow, which
+    tries each filter on each row, 11), for files ~40% larger than libpng's (24 KiB). The
+    container is three chunks (PNG 1.2, W3C: IHDR, IDAT, IEND), written here because no codec
+    library here pairs PNG with zlib-ng; any PNG decoder reads it (tests: Pillow, libpng, and
+    Chromium in the editor).
+    """
+    h, w, channels = a.shape
+    buffer = bytearray(h * (1 + w * channels))  # zero: each row's filter type byte is None
+    rows = np.frombuffer(buffer, dtype=np.uint8).reshape(h, -1)
+    rows[:, 1:] = a.reshape(h, -1)
+    color_type = 6 if channels == 4 else 2  # RGBA or RGB, 8 bits a channel
+    header = struct.pack(">IIBBBBB", w, h, 8, color_type, 0, 0, 0)
+    data = bytes(imagecodecs.zlibng_encode(buffer, level=1))
+    return b"".join(
+        [_PNG_SIGNATURE, _chunk(b"IHDR", header), _chunk(b"IDAT", data), _chunk(b"IEND", b"")]
+    )
+
+
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    crc = zlib.crc32(data, zlib.crc32(kind))
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
 
 
 def _font(size: int = 13):

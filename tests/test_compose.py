@@ -68,3 +68,17 @@ def test_animation(fmt):
     assert im.format == fmt.upper() and im.n_frames == 4
     im.seek(2)
     assert abs(np.asarray(im.convert("RGBA"))[20, 10, 0] - 120) <= 4
+
+
+@pytest.mark.parametrize("shape", [(512, 512, 4), (7, 3, 4), (5, 9, 3), (1, 1, 4)])
+def test_png_decodes_exactly_with_pillow_and_libpng(shape):
+    """The PNG container is written here (zlib-ng compresses): both decoders read it back
+    bit for bit, with the colour type the image has (RGBA or RGB)."""
+    import imagecodecs
+
+    a = np.random.default_rng(7).integers(0, 256, shape, dtype=np.uint8)
+    data = compose.encode(a, "png")
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.mode == ("RGBA" if shape[2] == 4 else "RGB")
+        np.testing.assert_array_equal(np.asarray(im), a)
+    np.testing.assert_array_equal(imagecodecs.png_decode(data), a)
