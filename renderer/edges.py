@@ -18,7 +18,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from renderer.topology import Welded, norm3, welded
+from renderer.topology import Welded, bounds, norm3, welded
 
 
 @dataclass
@@ -223,8 +223,12 @@ def closed_side(positions: np.ndarray, indices: np.ndarray, t: Welded) -> int:
     fa, fb = he.face[h0], he.face[h1]
     graph = coo_matrix((np.ones(len(fa), dtype=np.int8), (fa, fb)), shape=(m, m))
     pieces, piece = connected_components(graph.tocsr(), directed=False)
-    # six times each face's signed volume against the origin: p0 . ((p1 - p0) x (p2 - p0))
-    volume = np.einsum("ij,ij->i", positions[indices[:, 0]], t.unit * t.area2[:, None])
+    # six times each face's signed volume against the box's centre, p0 . ((p1 - p0) x
+    # (p2 - p0)) with p0 from there: any point gives a closed piece's volume, a near one
+    # cancels least
+    lo, hi = bounds(positions)
+    p0 = positions[indices[:, 0]] - (lo + hi) / 2
+    volume = np.einsum("ij,ij->i", p0, t.unit * t.area2[:, None])
     per_piece = np.bincount(piece, weights=volume, minlength=pieces)
     if (per_piece > 0).all():
         return 1

@@ -87,3 +87,9 @@ def test_closed_side_says_which_faces_a_camera_outside_never_sees():
     }
     for name, (positions, faces, side) in cases.items():
         assert feature_edges(positions, faces).closed_side == side, name
+
+
+def test_closed_side_of_a_small_box_far_from_the_origin():
+    box = trimesh.creation.box(extents=(1e-3, 1e-3, 1e-3)).apply_translation([1e4, -3e4, 2e4])
+    assert feature_edges(box.vertices, box.faces).closed_side == 1
+    assert feature_edges(box.vertices, box.faces[:, ::-1]).closed_side == -1
