@@ -11,14 +11,13 @@ Edges are returned as pairs of indices into the mesh's *original* vertex array (
 representative per welded position), so the GPU draws them from the mesh's own vertex buffer.
 """
 
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from renderer.topology import Welded, bounds, norm3, welded
+from renderer.topology import PARALLEL_FACES, Welded, bounds, norm3, side_by_side, welded
 
 
 @dataclass
@@ -105,13 +104,16 @@ def feature_edges(
     )
 
     t = topology if topology is not None else welded(positions, indices)
-    with ThreadPoolExecutor(1) as pool:
-        # independent of the rest, which it runs beside (numpy lets go of the GIL)
-        side = pool.submit(closed_side, positions, indices, t)
-        return _feature_edges(positions, indices, mats, t, side)
+    side, edges = side_by_side(
+        lambda: closed_side(positions, indices, t),
+        lambda: _feature_edges(positions, indices, mats, t),
+        m >= PARALLEL_FACES,
+    )
+    edges.closed_side = side
+    return edges
 
 
-def _feature_edges(positions, indices, mats, t: Welded, side: Future) -> FeatureEdges:
+def _feature_edges(positions, indices, mats, t: Welded) -> FeatureEdges:
     n = len(positions)
     m = len(indices)
     wid, nw, f, unit_all, good, he = t.ids, t.count, t.faces, t.unit, t.good, t.half
@@ -187,7 +189,6 @@ def _feature_edges(positions, indices, mats, t: Welded, side: Future) -> Feature
     )
 
     return FeatureEdges(
-        closed_side=side.result(),
         boundary=np.ascontiguousarray(boundary),
         boundary_opposite=boundary_opposite,
         material=np.ascontiguousarray(material),

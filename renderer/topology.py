@@ -13,9 +13,15 @@ adjacency: in welded topology they are not triangles.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
+
+A = TypeVar("A")
+B = TypeVar("B")
 
 #: the weld grid's step, as a fraction of the bounding-box diagonal
 WELD_TOLERANCE = 1e-6
@@ -54,6 +60,23 @@ def weld(positions: np.ndarray, tolerance: float = WELD_TOLERANCE) -> np.ndarray
     wid = np.empty(len(p), dtype=np.int64)
     wid[order] = ids
     return wid
+
+
+#: faces from which a mesh's independent numpy steps run on two threads (below, a thread costs
+#: more than it saves)
+PARALLEL_FACES = 50_000
+
+
+def side_by_side(beside: Callable[[], A], main: Callable[[], B], parallel: bool) -> tuple[A, B]:
+    """(beside(), main()), ``beside`` on a second thread while ``main`` runs on this one when
+    ``parallel``: numpy lets go of the GIL in its sorts and array loops, so two independent
+    steps of a big mesh's load share the two cores."""
+    if not parallel:
+        return beside(), main()
+    with ThreadPoolExecutor(1) as pool:
+        future = pool.submit(beside)
+        done = main()
+        return future.result(), done
 
 
 def bounds(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,6 @@ band; fully smooth normals would smear the shading over fandisk's creases.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -159,12 +158,13 @@ def split(
     # Welded as the float32 values the mesh keeps: over the same positions, the same grid as
     # feature edges weld (``renderer.edges``), so a fold smoothed here is a welded crease
     # there. Only the positions faces use set the grid's bounds.
-    # Face geometry on a second thread while the weld sorts (numpy lets go of the GIL in
-    # both): the two are independent, and a big mesh's load is mostly these.
-    with ThreadPoolExecutor(1) as pool:
-        geometry = pool.submit(_face_geometry, corner_positions.reshape(m, 3, 3))
-        cell = topology.weld(corner_positions.astype(np.float32))
-        fn, area2, weights = geometry.result()
+    # Face geometry beside the weld: the two are independent, and a big mesh's load is
+    # mostly these.
+    (fn, area2, weights), cell = topology.side_by_side(
+        lambda: _face_geometry(corner_positions.reshape(m, 3, 3)),
+        lambda: topology.weld(corner_positions.astype(np.float32)),
+        m >= topology.PARALLEL_FACES,
+    )
     n_welded = int(cell.max()) + 1 if m else 0
     welded = cell.reshape(m, 3)
 
