@@ -103,12 +103,6 @@ def _output_vertices(
     return _first_of_each(inverse, int(remap[-1]) + 1 if len(remap) else 0), inverse
 
 
-def _face_geometry(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(unit normals, doubled areas, corner angles) of faces given by their corners."""
-    fn, area2 = topology.face_normals(corners)
-    return fn, area2, topology.corner_angles(corners)
-
-
 def _first_of_each(ids: np.ndarray, count: int) -> np.ndarray:
     """(count,) the first index at which each of the ids 0 .. count - 1 occurs (each must)."""
     first = np.empty(count, dtype=np.int64)
@@ -146,22 +140,30 @@ def split(
     faces: np.ndarray,
     attributes: list[np.ndarray],
     smoothing_angle: float,
+    geometry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> Split:
     """Weld (``renderer.topology``), then split vertices at creases and at attribute
     (uv/colour) seams.
 
     positions : (n, 3) float64; faces : (m, 3) int64; attributes : per-vertex arrays (n, k)
+    geometry : the faces' ``topology.face_corners`` and ``face_normals`` (unit normals,
+        doubled areas) when the caller has them (the loader does: it drops zero-area faces
+        first), else computed here
     """
     m = len(faces)
     corner_vertex = faces.reshape(-1)
-    corner_positions = positions[corner_vertex]
+    if geometry is None:
+        corners = topology.face_corners(positions, faces)
+        geometry = (corners, *topology.face_normals(corners))
+    corners, fn, area2 = geometry
+    corner_positions = corners.reshape(-1, 3)
     # Welded as the float32 values the mesh keeps: over the same positions, the same grid as
     # feature edges weld (``renderer.edges``), so a fold smoothed here is a welded crease
     # there. Only the positions faces use set the grid's bounds.
-    # Face geometry beside the weld: the two are independent, and a big mesh's load is
+    # The corner angles beside the weld: the two are independent, and a big mesh's load is
     # mostly these.
-    (fn, area2, weights), cell = topology.side_by_side(
-        lambda: _face_geometry(corner_positions.reshape(m, 3, 3)),
+    weights, cell = topology.side_by_side(
+        lambda: topology.corner_angles(corners),
         lambda: topology.weld(corner_positions.astype(np.float32)),
         m >= topology.PARALLEL_FACES,
     )

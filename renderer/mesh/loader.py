@@ -449,14 +449,14 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         uv = np.where(np.isfinite(uv), uv, 0.0)
 
     # zero-area triangles draw nothing and poison normals and edge adjacency: drop them
-    _, doubled_area = face_normals(face_corners(positions, faces))
-    used_pos = positions[faces.reshape(-1)]
-    lo, hi = bounds(used_pos)
+    corners = face_corners(positions, faces)
+    unit, doubled_area = face_normals(corners)
+    lo, hi = bounds(corners.reshape(-1, 3))
     scale = float(np.abs(hi - lo).max())
     keep = doubled_area > (scale * scale) * 1e-14
     if not keep.all():
         counters["degenerate"] += int((~keep).sum())
-        faces = faces[keep]
+        faces, corners, unit, doubled_area = (a[keep] for a in (faces, corners, unit, doubled_area))
         if len(faces) == 0:
             return None
 
@@ -474,7 +474,7 @@ def _part(geom, transform, geom_name, run: _Run) -> _Part | None:
         counters["computed"] += 1
         attrs = [a for a in (uv, colors) if a is not None]
         angle = _FLAT_ANGLE if ext in ("gltf", "glb") else run.smoothing_angle
-        s = split(positions, faces, attrs, angle)
+        s = split(positions, faces, attrs, angle, (corners, unit, doubled_area))
         positions, normals, attrs, faces = s.positions, s.normals, s.attributes, s.faces
         counters["winding"] += s.inconsistent
         if np.array_equal(positions.astype(np.float32), positions):
