@@ -132,12 +132,10 @@ class GBuffer:
         samples: int,
         max_side: int = 0,
         aux: bool = False,
-        factor: int = 1,
     ):
         self.size = size
         self.samples = samples
         self.has_aux = aux
-        self.factor = factor
         self.drawn = 0
         ms = samples if samples > 1 else 0
         self.nbytes = nbytes(size, samples, aux)
@@ -162,7 +160,7 @@ class GBuffer:
 
     @property
     def shape(self) -> tuple:
-        return self.size, self.samples, self.has_aux, self.factor
+        return self.size, self.samples, self.has_aux
 
     def release(self) -> None:
         for o in (
@@ -208,9 +206,9 @@ class GBufferCache:
         return sum(g.nbytes for g in self._entries.values())
 
     def get(
-        self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False, factor: int = 1
+        self, key: tuple, size: tuple[int, int], samples: int, aux: bool = False
     ) -> tuple[GBuffer, bool]:
-        shape = (size, samples, aux, factor)
+        shape = (size, samples, aux)
         g = self._entries.get(key)
         if g is not None and g.shape == shape:
             self._entries.move_to_end(key)
@@ -231,13 +229,13 @@ class GBufferCache:
                 self._release(old)
         if spare is None:
             try:
-                spare = GBuffer(self.ctx, size, samples, self.max_side, aux, factor)
+                spare = GBuffer(self.ctx, size, samples, self.max_side, aux)
             except GpuAllocationError:
                 if not self._entries:
                     raise
                 # What the kept G-buffers hold may be the memory that is missing.
                 self.clear()
-                spare = GBuffer(self.ctx, size, samples, self.max_side, aux, factor)
+                spare = GBuffer(self.ctx, size, samples, self.max_side, aux)
             self.allocations += 1
         self._entries[key] = spare
         return spare, False

@@ -331,7 +331,7 @@ class CelRenderer:
         # the G-buffer's aux channel (texture coordinates, normals) is part of the key.
         aux = styles.aux(params.style, "uv" in gm.buffers)
         gkey = (gm.key, params.geometry_key(), aux)
-        gb, hit = self.gbuffers.get(gkey, size, samples, aux != styles.AUX_NONE, ss)
+        gb, hit = self.gbuffers.get(gkey, size, samples, aux != styles.AUX_NONE)
         hit = hit and not uploaded
         # A G-buffer whose job failed anywhere is dropped: its contents are not to be trusted.
         out: _Output | None = None
