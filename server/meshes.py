@@ -231,13 +231,14 @@ class MeshService:
             raise ShadeTableError("must be a mesh id or built-in name", "mesh")
         if mesh_id in builtins.BUILTINS:
             return self._builtin(mesh_id), f"builtin:{mesh_id}"
-        # the record before any cache: another server may have deleted it
-        content_hash = self._recorded(self.store.content_hash, mesh_id)
+        # one look at the record whatever is cached: another server may have deleted it
         mesh = self.cache.get(mesh_id)
-        if mesh is None:
-            mesh = self._load_arrays(self._recorded(self.store.get, mesh_id))
-            self.cache.put(mesh_id, mesh)
-        return mesh, content_hash
+        if mesh is not None:
+            return mesh, self._recorded(self.store.content_hash, mesh_id)
+        record = self._recorded(self.store.get, mesh_id)
+        mesh = self._load_arrays(record)
+        self.cache.put(mesh_id, mesh)
+        return mesh, record.content_hash
 
     def _recorded(self, look_up, mesh_id: str):
         try:
