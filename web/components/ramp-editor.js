@@ -62,6 +62,8 @@ export class RampEditor extends Component {
   #drag = null;
   #key = null; // the key held on a handle: {id, key}, one gesture until it is released
   #resize = null;
+  #trackWidth = 0; // CSS pixels, from the ResizeObserver: read per paint, it forced a layout
+  #ticksFor = ""; // the track width and table width the tick canvas was last drawn for
   /** Snap dragged stops to texel edges (Shift inverts it during a drag). */
   snap = false;
 
@@ -78,7 +80,10 @@ export class RampEditor extends Component {
   connectedCallback() {
     if (!this.hasAttribute("role")) this.setAttribute("role", "group");
     if (!this.hasAttribute("aria-label")) this.setAttribute("aria-label", "Ramp stops");
-    this.#resize = new ResizeObserver(() => this.#paint());
+    this.#resize = new ResizeObserver(([entry]) => {
+      this.#trackWidth = entry.contentRect.width;
+      this.#paint();
+    });
     this.#resize.observe(this.track);
   }
 
@@ -109,8 +114,9 @@ export class RampEditor extends Component {
     this.#handles.get(id)?.focus();
   }
 
-  #positionAt(clientX) {
-    const r = this.track.getBoundingClientRect();
+  /** ``rect``: the track's box, measured once a drag (it does not move during one): measuring
+   * it on every move forced a style and layout pass after the last move's changes. */
+  #positionAt(clientX, r = this.track.getBoundingClientRect()) {
     return r.width > 0 ? (clientX - r.left) / r.width : 0;
   }
 
@@ -154,8 +160,9 @@ export class RampEditor extends Component {
     const id = el.dataset.id;
     const stop = this.#ramp.stops.find((s) => s.id === id);
     // Grab offset: pressing off-centre on a handle must not make it jump.
-    this.#drag = { id, offset: this.#positionAt(e.clientX) - stop.position, moved: false,
-                   x: e.clientX };
+    const rect = this.track.getBoundingClientRect();
+    this.#drag = { id, offset: this.#positionAt(e.clientX, rect) - stop.position, moved: false,
+                   x: e.clientX, rect };
     el.classList.add("dragging");
     this.emit("stop-select", { id });
     return this.#drag;
@@ -167,7 +174,7 @@ export class RampEditor extends Component {
       d.moved = true;
       this.emit("stop-move", { id: d.id, position: this.#ramp.stops.find((s) => s.id === d.id).position, phase: "start" });
     }
-    let position = Math.min(1, Math.max(0, this.#positionAt(e.clientX) - d.offset));
+    let position = Math.min(1, Math.max(0, this.#positionAt(e.clientX, d.rect) - d.offset));
     if (this.snap !== e.shiftKey) position = snapToEdge(position, this.#ramp.width);
     this.emit("stop-move", { id: d.id, position, phase: "move" });
   }
@@ -281,10 +288,12 @@ export class RampEditor extends Component {
 
   #paint() {
     const ramp = this.#ramp;
-    if (!ramp) return;
-    const w = Math.max(2, Math.round(this.track.clientWidth * Math.min(devicePixelRatio, 2)));
+    const tw = this.#trackWidth;
+    if (!ramp || !tw) return; // not laid out yet: the ResizeObserver paints when it is
+    const w = Math.max(2, Math.round(tw * Math.min(devicePixelRatio, 2)));
+    // Setting a canvas's size clears and reallocates it: only when it changes.
     if (this.canvas.width !== w) this.canvas.width = w;
-    this.canvas.height = 1;
+    if (this.canvas.height !== 1) this.canvas.height = 1;
     const ctx = this.canvas.getContext("2d");
     const img = ctx.createImageData(w, 1);
     for (let x = 0; x < w; x++) {
@@ -292,19 +301,24 @@ export class RampEditor extends Component {
       for (let k = 0; k < 4; k++) img.data[x * 4 + k] = Math.round(c[k] * 255);
     }
     ctx.putImageData(img, 0, 0);
+    this.#paintTicks(Math.round(tw), ramp.width);
+  }
 
-    // Texel centres (where the table samples the ramp; a band edge moves only when a stop
-    // crosses one), with every eighth boundary for counting.
-    const tw = this.track.clientWidth;
+  /** Texel centres (where the table samples the ramp; a band edge moves only when a stop
+   * crosses one), with every eighth boundary for counting: they depend on the widths alone. */
+  #paintTicks(tw, width) {
+    const key = `${tw}:${width}`;
+    if (this.#ticksFor === key) return;
+    this.#ticksFor = key;
     this.ticks.width = Math.max(1, tw);
     this.ticks.height = 6;
     const t = this.ticks.getContext("2d");
     t.clearRect(0, 0, tw, 6);
-    if (tw / ramp.width >= 3) {
+    if (tw / width >= 3) {
       t.fillStyle = "rgba(0,0,0,.6)";
-      for (let i = 0; i < ramp.width; i++) t.fillRect(Math.round(((i + 0.5) / ramp.width) * tw) - 1, 2, 2, 4);
+      for (let i = 0; i < width; i++) t.fillRect(Math.round(((i + 0.5) / width) * tw) - 1, 2, 2, 4);
       t.fillStyle = "rgba(0,0,0,.35)";
-      for (let i = 8; i < ramp.width; i += 8) t.fillRect(Math.round((i / ramp.width) * tw), 0, 1, 6);
+      for (let i = 8; i < width; i += 8) t.fillRect(Math.round((i / width) * tw), 0, 1, 6);
     }
   }
 }
