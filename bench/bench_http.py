@@ -18,14 +18,15 @@ render, encode, receive), median of --repeats:
             server's part: the lower of its two medians
 
 then a 1M-triangle binary STL (upload + first preview against trimesh.load of the same file)
-and N concurrent clients at 256² (renders per second, and the statuses they got), with one
-server process and with two (--workers 2).
+and N concurrent clients at 256² (renders per second, the statuses they got, and how many of
+the machine's cores were busy), with one server process and with two (--workers 2). The
+clients are bench/loadgen.py's: one socket each, next to no CPU of their own. --server URL
+runs only the clients, against a server you started (another checkout's, say).
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
 import json
 import os
 import statistics
@@ -40,6 +41,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench import loadgen  # noqa: E402
 from bench.bench_render import fmt_load, machine, run_pyrender, sphere  # noqa: E402
 from renderer.mesh.draft import needs_draft  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
@@ -181,34 +183,19 @@ def big_stl(c, tmp: Path) -> dict:
     return out
 
 
-def concurrency(server: LiveServer, clients: int, per_client: int) -> dict:
-    import httpx
-
-    body = {"mesh": "torus", "size": [256, 256]}
-    statuses: dict[int, int] = {}
-
-    def client(k: int) -> list[int]:
-        got = []
-        with httpx.Client(base_url=server.url, timeout=120) as c:
-            for i in range(per_client):
-                r = c.post("api/render", json={**body, "camera": {"yaw": k + 0.01 * i}})
-                got.append(r.status_code)
-                if r.status_code == 503:
-                    assert "retry-after" in r.headers
-                    time.sleep(float(r.headers["retry-after"]) / 10)
-        return got
-
-    t = time.perf_counter()
-    with concurrent.futures.ThreadPoolExecutor(clients) as pool:
-        for got in pool.map(client, range(clients)):
-            for s in got:
-                statuses[s] = statuses.get(s, 0) + 1
-    seconds = time.perf_counter() - t
-    return {
-        "clients": clients,
-        "renders_per_s": statuses.get(200, 0) / seconds,
-        "statuses": statuses,
-    }
+def concurrency(url: str, clients: int, per_client: int) -> dict:
+    """``clients`` clients at once, each sending ``per_client`` 256² torus renders of its own
+    camera (every one a full frame), through bench/loadgen.py's lean client."""
+    return loadgen.run(
+        url,
+        [
+            [
+                {"mesh": "torus", "size": [256, 256], "camera": {"yaw": k + 0.01 * i}}
+                for i in range(per_client)
+            ]
+            for k in range(clients)
+        ],
+    )
 
 
 def main() -> int:
@@ -216,7 +203,17 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="20k only, no 1M STL, 10 clients")
     ap.add_argument("--json", type=Path)
+    ap.add_argument(
+        "--server",
+        metavar="URL",
+        help="only the concurrent clients, against a server already running at URL (one you "
+        "started from another checkout, to compare with the same client)",
+    )
     args = ap.parse_args()
+    if args.server:
+        report = {"concurrency": concurrency(args.server, 10 if args.quick else 50, 4)}
+        print_concurrency(report["concurrency"], "the server at " + args.server)
+        return 0
     meshes = MESHES[:1] if args.quick else MESHES
     load_before = os.getloadavg()
     report: dict = {}
@@ -243,7 +240,7 @@ def main() -> int:
                     report["big_stl"] = big_stl(c, Path(tmp))
                 report["machine"] = machine(c.get("api/health").json()["gl"])
             clients = 10 if args.quick else 50
-            report["concurrency_1"] = concurrency(server, clients, 4)
+            report["concurrency_1"] = concurrency(server.url, clients, 4)
         finally:
             server.stop()
         if not args.quick:
@@ -297,7 +294,7 @@ def _with_workers(server: LiveServer, clients: int) -> dict:
             except httpx.TransportError:
                 time.sleep(0.2)
         server.proc = proc
-        return concurrency(server, clients, 4)
+        return concurrency(server.url, clients, 4)
     finally:
         proc.terminate()
         proc.wait(30)
@@ -339,11 +336,15 @@ def print_table(report: dict) -> None:
         )
     for key in ("concurrency_1", "concurrency_2"):
         if key in report:
-            c = report[key]
-            print(
-                f"{c['clients']} clients at 256², {key[-1]} worker(s): "
-                f"{c['renders_per_s']:.1f} renders/s, statuses {c['statuses']}"
-            )
+            print_concurrency(report[key], f"{key[-1]} worker(s)")
+
+
+def print_concurrency(c: dict, who: str) -> None:
+    print(
+        f"{c['clients']} clients at 256², {who}: {c['renders_per_s']:.1f} renders/s, statuses "
+        f"{c['statuses']}; cores busy {c['cores_busy']:.2f} of {os.cpu_count()} "
+        f"(the clients {c['client_cores']:.2f})"
+    )
 
 
 if __name__ == "__main__":
