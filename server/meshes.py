@@ -19,7 +19,7 @@ import multiprocessing
 import os
 import threading
 from collections import OrderedDict
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,13 +34,18 @@ from renderer.errors import (
     ShadeTableError,
 )
 from renderer.mesh import Mesh, load
-from renderer.mesh.draft import draft_mesh, needs_draft
+from renderer.mesh.draft import COPY_VERSION, draft_mesh, needs_draft
+from renderer.params import DRAFT_TRIANGLES
 from renderer.proc import background_worker
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
+from server.storage.blobs import check_key
 from server.storage.meshes import mesh_id_for
 
 UPLOADS, ARRAYS = "uploads", "meshes"
+#: a big mesh's draft copy is kept beside the mesh's arrays, under its content hash, named for
+#: what made it: a copy made with other settings is not read (it is made again)
+DRAFT_SUFFIX = f".draft-{DRAFT_TRIANGLES}-v{COPY_VERSION}.npz"
 COPY_CHUNK = 1024 * 1024
 log = logging.getLogger("shade_table.server")
 
@@ -111,13 +116,20 @@ class DraftCopies:
     the mesh itself. The copies are made one at a time in a process of their own, at a lower
     CPU priority and killed with the server: the simplification holds the GIL (for 0.4-0.6 s
     at a time at 330k), which in the server's process would stall every request meanwhile. A
-    copy that can't be made is logged and not tried again; its drafts draw the mesh."""
+    copy that can't be made is logged and not tried again; its drafts draw the mesh.
 
-    def __init__(self, capacity: int):
+    A copy made is stored (``blobs``, under the mesh's content hash): after a restart, or on
+    another server of the same storage, it is read back (a few milliseconds) instead of being
+    made again."""
+
+    def __init__(self, capacity: int, blobs: BlobStore):
         self._ready = MeshLRU(capacity)
         self._started: dict[str, Future] = {}
         # re-entrant: a future already finished runs its callback (which takes it) at once
         self._lock = threading.RLock()
+        self._blobs = blobs
+        # reads, waits for and stores copies, one at a time, off the event loop
+        self._thread = ThreadPoolExecutor(1, thread_name_prefix="shade-table-draft")
         self._pool: ProcessPoolExecutor | None = None
 
     def for_frame(self, mesh: Mesh, key: str, draft: bool) -> tuple[Mesh, str]:
@@ -133,6 +145,30 @@ class DraftCopies:
         return (copy, f"{key}/draft") if draft else (mesh, key)
 
     def _start(self, mesh: Mesh, key: str) -> Future:
+        future = self._thread.submit(self._stored_or_made, mesh, key)
+        future.add_done_callback(lambda f: self._done(key, f))
+        return future
+
+    def _stored_or_made(self, mesh: Mesh, key: str) -> Mesh:
+        """The copy stored earlier, else one made now (and stored)."""
+        blobs = self._blobs if _blob_key(key) else None
+        if blobs is not None:
+            try:
+                with blobs.local_file(ARRAYS, key, DRAFT_SUFFIX) as npz:
+                    return Mesh.load_npz(npz)
+            except FileNotFoundError:
+                pass
+            except MeshError:  # damaged: made again below, and replaced
+                log.warning("the stored draft copy of mesh %s is damaged: making it again", key)
+        copy = self._made(mesh)
+        if blobs is not None:
+            try:
+                blobs.write_with(ARRAYS, key, DRAFT_SUFFIX, copy.save_npz)
+            except Exception:  # the copy is still drawn; the next start makes it again
+                log.exception("the draft copy of mesh %s could not be stored", key)
+        return copy
+
+    def _made(self, mesh: Mesh) -> Mesh:
         # the arrays only: feature edges are derived, and the copy makes its own
         arrays = dataclasses.replace(mesh, edges=None)
         try:
@@ -140,8 +176,7 @@ class DraftCopies:
         except BrokenProcessPool:  # it died since the last copy, before anyone noticed
             self._pool = None
             future = self._process().submit(draft_mesh, arrays)
-        future.add_done_callback(lambda f: self._done(key, f))
-        return future
+        return future.result()
 
     def _process(self) -> ProcessPoolExecutor:
         if self._pool is None:
@@ -170,8 +205,19 @@ class DraftCopies:
             self._started.pop(key, None)
 
     def close(self) -> None:
+        self._thread.shutdown(wait=False, cancel_futures=True)
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _blob_key(key: str) -> bool:
+    """Whether a GPU key can name a blob: an upload's content hash can, a built-in's can't
+    (none is big enough for a copy anyway)."""
+    try:
+        check_key(key)
+    except ValueError:
+        return False
+    return True
 
 
 class MeshService:
@@ -180,7 +226,7 @@ class MeshService:
         self.store = store
         self.blobs = blobs
         self.cache = MeshLRU(settings.mesh_cache_items)
-        self.drafts = DraftCopies(settings.mesh_cache_items)
+        self.drafts = DraftCopies(settings.mesh_cache_items, blobs)
         self._builtin_info: dict[str, MeshInfo] = {}
         self._parse_lock = threading.Lock()
         self._parsing: dict[str, threading.Lock] = {}
@@ -337,3 +383,5 @@ class MeshService:
         self.cache.discard(mesh_id)
         self.blobs.delete(ARRAYS, record.id, ".npz")
         self.blobs.delete(UPLOADS, record.sha256)
+        # (another upload of the same content, if any, makes it again when it is drawn)
+        self.blobs.delete(ARRAYS, record.content_hash, DRAFT_SUFFIX)

@@ -130,6 +130,33 @@ def test_what_one_server_stores_the_other_serves_and_a_delete_reaches_both(pair)
 
 
 @pytest.mark.postgres
+def test_a_draft_copy_one_server_made_is_read_by_the_other(pair):
+    """A big mesh's simplified copy for drafts is stored with its arrays: server B draws the
+    copy A made without making one itself (seconds of a core at 1M triangles)."""
+    from bench.bench_http import ply_bytes
+    from tests.test_draft_mesh import _drafters, _wait_for, big_sphere
+
+    a, b = pair
+    draft = {"size": [64, 64], "quality": "draft"}
+    json_accept = {"Accept": "application/json"}
+    with a.client() as ca, b.client() as cb:
+        r = ca.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
+        assert r.status_code in (200, 201), r.text
+        body = {"mesh": r.json()["id"], **draft}
+
+        def drawn(c) -> int:
+            r = c.post("api/render", json=body, headers=json_accept)
+            assert r.status_code == 200, r.text
+            return r.json()["triangles_drawn"]
+
+        n = drawn(ca)
+        _wait_for("A's copy", lambda: drawn(ca) < n)
+        drawn(cb)  # B starts reading it
+        _wait_for("B's copy", lambda: drawn(cb) < n, 10)
+        assert _drafters(b.proc.pid) == [], "B made the copy again"
+
+
+@pytest.mark.postgres
 def test_a_client_alternating_between_servers_drives_the_editors_flow(pair):
     """Every step of the editor's session on the other server from the step before."""
     clients = [s.client() for s in pair]

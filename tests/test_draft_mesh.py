@@ -223,3 +223,54 @@ def test_the_draft_process_dies_with_the_server(tmp_path):
             time.sleep(0.1)
     finally:
         server.close()
+
+
+def test_a_copy_made_once_is_read_back_after_a_restart_and_goes_with_its_mesh(tmp_path):
+    """After a restart the first draft frame reads the stored copy: no draft process is
+    started (a simplification is seconds at 1M triangles) and the copy drawn is the one made
+    before. A damaged stored copy is made again; deleting the mesh deletes its copy."""
+    server = LiveServer(tmp_path).start()
+    try:
+        if not server.renders:
+            skip_or_fail(f"the server has no renderer: {server.health['gl']}")
+
+        def draft(c, mesh_id: str) -> dict:
+            r = c.post(
+                "api/render",
+                json={"mesh": mesh_id, "size": [64, 64], "quality": "draft"},
+                headers={"Accept": "application/json"},
+            )
+            assert r.status_code == 200, r.text
+            return r.json()
+
+        with server.client() as c:
+            r = c.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
+            assert r.status_code in (200, 201), r.text
+            mesh_id = r.json()["id"]
+            n = draft(c, mesh_id)["triangles_drawn"]
+            made = _wait_for(
+                "copy", lambda: draft(c, mesh_id)["triangles_drawn"] < n and draft(c, mesh_id)
+            )
+        [stored] = list((tmp_path / "blobs").rglob("*.draft-*.npz"))
+
+        server.restart()
+        with server.client() as c:
+            draft(c, mesh_id)  # starts reading the copy
+            again = _wait_for(
+                "copy", lambda: (d := draft(c, mesh_id))["triangles_drawn"] < n and d, 10
+            )
+            assert again["triangles_drawn"] == made["triangles_drawn"]
+            assert again["image"] == made["image"]
+            assert _drafters(server.proc.pid) == [], "the copy was made again, not read"
+
+        stored.write_bytes(b"not an npz")
+        server.restart()
+        with server.client() as c:
+            draft(c, mesh_id)
+            _wait_for("copy", lambda: draft(c, mesh_id)["triangles_drawn"] < n)
+            assert _drafters(server.proc.pid), "a damaged copy is made again"
+            assert stored.read_bytes()[:2] == b"PK"  # and stored again (an npz is a zip)
+            assert c.delete(f"api/meshes/{mesh_id}").status_code in (200, 204)
+        assert not stored.exists()
+    finally:
+        server.close()

@@ -28,6 +28,8 @@ from renderer.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES
 
 #: original vertices considered for each corner of the copy
 _CANDIDATES = 8
+#: bumped whenever draft_mesh makes different copies: a copy stored by an older one is not read
+COPY_VERSION = 1
 
 # fast_simplification keeps the mesh it works on in module state: one simplification at a time.
 _lock = threading.Lock()
