@@ -245,21 +245,6 @@ def test_store_undo_redo_and_gestures(js):
 # ------------------------------------------------------------------ schedule.js
 
 
-def test_throttle_runs_leading_and_one_trailing_call(js):
-    out = js("""let t = 0; const timers = [];
-                const calls = [];
-                const f = M.schedule.throttle((x) => calls.push([t, x]), 100, {
-                  now: () => t,
-                  setTimer: (fn, ms) => { timers.push([t + ms, fn]); return timers.length; },
-                  clearTimer: () => {} });
-                f(1); t = 10; f(2); t = 20; f(3);
-                t = 100; timers.shift()[1]();
-                t = 150; f(4); t = 200; timers.shift()[1]();
-                t = 400; f(5);
-                return calls;""")
-    assert out == [[0, 1], [100, 3], [200, 4], [400, 5]]
-
-
 def test_latest_only_ignores_stale_results_and_aborts_them(js):
     out = js("""const L = M.schedule.latestOnly();
                 const resolvers = [];
@@ -386,6 +371,41 @@ def test_list_of_accepts_bare_and_wrapped_lists(js):
                 return [f([1, 2], "x"), f({presets: [3]}, "presets"), f({items: [4]}, "meshes"),
                         f({a: {name: "A"}}, "presets"), f(null, "x")];""")
     assert out == [[1, 2], [3], [4], [{"id": "a", "name": "A"}], []]
+
+
+def test_live_request_sends_a_waiting_edit_as_soon_as_the_answer_is_in(js):
+    """An edit made while a request is in flight leaves when that answer arrives (not an
+    interval later: the server would sit idle), and never sooner than ``interval`` after the
+    last one left (a fast server is not flooded)."""
+    out = js("""let state = 0;
+                const sent = [];
+                const answered = [];
+                const t0 = performance.now();
+                const at = () => performance.now() - t0;
+                const live = M.schedule.liveRequest(
+                  (signal) => {
+                    sent.push(at());
+                    return new Promise((resolve) => setTimeout(() => resolve(state), 80));
+                  },
+                  () => answered.push(at()), {interval: 50, maxWait: 1000});
+                live.schedule();  // leaves at once
+                await new Promise((r) => setTimeout(r, 10));
+                state = 1; live.schedule();  // waits for the first answer (~80 ms)
+                await new Promise((r) => setTimeout(r, 300));
+                const fast = M.schedule.liveRequest(
+                  () => { sent.push(at()); return Promise.resolve(0); }, () => {},
+                  {interval: 50, maxWait: 1000});
+                const before = sent.length;
+                fast.schedule();
+                await new Promise((r) => setTimeout(r, 5));
+                fast.schedule();  // answered already: waits out the interval
+                await new Promise((r) => setTimeout(r, 150));
+                return {sent, answered, before};""")
+    first, second = out["sent"][:2]
+    assert second - out["answered"][0] < 15, out  # at once after the answer
+    assert second - first >= 75, out
+    a, b = out["sent"][out["before"] :]
+    assert 45 <= b - a < 100, out
 
 
 def test_live_request_shows_frames_in_order_and_ends_on_the_newest(js):

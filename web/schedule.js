@@ -1,44 +1,5 @@
 // Timing helpers for live previews. No DOM.
 
-/** Call ``fn`` at most once per ``ms``: the first call runs at once, later calls within the
- * window collapse into one trailing call with the latest arguments. ``flush()`` runs a pending
- * call now; ``cancel()`` drops it. */
-export function throttle(fn, ms, { now = () => Date.now(), setTimer = setTimeout,
-  clearTimer = clearTimeout } = {}) {
-  let last = -Infinity;
-  let timer = null;
-  let pending = null;
-
-  function run() {
-    timer = null;
-    last = now();
-    const args = pending;
-    pending = null;
-    fn(...args);
-  }
-
-  function throttled(...args) {
-    pending = args;
-    const wait = last + ms - now();
-    if (wait <= 0 && timer === null) run();
-    else if (timer === null) timer = setTimer(run, Math.max(wait, 0));
-  }
-  throttled.flush = () => {
-    if (timer !== null) {
-      clearTimer(timer);
-      run();
-    }
-  };
-  /** Whether a trailing call is waiting for its timer. */
-  Object.defineProperty(throttled, "pending", { get: () => timer !== null });
-  throttled.cancel = () => {
-    if (timer !== null) clearTimer(timer);
-    timer = null;
-    pending = null;
-  };
-  return throttled;
-}
-
 /** Latest-wins async calls. ``run(task)`` aborts the previous task's AbortSignal and calls
  * ``task(signal)``; it resolves to {ok: true, value, seq} for the newest task only, and to
  * {ok: false, stale: true} for any task overtaken by a newer one, even if the older task's
@@ -85,51 +46,62 @@ export function debounce(fn, ms) {
 
 /** A live preview request: ``schedule()`` asks for a fresh result of ``task(signal)``.
  *
- * Calls are throttled to one per ``interval`` ms. While a request is in flight a new one waits
- * for it (up to ``maxWait`` ms), so a slow server still shows frames during a drag instead of
- * every request being aborted by the next; past ``maxWait`` the old one is aborted. Results
- * reach ``onResult({ok, value | error, seq})`` newest-only: a request overtaken by a newer
- * one never reports, even if its answer arrives last. ``task`` reads the current state when
- * it runs, so a deferred request always asks for the latest edit. ``idle`` is true when no
- * request is in flight and none is waiting (throttled or held back behind an in-flight one). */
+ * Requests leave at most one per ``interval`` ms (counted from when the last one left). While a
+ * request is in flight a new one waits for it (up to ``maxWait`` ms), so a slow server still
+ * shows frames during a drag instead of every request being aborted by the next, and leaves as
+ * soon as its answer is in (or the interval allows): the server is idle only while the browser
+ * takes the answer. Past ``maxWait`` the old one is aborted. Results reach
+ * ``onResult({ok, value | error, seq})`` newest-only: a request overtaken by a newer one never
+ * reports, even if its answer arrives last. ``task`` reads the current state when it runs, so
+ * a deferred request always asks for the latest edit. ``idle`` is true when no request is in
+ * flight and none is waiting. */
 export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
   now = () => performance.now() } = {}) {
   const latest = latestOnly();
-  let started = null; // when the newest in-flight request began
-  let again = false;
-  let waitTimer = null;
+  let started = null; // when the in-flight request left
+  let lastStart = -Infinity;
+  let wanted = false; // an edit no request has asked for yet
+  let timer = null;
 
-  const fire = throttle(async () => {
-    if (started !== null && now() - started < maxWait) {
-      again = true;
-      if (waitTimer === null) {
-        waitTimer = setTimeout(() => {
-          waitTimer = null;
-          if (again) fire();
-        }, Math.max(0, maxWait - (now() - started)));
-      }
-      return;
-    }
-    again = false;
-    if (waitTimer !== null) {
-      clearTimeout(waitTimer); // this request is the one it was waiting to send
-      waitTimer = null;
-    }
-    started = now();
+  function wake(ms) {
+    if (timer !== null) clearTimeout(timer);
+    timer = setTimeout(() => {
+      timer = null;
+      pump();
+    }, Math.max(0, ms));
+  }
+
+  function pump() {
+    if (!wanted) return;
+    const t = now();
+    // Behind the one in flight: its answer calls pump(); the timer is for maxWait.
+    if (started !== null && t - started < maxWait) return wake(started + maxWait - t);
+    if (t < lastStart + interval) return wake(lastStart + interval - t);
+    wanted = false;
+    if (timer !== null) clearTimeout(timer);
+    timer = null;
+    send();
+  }
+
+  async function send() {
+    started = lastStart = now();
     const r = await latest.run(task);
     if (r.stale) return;
     started = null;
     onResult(r);
-    if (again) fire();
-  }, interval);
+    pump();
+  }
 
   return {
-    schedule: () => fire(),
+    schedule() {
+      wanted = true;
+      pump();
+    },
     get seq() {
       return latest.seq;
     },
     get idle() {
-      return started === null && !again && waitTimer === null && !fire.pending;
+      return started === null && !wanted && timer === null;
     },
   };
 }
