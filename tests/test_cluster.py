@@ -133,21 +133,14 @@ def test_what_one_server_stores_the_other_serves_and_a_delete_reaches_both(pair)
 def test_a_draft_copy_one_server_made_is_read_by_the_other(pair):
     """A big mesh's simplified copy for drafts is stored with its arrays: server B draws the
     copy A made without making one itself (seconds of a core at 1M triangles)."""
-    from bench.bench_http import ply_bytes
-    from tests.test_draft_mesh import _drafters, _wait_for, big_sphere
+    from tests.test_draft_mesh import _draft, _drafters, _upload_big, _wait_for
 
     a, b = pair
-    draft = {"size": [64, 64], "quality": "draft"}
-    json_accept = {"Accept": "application/json"}
     with a.client() as ca, b.client() as cb:
-        r = ca.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
-        assert r.status_code in (200, 201), r.text
-        body = {"mesh": r.json()["id"], **draft}
+        mesh_id = _upload_big(ca)
 
         def drawn(c) -> int:
-            r = c.post("api/render", json=body, headers=json_accept)
-            assert r.status_code == 200, r.text
-            return r.json()["triangles_drawn"]
+            return _draft(c, mesh_id)["triangles_drawn"]
 
         n = drawn(ca)
         _wait_for("A's copy", lambda: drawn(ca) < n)

@@ -149,6 +149,23 @@ def _image(response: dict) -> bytes:
     return base64.b64decode(response["image"])
 
 
+def _upload_big(c) -> str:
+    r = c.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
+    assert r.status_code in (200, 201), r.text
+    return r.json()["id"]
+
+
+def _draft(c, mesh_id: str) -> dict:
+    """A 64² draft of the mesh, its JSON answer."""
+    r = c.post(
+        "api/render",
+        json={"mesh": mesh_id, "size": [64, 64], "quality": "draft"},
+        headers={"Accept": "application/json"},
+    )
+    assert r.status_code == 200, r.text
+    return r.json()
+
+
 def _drafters(server_pid: int) -> list[int]:
     """The draft processes of a server (its multiprocessing children)."""
     return children(server_pid, b"multiprocessing.spawn")
@@ -173,13 +190,7 @@ def test_a_draft_process_that_dies_costs_only_its_mesh_its_copy(tmp_path):
         with server.client() as c:
 
             def draft(mesh_id: str) -> dict:
-                r = c.post(
-                    "api/render",
-                    json={"mesh": mesh_id, "size": [64, 64], "quality": "draft"},
-                    headers={"Accept": "application/json"},
-                )
-                assert r.status_code == 200, r.text
-                return r.json()
+                return _draft(c, mesh_id)
 
             def upload(mesh: Mesh, name: str) -> str:
                 r = c.post("api/meshes", files={"file": (name, ply_bytes(mesh))})
@@ -209,9 +220,7 @@ def test_the_draft_process_dies_with_the_server(tmp_path):
         if not server.renders:
             skip_or_fail(f"the server has no renderer: {server.health['gl']}")
         with server.client() as c:
-            r = c.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
-            assert r.status_code in (200, 201), r.text
-            r = c.post("api/render", json={"mesh": r.json()["id"], "size": [64, 64]})
+            r = c.post("api/render", json={"mesh": _upload_big(c), "size": [64, 64]})
             assert r.status_code == 200, r.text
 
         started = _wait_for("draft process", lambda: _drafters(server.proc.pid))
@@ -234,31 +243,23 @@ def test_a_copy_made_once_is_read_back_after_a_restart_and_goes_with_its_mesh(tm
         if not server.renders:
             skip_or_fail(f"the server has no renderer: {server.health['gl']}")
 
-        def draft(c, mesh_id: str) -> dict:
-            r = c.post(
-                "api/render",
-                json={"mesh": mesh_id, "size": [64, 64], "quality": "draft"},
-                headers={"Accept": "application/json"},
+        def copy_drawn(c, limit_s: float = 60.0) -> dict:
+            """The first draft answer that draws the copy (the first one asked starts it)."""
+            return _wait_for(
+                "copy",
+                lambda: (d := _draft(c, mesh_id))["triangles_drawn"] < n and d,
+                limit_s,
             )
-            assert r.status_code == 200, r.text
-            return r.json()
 
         with server.client() as c:
-            r = c.post("api/meshes", files={"file": ("big.ply", ply_bytes(big_sphere()))})
-            assert r.status_code in (200, 201), r.text
-            mesh_id = r.json()["id"]
-            n = draft(c, mesh_id)["triangles_drawn"]
-            made = _wait_for(
-                "copy", lambda: draft(c, mesh_id)["triangles_drawn"] < n and draft(c, mesh_id)
-            )
+            mesh_id = _upload_big(c)
+            n = _draft(c, mesh_id)["triangles_drawn"]
+            made = copy_drawn(c)
         [stored] = list((tmp_path / "blobs").rglob("*.draft-*.npz"))
 
         server.restart()
         with server.client() as c:
-            draft(c, mesh_id)  # starts reading the copy
-            again = _wait_for(
-                "copy", lambda: (d := draft(c, mesh_id))["triangles_drawn"] < n and d, 10
-            )
+            again = copy_drawn(c, 10)
             assert again["triangles_drawn"] == made["triangles_drawn"]
             assert again["image"] == made["image"]
             assert _drafters(server.proc.pid) == [], "the copy was made again, not read"
@@ -266,8 +267,7 @@ def test_a_copy_made_once_is_read_back_after_a_restart_and_goes_with_its_mesh(tm
         stored.write_bytes(b"not an npz")
         server.restart()
         with server.client() as c:
-            draft(c, mesh_id)
-            _wait_for("copy", lambda: draft(c, mesh_id)["triangles_drawn"] < n)
+            copy_drawn(c)
             assert _drafters(server.proc.pid), "a damaged copy is made again"
             assert stored.read_bytes()[:2] == b"PK"  # and stored again (an npz is a zip)
             assert c.delete(f"api/meshes/{mesh_id}").status_code in (200, 204)
