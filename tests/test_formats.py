@@ -120,6 +120,21 @@ def test_format_for_path(path, name):
     assert formats.format_for_path(path) == name
 
 
+def test_every_format_downloads_under_a_name_that_is_its_own():
+    """A file saved under its format's extension is read back as that format (three.js's and
+    the 16-bit strip are PNGs too, and were both saved as ``.png``: a re-import read them as
+    the 8-bit strip, and two exports overwrote each other)."""
+    extensions = {}
+    for name, fmt in formats.FORMATS.items():
+        ext = fmt.extension
+        extensions.setdefault(ext, name)
+        if ext.endswith(".zip"):  # archives of other formats' files: nothing imports them
+            continue
+        assert formats.format_for_path(f"toon{ext}") == name, ext
+        assert formats.name_from_path(f"toon{ext}") == "toon"
+    assert len(extensions) == len(formats.FORMATS)
+
+
 def test_unknown_format_and_extension():
     with pytest.raises(UnsupportedFormatError) as info:
         formats.write(PRESETS["gooch"], "tga")

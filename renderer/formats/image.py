@@ -203,7 +203,7 @@ FORMATS = {
     ),
     "png16": Format(
         name="png16",
-        extension=".png",
+        extension=".16.png",
         media_type="image/png",
         description="W×1 (or W×height) 16-bit-per-channel sRGB RGBA strip, for smooth ramps",
         write=write_png16,
@@ -212,7 +212,7 @@ FORMATS = {
     ),
     "three": Format(
         name="three",
-        extension=".png",
+        extension=".three.png",
         media_type="image/png",
         description="three.js MeshToonMaterial.gradientMap: W×1 PNG resampled for half-Lambert "
         "(0.5·N·L + 0.5), shade in the red channel. Load it with "

@@ -10,9 +10,6 @@ import { $ } from "./dom.js";
 import { downloadBlob, slug } from "./download.js";
 import { showFieldError, toast } from "./notify.js";
 
-// Formats that share an extension get a name of their own, so two exports never overwrite.
-const FILE_SUFFIX = { png16: ".16.png", three: ".three.png" };
-
 // How each known writer option is asked for; any other option is a text field.
 const CHOICES = {
   mapping: [["clamped", "max(N·L, 0)"], ["half_lambert", "half-Lambert"]],
@@ -23,8 +20,10 @@ const CHOICES = {
 };
 const NUMBERS = { height: [1, 4096], width: [2, 4096] };
 
+/** ``extension``: the format's own (GET /api/formats), unique to it, so two exports never
+ * overwrite each other. */
 export function fileName(rampName, format, extension) {
-  return `${slug(rampName)}${FILE_SUFFIX[format] ?? extension ?? `.${format}`}`;
+  return `${slug(rampName)}${extension ?? `.${format}`}`;
 }
 
 const shellQuote = (s) => `'${String(s).replace(/'/g, `'\\''`)}'`;
