@@ -79,32 +79,49 @@ class MeshInfo:
 
 
 class MeshLRU:
-    """Loaded Mesh objects by id, bounded by count (a mesh is at most a few hundred MiB)."""
+    """Loaded Mesh objects by id, at most ``capacity`` of them and ``max_bytes`` of their
+    arrays (``Mesh.nbytes``, counted as they were put), the least recently used dropped
+    first; the newest is kept whatever its size (it is the one being drawn)."""
 
-    def __init__(self, capacity: int):
+    def __init__(self, capacity: int, max_bytes: int):
         self.capacity = capacity
-        self._items: OrderedDict[str, object] = OrderedDict()
+        self.max_bytes = max_bytes
+        self._items: OrderedDict[str, tuple[Mesh, int]] = OrderedDict()
+        self._bytes = 0
         self._lock = threading.Lock()
 
-    def get(self, key: str):
-        with self._lock:
-            mesh = self._items.get(key)
-            if mesh is not None:
-                self._items.move_to_end(key)
-            return mesh
+    @property
+    def nbytes(self) -> int:
+        return self._bytes
 
-    def put(self, key: str, mesh) -> None:
+    def get(self, key: str) -> Mesh | None:
+        with self._lock:
+            item = self._items.get(key)
+            if item is None:
+                return None
+            self._items.move_to_end(key)
+            return item[0]
+
+    def put(self, key: str, mesh: Mesh) -> None:
         if self.capacity <= 0:
             return
         with self._lock:
-            self._items[key] = mesh
-            self._items.move_to_end(key)
-            while len(self._items) > self.capacity:
-                self._items.popitem(last=False)
+            self._pop(key)
+            self._items[key] = (mesh, mesh.nbytes)
+            self._bytes += mesh.nbytes
+            while len(self._items) > 1 and (
+                len(self._items) > self.capacity or self._bytes > self.max_bytes
+            ):
+                self._pop(next(iter(self._items)))
 
     def discard(self, key: str) -> None:
         with self._lock:
-            self._items.pop(key, None)
+            self._pop(key)
+
+    def _pop(self, key: str) -> None:
+        item = self._items.pop(key, None)
+        if item is not None:
+            self._bytes -= item[1]
 
 
 class DraftCopies:
@@ -122,8 +139,8 @@ class DraftCopies:
     another server of the same storage, it is read back (a few milliseconds) instead of being
     made again."""
 
-    def __init__(self, capacity: int, blobs: BlobStore):
-        self._ready = MeshLRU(capacity)
+    def __init__(self, capacity: int, max_bytes: int, blobs: BlobStore):
+        self._ready = MeshLRU(capacity, max_bytes)
         self._started: dict[str, Future] = {}
         # re-entrant: a future already finished runs its callback (which takes it) at once
         self._lock = threading.RLock()
@@ -225,8 +242,9 @@ class MeshService:
         self.settings = settings
         self.store = store
         self.blobs = blobs
-        self.cache = MeshLRU(settings.mesh_cache_items)
-        self.drafts = DraftCopies(settings.mesh_cache_items, blobs)
+        self.cache = MeshLRU(settings.mesh_cache_items, settings.mesh_cache_bytes)
+        # the copies are ~30k triangles (a few MiB each): a small share of the same budget
+        self.drafts = DraftCopies(settings.mesh_cache_items, settings.mesh_cache_bytes // 8, blobs)
         self._builtin_info: dict[str, MeshInfo] = {}
         self._parse_lock = threading.Lock()
         self._parsing: dict[str, threading.Lock] = {}

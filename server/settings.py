@@ -126,6 +126,11 @@ class Settings(BaseSettings):
     render_timeout_s: float = Field(60.0, gt=0)
     gpu_cache_bytes: int = Field(512 * MiB, ge=0)
     mesh_cache_items: int = Field(32, ge=0, description="loaded meshes kept in memory")
+    mesh_cache_bytes: int = Field(
+        1024 * MiB,
+        ge=0,
+        description="bytes of loaded meshes kept in memory (the newest is kept whatever its size)",
+    )
     retry_after_s: int = Field(2, ge=1)
     renderer: bool = Field(True, description="start the GL render worker")
     cors_origins: list[str] = Field(default_factory=list)

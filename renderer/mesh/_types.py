@@ -187,7 +187,10 @@ class Mesh:
 
     @property
     def nbytes(self) -> int:
+        """What the mesh holds in memory: its arrays, textures and feature edges."""
         total = sum(a.nbytes for a in self._arrays().values())
+        if self.edges is not None:
+            total += sum(getattr(self.edges, k).nbytes for k in _EDGE_ARRAYS)
         return total + sum(t.nbytes for t in self.textures())
 
     def textures(self) -> list[np.ndarray]:
