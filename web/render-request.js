@@ -98,6 +98,19 @@ export function draftSize([w, h], scale = DRAFT_SCALE) {
   return [side(w), side(h)];
 }
 
+/** A drag frame's request: a draft at ``draftSize``, its outlines as much narrower as the
+ * image is smaller, so once the browser scales it up they are as wide as in the full frame
+ * (at least 1 px: a thinner line drops out in places without anti-aliasing). */
+export function draftRequest(ramp, view, size) {
+  const small = draftSize(size);
+  const body = { ...renderRequest(ramp, view, small), quality: "draft" };
+  const scale = small[0] / size[0];
+  for (const line of Object.values(body.outline)) {
+    if (line) line.width = Math.max(1, round(line.width * scale, 100));
+  }
+  return body;
+}
+
 export function renderRequest(ramp, view, size) {
   // Every kind is named: an absent one would get the server's default (crease is on there).
   const outline = {};

@@ -1,12 +1,12 @@
 // Preview rendering: server renders as the ramp/view change (latest wins) at the box's size, separate because it owns render scheduling.
 //
 // While the preview is dragged (orbit, light; the light widget too) frames are asked for as
-// `quality: "draft"` (no multisampling or supersampling) at half the size (render-request.js
-// draftSize; the browser scales them up), several times cheaper on a CPU renderer, and the
-// release asks for the full frame of where the drag stopped.
+// `quality: "draft"` (no multisampling or supersampling) at half the size, outlines as much
+// narrower (render-request.js draftRequest; the browser scales them up), several times cheaper
+// on a CPU renderer, and the release asks for the full frame of where the drag stopped.
 
 import { api } from "../api.js";
-import { draftSize, previewSize, renderRequest } from "../render-request.js";
+import { draftRequest, previewSize, renderRequest } from "../render-request.js";
 import { liveRequest } from "../schedule.js";
 import { $ } from "./dom.js";
 import { clearFieldErrors, showFieldError } from "./notify.js";
@@ -27,8 +27,7 @@ export function install(store) {
   /** The render request for the current state: while dragging, a draft at a smaller size. */
   function requestBody(size = renderSize) {
     const { ramp, view } = store.get();
-    if (!dragging) return renderRequest(ramp, view, size);
-    return { ...renderRequest(ramp, view, draftSize(size)), quality: "draft" };
+    return dragging ? draftRequest(ramp, view, size) : renderRequest(ramp, view, size);
   }
 
   function onRendered(r) {
