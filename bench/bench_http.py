@@ -10,8 +10,8 @@ render, encode, receive), median of --repeats:
   colour    composite-only: the last request with a different background colour
   draft     an orbit frame during a drag: camera nudged, "quality": "draft" (the 330k sphere's
             from its simplified copy: the bench waits for the server to make it first)
-  drag      the editor's drag frame: the same draft at half the size (256², which the editor
-            shows scaled up to its 512² preview)
+  drag      the editor's drag frame: the same draft at half the resolution (drawn at 256²,
+            which the editor shows scaled up to its 512² preview)
   orbit     the full frame on release: camera nudged, full quality
   pyrender  pyrender 0.1.45's render call alone (no HTTP, no encode), same mesh and size, in
             the same run (bench/bench_render.py's child process), run before and after the
@@ -112,7 +112,7 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
             ),
             "drag": timed(
                 lambda i, render=render: render(
-                    {"quality": "draft", "size": [256, 256], "camera": {"yaw": 10 + 0.5 * i}}
+                    {"quality": "draft", "resolution": 0.5, "camera": {"yaw": 10 + 0.5 * i}}
                 ),
                 repeats,
             ),

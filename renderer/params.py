@@ -526,6 +526,14 @@ class RenderParams(_Model):
     rim: Annotated[Rim | None, OnOff] = Field(
         None, description="a hard rim-light band (true for the defaults)"
     )
+    resolution: Number = Field(
+        1.0,
+        ge=0.125,
+        le=1.0,
+        description="draw the image at this fraction of size, outlines, soften and style sizes "
+        "scaled with it: the same picture at a lower resolution (the editor's frames during a "
+        "drag: 0.5)",
+    )
     quality: Quality = Field(
         "full",
         description="draft: for frames during a drag: no antialiasing, and an untextured mesh "
@@ -578,6 +586,18 @@ class RenderParams(_Model):
     @property
     def aspect(self) -> float:
         return self.size[0] / self.size[1]
+
+    @property
+    def drawn_size(self) -> tuple[int, int]:
+        """The image's size: ``size`` × ``resolution``, at least a pixel a side."""
+        r = self.resolution
+        return (max(1, round(self.size[0] * r)), max(1, round(self.size[1] * r)))
+
+    @property
+    def pixel_scale(self) -> float:
+        """Drawn pixels per output pixel of ``size``, supersamples counted: what line widths,
+        soften and style sizes (all in output pixels) are multiplied by."""
+        return self.supersample * self.resolution
 
     def geometry_key(self) -> str:
         """What the geometry passes read, as a key for their cached G-buffer: everything but

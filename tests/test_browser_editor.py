@@ -388,10 +388,9 @@ def test_a_preview_drag_sends_drafts_and_the_release_a_full_frame(editor, sessio
     bodies = render_bodies(log)
     *during, final = bodies
     assert during and all(b.get("quality") == "draft" for b in during), during
-    # drafts at half the preview's size, each side a multiple of 8
-    half = [max(64, s // 16 * 8) for s in final["size"]]
-    assert all(b["size"] == half for b in during), (half, [b["size"] for b in during])
-    assert "quality" not in final
+    # drafts of the preview's size at half its resolution (the same picture, smaller)
+    assert all(b["size"] == final["size"] and b["resolution"] == 0.5 for b in during), during
+    assert "quality" not in final and "resolution" not in final
     if button == "left":
         assert final["camera"]["yaw"] != 30  # it orbited
     else:

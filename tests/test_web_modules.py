@@ -324,36 +324,18 @@ def test_render_request_names_every_outline_and_the_light(js):
     assert s1 == [600, 696] and s2 == [768, 384] and s3 == [64, 64]
 
 
-def test_drag_frames_are_drafts_at_half_the_preview_size(js):
-    out = js(
-        """const Q = M.renderRequest;
-                return [Q.draftSize([768, 384]), Q.draftSize([600, 696]), Q.draftSize([64, 64])];"""
-    )
-    assert out == [[384, 192], [296, 344], [64, 64]]  # multiples of 8, at least 64
-
-
-def test_a_drag_frame_draws_its_outlines_as_wide_on_screen_as_the_full_frame(js):
+def test_a_drag_frame_is_the_full_request_as_a_draft_at_half_the_resolution(js):
+    """The server scales outlines and patterns with the resolution (RenderParams.resolution),
+    so the editor asks for the same picture, smaller."""
     out = js(
         """const R = M.rampMath, Q = M.renderRequest;
                 const ramp = R.fromDocument({stops: [{position: 0, color: "#000000"}]});
                 const view = JSON.parse(JSON.stringify(Q.useDefaults(arg)));
-                view.outline.silhouette = {on: true, width: 3};
-                view.outline.material = {on: true, width: 1};
-                view.outline.crease = {on: false, width: 1, angle: 40};
-                const full = Q.renderRequest(ramp, view, [576, 728]);
-                const draft = Q.draftRequest(ramp, view, [576, 728]);
-                return {full, draft};""",
+                return {full: Q.renderRequest(ramp, view, [576, 728]),
+                        draft: Q.draftRequest(ramp, view, [576, 728])};""",
         _server_defaults(),
     )
-    full, draft = out["full"], out["draft"]
-    assert draft["quality"] == "draft" and draft["size"] == [288, 360]
-    assert full["outline"]["silhouette"]["width"] == 3
-    assert draft["outline"]["silhouette"]["width"] == 1.5  # × 288/576: 3 px once scaled up
-    assert draft["outline"]["material"]["width"] == 1  # not under a pixel
-    assert draft["outline"]["crease"] is False
-    assert {k: v for k, v in draft.items() if k not in ("size", "quality", "outline")} == {
-        k: v for k, v in full.items() if k not in ("size", "outline")
-    }
+    assert out["draft"] == {**out["full"], "quality": "draft", "resolution": 0.5}
 
 
 def test_render_request_sends_the_camera_up_axis(js):

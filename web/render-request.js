@@ -88,27 +88,14 @@ export function previewSize(width, height, dpr = 1, max = 768) {
   return [w, h];
 }
 
-/** Frames during a drag are drafts at half the preview's size on each side, which the browser
- * scales up: a quarter of the pixels to draw, encode and send, so the view keeps up with the
- * pointer (the release asks for the full frame). Each side a multiple of 8, at least 64. */
-export const DRAFT_SCALE = 0.5;
+/** Frames during a drag are drafts drawn at half the preview's resolution (the same
+ * picture: outlines and patterns keep their size on screen), which the browser scales up: a
+ * quarter of the pixels to draw, encode and send, so the view keeps up with the pointer (the
+ * release asks for the full frame). */
+export const DRAFT_RESOLUTION = 0.5;
 
-export function draftSize([w, h], scale = DRAFT_SCALE) {
-  const side = (s) => Math.max(64, Math.floor((s * scale) / 8) * 8);
-  return [side(w), side(h)];
-}
-
-/** A drag frame's request: a draft at ``draftSize``, its outlines as much narrower as the
- * image is smaller, so once the browser scales it up they are as wide as in the full frame
- * (at least 1 px: a thinner line drops out in places without anti-aliasing). */
 export function draftRequest(ramp, view, size) {
-  const small = draftSize(size);
-  const body = { ...renderRequest(ramp, view, small), quality: "draft" };
-  const scale = small[0] / size[0];
-  for (const line of Object.values(body.outline)) {
-    if (line) line.width = Math.max(1, round(line.width * scale, 100));
-  }
-  return body;
+  return { ...renderRequest(ramp, view, size), quality: "draft", resolution: DRAFT_RESOLUTION };
 }
 
 export function renderRequest(ramp, view, size) {

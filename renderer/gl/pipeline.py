@@ -322,7 +322,7 @@ class CelRenderer:
         self.set_table(table)
 
         ss = params.supersample
-        out_size = params.size
+        out_size = params.drawn_size
         size = (out_size[0] * ss, out_size[1] * ss)
         samples = min(params.msaa, self.max_samples)
         # (mesh, what the geometry passes read) names the G-buffer's contents; the table and
@@ -337,7 +337,7 @@ class CelRenderer:
         out: _Output | None = None
         try:
             if not hit:
-                self._draw_geometry(gm, params, gb, ss, aux)
+                self._draw_geometry(gm, params, gb, aux)
                 self.geometry_passes += 1
                 gb.drawn = self.geometry_passes
                 ctx.finish()
@@ -455,7 +455,7 @@ class CelRenderer:
         return self._lookup
 
     def _draw_geometry(
-        self, gm: GpuMesh, params: RenderParams, gb: GBuffer, ss: int, aux: int = styles.AUX_NONE
+        self, gm: GpuMesh, params: RenderParams, gb: GBuffer, aux: int = styles.AUX_NONE
     ) -> None:
         """Passes 1-3 into the G-buffer."""
         ctx = self.ctx
@@ -469,8 +469,8 @@ class CelRenderer:
         ctx.depth_func = "<="
         try:
             self._draw_cel(gm, params, fr, aux)
-            self._draw_lines(gm, params, fr, size, ss)
-            self._draw_silhouette(gm, params, fr, size, ss)
+            self._draw_lines(gm, params, fr, size)
+            self._draw_silhouette(gm, params, fr, size)
         finally:
             ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
 
@@ -538,7 +538,7 @@ class CelRenderer:
             else:
                 ctx.enable(moderngl.DEPTH_TEST)
                 ctx.depth_func = depth
-            self._composite_uniforms(prog, params, lookup, table.width, ss, aux)
+            self._composite_uniforms(prog, params, lookup, table.width, aux)
             vao.render(moderngl.TRIANGLES, vertices=3)
         ctx.disable(moderngl.DEPTH_TEST)
         if split:
@@ -550,23 +550,24 @@ class CelRenderer:
         params: RenderParams,
         lookup: "targets.Lookup | MaterialAtlas | None",
         table_width: int,
-        ss: int,
         aux: int,
     ) -> None:
-        """Texture units 0-5 (bound by ``_draw_composite``) and the look's values."""
+        """Texture units 0-5 (bound by ``_draw_composite``) and the look's values; sizes in
+        output pixels times ``params.pixel_scale``."""
         s = self._set
         if isinstance(lookup, MaterialAtlas):
             s(prog, "u_rows", len(lookup.rows))
         elif lookup is not None:
             s(prog, "u_target_rows", len(lookup.rows))
-            s(prog, "u_lod_scale", float(lookup.lod_scale) * ss)
+            s(prog, "u_lod_scale", float(lookup.lod_scale) * params.pixel_scale)
             s(prog, "u_mip_linear", int(lookup.mip_linear))
         s(prog, "u_gsurface", 0)
         s(prog, "u_gfwidth", 1)
         s(prog, "u_ramp", 2)
         s(prog, "u_guniform", 5)
         s(prog, "u_ramp_width", table_width)
-        s(prog, "u_soften", float(params.soften) * ss)
+        s(prog, "u_soften", float(params.soften) * params.pixel_scale)
+        s(prog, "u_pixel_scale", float(params.pixel_scale))
         light = params.light.linear_color()
         sp, rim = params.specular, params.rim
         spec = np.zeros(3) if sp is None else sp.linear_color() * light
@@ -673,7 +674,7 @@ class CelRenderer:
         s(prog, "u_pull", float(pull))
         s(prog, "u_ortho", int(fr.orthographic))
 
-    def _draw_lines(self, gm: GpuMesh, params: RenderParams, fr: Frame, size, ss: int) -> None:
+    def _draw_lines(self, gm: GpuMesh, params: RenderParams, fr: Frame, size) -> None:
         o = params.outline
         prog = self.programs["lines"]
         vao = None
@@ -686,18 +687,19 @@ class CelRenderer:
             if line is None or count == 0:
                 continue
             vao = vao or self._vao(gm, "lines")
-            self._line_uniforms(prog, fr, size, line.width * ss, LINE_PULL * fr.radius)
+            width = line.width * params.pixel_scale
+            self._line_uniforms(prog, fr, size, width, LINE_PULL * fr.radius)
             prog["u_line_kind"] = LINE_KINDS.index(kind)
             vao.render(moderngl.LINES, vertices=count, first=first)
 
-    def _draw_silhouette(self, gm: GpuMesh, params: RenderParams, fr: Frame, size, ss: int) -> None:
+    def _draw_silhouette(self, gm: GpuMesh, params: RenderParams, fr: Frame, size) -> None:
         line = params.outline.silhouette
         if line is None:
             return
         method = line.method
         prog = self.programs[method]
         kind = LINE_KINDS.index("silhouette")
-        width = line.width * ss
+        width = line.width * params.pixel_scale
         if method == "edges":
             if gm.adjacency_count == 0:
                 return

@@ -7,9 +7,12 @@
 uniform vec3 u_ink;        // linear
 uniform vec3 u_paper;      // linear
 uniform mat2 u_rotation;   // screen coordinates turned by the style's angle
+// samples per output pixel of the requested size: supersample x resolution (RenderParams
+// pixel_scale), so a lower-resolution image keeps the pattern's size on screen
+uniform float u_pixel_scale;
 
 vec2 style_position(ivec2 p) {
-    return u_rotation * ((vec2(p) + 0.5) / float(u_factor));
+    return u_rotation * ((vec2(p) + 0.5) / u_pixel_scale);
 }
 
 // 1 - the ramp texel's grey: how much ink the tone asks for.
@@ -34,7 +37,7 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
     vec2 a = 6.2831853 * (fract(style_position(p) / u_cell) - 0.5);
     float spot = 0.5 - 0.25 * (cos(a.x) + cos(a.y));
     // The spot function's change over one sample, so dot edges are antialiased.
-    float w = max(1.5707963 * length(sin(a)) / (u_cell * float(u_factor)), 1e-4);
+    float w = max(1.5707963 * length(sin(a)) / (u_cell * u_pixel_scale), 1e-4);
     float cover = ink <= 0.0 ? 0.0 : ink >= 1.0 ? 1.0
                 : clamp((threshold(ink) - spot) / w + 0.5, 0.0, 1.0);
     return surface * mix(u_paper, u_ink, cover);
@@ -85,7 +88,8 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
         vec2 uv = FETCH(u_gaux, p, s).xy;
         q = u_rotation * (uv * u_tam_scale);
         float step = max(uv_step(p, s, ivec2(1, 0), uv), uv_step(p, s, ivec2(0, 1), uv));
-        float texels = step * u_tam_scale * u_tam_size * float(u_factor);  // per output px
+        // per drawn pixel (the map is on the surface: its mip level is the image's own)
+        float texels = step * u_tam_scale * u_tam_size * float(u_factor);
         lod = max(log2(max(texels, 1e-6)), 0.0);
     } else {
         q = style_position(p) / u_tam_size;
@@ -111,7 +115,7 @@ uniform float u_period;    // output pixels
 uniform sampler2D u_image; // ink, bottom row first, repeating (renderer/styles.py PatternImage)
 
 float band(float d, float half_width) {  // d, half_width in output pixels
-    return clamp((half_width - d) * float(u_factor) + 0.5, 0.0, 1.0);
+    return clamp((half_width - d) * u_pixel_scale + 0.5, 0.0, 1.0);
 }
 
 float grain(vec2 q) {  // value noise, one cell an output pixel
@@ -129,7 +133,8 @@ float pattern(vec2 q) {
         vec2 size = vec2(textureSize(u_image, 0));
         // An explicit level (texels per output pixel): the supersamples are averaged, and
         // the implicit derivatives are undefined under the branches that call this.
-        float lod = max(log2(size.x / u_period), 0.0);
+        // texels per drawn pixel (a drawn pixel is u_factor / u_pixel_scale output pixels)
+        float lod = max(log2(size.x * float(u_factor) / (u_period * u_pixel_scale)), 0.0);
         return textureLod(u_image, q / (u_period * vec2(1.0, size.y / size.x)), lod).r;
     }
     vec2 f = (fract(q / u_period) - 0.5) * u_period;

@@ -1,9 +1,9 @@
 // Preview rendering: server renders as the ramp/view change (latest wins) at the box's size, separate because it owns render scheduling.
 //
 // While the preview is dragged (orbit, light; the light widget too) frames are asked for as
-// `quality: "draft"` (no multisampling or supersampling) at half the size, outlines as much
-// narrower (render-request.js draftRequest; the browser scales them up), several times cheaper
-// on a CPU renderer, and the release asks for the full frame of where the drag stopped.
+// `quality: "draft"` (no multisampling or supersampling) at half the resolution
+// (render-request.js draftRequest; the browser scales them up), several times cheaper on a CPU
+// renderer, and the release asks for the full frame of where the drag stopped.
 
 import { api } from "../api.js";
 import { draftRequest, previewSize, renderRequest } from "../render-request.js";
