@@ -34,7 +34,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench.bench_http import ply_bytes  # noqa: E402
+from bench.bench_http import draft_copy_answer, ply_bytes  # noqa: E402
 from bench.bench_render import CORPUS, fmt_load, machine, sphere  # noqa: E402
 from renderer.params import DRAFT_ABOVE  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
@@ -160,23 +160,18 @@ def open_mesh(page, name: str, tmp: Path) -> str:
     return upload.value.json()["id"]
 
 
-def _wait_for_draft_copy(page, mesh_id: str, limit_s: float = 30.0) -> int:
-    """The mesh's triangles, once the server's simplified copy for drafts is made (a mesh over
+def _mesh_triangles(page, mesh_id: str) -> int:
+    """The mesh's triangles, once the server's simplified copy for drafts is drawn (a mesh over
     DRAFT_ABOVE gets one in the background: the orbit is measured with it, not while it is
-    being made beside the drag). A mesh that gets none (a textured one) is waited for no
-    longer than ``limit_s``."""
-    deadline = time.monotonic() + limit_s
-    while True:
-        got = page.request.post(
-            page.url + "api/render",
-            data={"mesh": mesh_id, "size": [64, 64], "quality": "draft"},
-            headers={"Accept": "application/json"},
-        ).json()
-        triangles = got["mesh"]["triangles"]
-        copied = got["triangles_drawn"] < triangles
-        if copied or triangles <= DRAFT_ABOVE or time.monotonic() > deadline:
-            return triangles
-        time.sleep(0.2)
+    being made beside the drag); a mesh that gets none (a textured one) is waited for no
+    longer than 30 s."""
+    import httpx
+
+    with httpx.Client(base_url=page.url, timeout=60) as c:
+        got = draft_copy_answer(
+            c, {"mesh": mesh_id}, lambda got: got["mesh"]["triangles"] > DRAFT_ABOVE, 30.0
+        )
+    return got["mesh"]["triangles"]
 
 
 def run(page, meshes, seconds: float, rate: float, tmp: Path) -> dict:
@@ -188,7 +183,7 @@ def run(page, meshes, seconds: float, rate: float, tmp: Path) -> dict:
         info = page.evaluate("""() => { const v = document.querySelector('#view');
             return { size: [v.image.naturalWidth, v.image.naturalHeight],
                      timings: JSON.parse(v.dataset.timings || '{}') }; }""")
-        triangles = _wait_for_draft_copy(page, mesh_id)
+        triangles = _mesh_triangles(page, mesh_id)
         row = {"size": info["size"], "triangles": triangles}
         # A stop drag: the second stop (the white one) over a quarter of the bar and back.
         handle = page.locator("#editor >> .stop").nth(1).bounding_box()

@@ -34,6 +34,7 @@ import struct
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -97,7 +98,8 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
             return r
 
         render({})  # upload to the GPU, fill the G-buffer; a big mesh's draft copy starts
-        drawn = _wait_for_draft_copy(c, base, needs_draft(sphere(name)))
+        has_copy = needs_draft(sphere(name))
+        drawn = draft_copy_answer(c, base, lambda _, h=has_copy: h)["triangles_drawn"]
         row = {
             "ramp": timed(lambda i, render=render: render({"ramp": RAMPS[(i + 1) % 2]}), repeats),
             "colour": timed(
@@ -132,9 +134,12 @@ def request_rows(c, mesh_ids: dict[str, str], repeats: int) -> dict:
     return rows
 
 
-def _wait_for_draft_copy(c, base: dict, copied_soon: bool, limit_s: float = 60.0) -> int:
-    """The triangles a draft of ``base``'s mesh draws, once the server's simplified copy of a
-    big mesh is ready (``copied_soon``; at once for a mesh that gets none)."""
+def draft_copy_answer(
+    c, base: dict, copied_soon: Callable[[dict], bool], limit_s: float = 60.0
+) -> dict:
+    """The JSON answer to a 64² draft of ``base``'s mesh once the server's simplified copy of a
+    big mesh is drawn (so a benchmark measures drafts with it, not while it is being made),
+    or at once when ``copied_soon(answer)`` says none is coming, or after ``limit_s``."""
     deadline = time.monotonic() + limit_s
     while True:
         r = c.post(
@@ -145,8 +150,8 @@ def _wait_for_draft_copy(c, base: dict, copied_soon: bool, limit_s: float = 60.0
         assert r.status_code == 200, r.text
         got = r.json()
         copied = got["triangles_drawn"] < got["mesh"]["triangles"]
-        if copied or not copied_soon or time.monotonic() > deadline:
-            return got["triangles_drawn"]
+        if copied or not copied_soon(got) or time.monotonic() > deadline:
+            return got
         time.sleep(0.2)
 
 
