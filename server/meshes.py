@@ -107,8 +107,9 @@ class MeshLRU:
             return
         with self._lock:
             self._pop(key)
-            self._items[key] = (mesh, mesh.nbytes)
-            self._bytes += mesh.nbytes
+            size = mesh.nbytes  # summed over the arrays: once
+            self._items[key] = (mesh, size)
+            self._bytes += size
             while len(self._items) > 1 and (
                 len(self._items) > self.capacity or self._bytes > self.max_bytes
             ):
