@@ -58,8 +58,8 @@ export function debounce(fn, ms) {
 export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
   now = () => performance.now() } = {}) {
   const latest = latestOnly();
-  let started = null; // when the in-flight request left
-  let lastStart = -Infinity;
+  let inFlight = false;
+  let lastStart = -Infinity; // when the last request left
   let wanted = false; // an edit no request has asked for yet
   let timer = null;
 
@@ -75,7 +75,7 @@ export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
     if (!wanted) return;
     const t = now();
     // Behind the one in flight: its answer calls pump(); the timer is for maxWait.
-    if (started !== null && t - started < maxWait) return wake(started + maxWait - t);
+    if (inFlight && t - lastStart < maxWait) return wake(lastStart + maxWait - t);
     if (t < lastStart + interval) return wake(lastStart + interval - t);
     wanted = false;
     if (timer !== null) clearTimeout(timer);
@@ -84,10 +84,11 @@ export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
   }
 
   async function send() {
-    started = lastStart = now();
+    inFlight = true;
+    lastStart = now();
     const r = await latest.run(task);
     if (r.stale) return;
-    started = null;
+    inFlight = false;
     onResult(r);
     pump();
   }
@@ -101,7 +102,7 @@ export function liveRequest(task, onResult, { interval = 100, maxWait = 400,
       return latest.seq;
     },
     get idle() {
-      return started === null && !wanted && timer === null;
+      return !inFlight && !wanted && timer === null;
     },
   };
 }
