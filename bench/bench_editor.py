@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 from bench.bench_http import draft_copy_answer, ply_bytes  # noqa: E402
 from bench.bench_render import CORPUS, fmt_load, machine, sphere  # noqa: E402
-from renderer.params import DRAFT_ABOVE  # noqa: E402
+from renderer.render.params import DRAFT_ABOVE  # noqa: E402
 from tests.fixtures_server import LiveServer  # noqa: E402
 from tests.fixtures_web import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
 

@@ -48,7 +48,7 @@ CORPUS = Path(os.environ.get("SHADE_TABLE_CORPUS", ROOT.parent / "shared" / "cor
 
 
 def sphere(name):
-    from renderer import builtins
+    from renderer.mesh import builtins
 
     seg, rings = (SPHERES | SPHERES_HTTP)[name]
     return builtins.sphere(seg, rings)
@@ -125,8 +125,8 @@ def main():
 
     from renderer.gl.context import create_context, renderer_info
     from renderer.gl.pipeline import CelRenderer
-    from renderer.params import RenderParams
-    from renderer.ramp import Ramp
+    from renderer.ramp.model import Ramp
+    from renderer.render.params import RenderParams
 
     meshes = ["1k", "10k"] if args.quick else list(SPHERES)
     sizes = (256, 512) if args.quick else SIZES
@@ -245,8 +245,8 @@ def style_costs(ctx, repeats):
     """Each style's composite (ramp-only render: the G-buffer reused) against cel, on the
     10k sphere at 512² with MSAA 4, and the first render of a style (texture upload)."""
     from renderer.gl.pipeline import CelRenderer
-    from renderer.params import RenderParams
-    from renderer.ramp import Ramp
+    from renderer.ramp.model import Ramp
+    from renderer.render.params import RenderParams
 
     tables = [
         Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample(),
@@ -281,7 +281,7 @@ def style_costs(ctx, repeats):
 def silhouette_costs(ctx, repeats, quick=False):
     """Draw time of each silhouette method (and none) on corpus meshes at 512²."""
     from renderer.gl.pipeline import CelRenderer
-    from renderer.ramp import Ramp
+    from renderer.ramp.model import Ramp
 
     table = Ramp.create([(0, (0.3, 0.3, 0.4)), (0.375, (1, 1, 1))]).sample()
     out = {}
@@ -296,7 +296,7 @@ def silhouette_costs(ctx, repeats, quick=False):
     except Exception as e:  # the corpus is optional
         print(f"corpus meshes skipped: {e}", file=sys.stderr)
     meshes["sphere 100k"] = sphere("100k") if not quick else sphere("10k")
-    from renderer.params import RenderParams
+    from renderer.render.params import RenderParams
 
     r = CelRenderer(ctx)
     for name, mesh in meshes.items():

@@ -6,7 +6,7 @@ only ``renderer.gl`` does.
 """
 
 from renderer.errors import FormatError, LimitError, MeshError, RampError, ShadeTableError
-from renderer.ramp import Ramp, Stop, sample
+from renderer.ramp.model import Ramp, Stop, sample
 
 __all__ = [
     "FormatError",

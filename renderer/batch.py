@@ -10,8 +10,8 @@ from pathlib import Path
 
 from renderer.errors import ShadeTableError
 from renderer.gl.result import Timings
-from renderer.params import RenderParams
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
+from renderer.render.params import RenderParams
 
 
 @dataclass
@@ -33,8 +33,7 @@ class BatchItem:
 
 def _mesh(path: Path):
     """A mesh file, or a built-in mesh by name where no such file exists."""
-    from renderer import builtins
-    from renderer.mesh import load
+    from renderer.mesh import builtins, load
 
     if not path.exists() and path.name == str(path) and path.name in builtins.BUILTINS:
         return builtins.builtin(path.name)

@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 from renderer.errors import ShadeTableError
-from renderer.params import RenderParams
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
+from renderer.render.params import RenderParams
 from server.cli_flags import add_render_flags, apply_render_flags, flag_for
 
 EXIT_BAD_INPUT = 2
@@ -21,7 +21,8 @@ DEFAULT_RAMP = "lander-two-tone"
 
 def load_ramp(spec: str) -> Ramp:
     """A preset name, or a ramp file in any readable format (by extension)."""
-    from renderer import formats, presets
+    from renderer import formats
+    from renderer.ramp import presets
 
     path = Path(spec)
     if not path.exists():
@@ -98,7 +99,7 @@ def cmd_convert(args) -> int:
 
 
 def cmd_presets(args) -> int:
-    from renderer import presets
+    from renderer.ramp import presets
 
     if args.json:
         docs = [{"id": name, **ramp.to_dict()} for name, ramp in presets.PRESETS.items()]
@@ -112,7 +113,8 @@ def cmd_presets(args) -> int:
 def cmd_render(args) -> int:
     from tqdm import tqdm
 
-    from renderer import batch, cost, params
+    from renderer import batch
+    from renderer.render import cost, params
 
     request = apply_render_flags(args, _read_params(args.params) if args.params else {})
     meshes = args.meshes or ([request["mesh"]] if isinstance(request.get("mesh"), str) else [])

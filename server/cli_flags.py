@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel
 
-from renderer.params import LINE_KINDS, fields_of, is_model, unwrap
+from renderer.render.params import LINE_KINDS, fields_of, is_model, unwrap
 
 #: short spellings kept from earlier versions of the CLI
 ALIASES = {

@@ -8,7 +8,7 @@ from urllib.parse import quote
 from renderer import formats
 from renderer.errors import UnsupportedFormatError
 from renderer.formats.base import file_stem  # noqa: F401  (one file-name rule, re-exported)
-from renderer.ramp import Ramp, sample
+from renderer.ramp.model import Ramp, sample
 from server.errors import field_prefix
 
 

@@ -18,7 +18,6 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from renderer import params
 from renderer.errors import (
     BusyError,
     ConflictError,
@@ -30,6 +29,7 @@ from renderer.errors import (
     UnauthorizedError,
     UnsupportedFormatError,
 )
+from renderer.render import params
 from server.settings import Settings
 from server.storage import Conflict
 

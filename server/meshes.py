@@ -25,7 +25,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
-from renderer import builtins
 from renderer.errors import (
     ConflictError,
     GoneError,
@@ -33,10 +32,10 @@ from renderer.errors import (
     NotFoundError,
     ShadeTableError,
 )
-from renderer.mesh import Mesh, load
+from renderer.mesh import Mesh, builtins, load
 from renderer.mesh.draft import COPY_VERSION, draft_mesh, needs_draft
-from renderer.params import DRAFT_TRIANGLES
 from renderer.proc import background_worker
+from renderer.render.params import DRAFT_TRIANGLES
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
 from server.storage.blobs import check_key

@@ -1,14 +1,14 @@
 """The HTTP API's own response models and OpenAPI examples.
 
 The request bodies of renders (and the ramp document) are declared once, in
-``renderer.params``, where the CLI reads them too; this module adds what only HTTP has.
+``renderer.render.params``, where the CLI reads them too; this module adds what only HTTP has.
 """
 
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from renderer.params import RampDocument
+from renderer.render.params import RampDocument
 
 TWO_TONE: dict[str, Any] = {
     "name": "Lander two-tone",

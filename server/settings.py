@@ -15,9 +15,9 @@ import platformdirs
 from pydantic import Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from renderer.cost import RenderLimits
 from renderer.mesh import MeshLimits
-from renderer.params import MAX_SIZE
+from renderer.render.cost import RenderLimits
+from renderer.render.params import MAX_SIZE
 
 MiB = 1024 * 1024
 

@@ -61,8 +61,8 @@ def renderer(_session_renderer, gl_ctx):
 
 @pytest.fixture
 def render(renderer):
-    from renderer.params import RenderParams
-    from renderer.ramp import Ramp
+    from renderer.ramp.model import Ramp
+    from renderer.render.params import RenderParams
 
     def _render(mesh, ramp, key=None, **params):
         table = ramp.sample() if isinstance(ramp, Ramp) else np.asarray(ramp, np.float32)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import presets
+from renderer.ramp import presets
 from server.cli import main
 
 RAMPS = [

@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from renderer.color import linear_to_srgb
+from renderer.ramp.color import linear_to_srgb
 from tests.conftest import skip_or_fail
 
 BLENDER = os.environ.get("SHADE_TABLE_BLENDER", shutil.which("blender") or "/usr/bin/blender")

@@ -16,7 +16,7 @@ from urllib.parse import urlsplit
 import numpy as np
 import pytest
 
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 
 pytestmark = pytest.mark.browser
 
@@ -468,7 +468,7 @@ def test_choosing_halftone_sends_its_style_and_changes_the_preview(editor, sessi
     editor.select_option("#style-kind", "halftone")
     wait_settled(editor)
     style = render_bodies(log)[-1]["style"]
-    # the options and their defaults come from /openapi.json (renderer/params.py)
+    # the options and their defaults come from /openapi.json (renderer/render/params.py)
     assert style == {
         "kind": "halftone",
         "cell": 8,

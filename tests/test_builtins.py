@@ -1,12 +1,12 @@
-"""renderer.builtins: procedural meshes with exact normals, fast and cached."""
+"""renderer.mesh.builtins: procedural meshes with exact normals, fast and cached."""
 
 import time
 
 import numpy as np
 import pytest
 
-from renderer.builtins import BUILTINS, builtin, names
 from renderer.errors import MeshError
+from renderer.mesh.builtins import BUILTINS, builtin, names
 
 
 def face_normals(mesh):

@@ -1,4 +1,4 @@
-"""renderer.compose: encoding, contact sheets and animations (PIL, no GL)."""
+"""renderer.render.compose: encoding, contact sheets and animations (PIL, no GL)."""
 
 import io
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import compose
 from renderer.errors import UnsupportedFormatError
+from renderer.render import compose
 
 
 def _image(color, size=(24, 32), alpha=255):

@@ -12,11 +12,10 @@ import numpy as np
 from PIL import Image
 
 from bench.bench_http import ply_bytes
-from renderer import builtins
-from renderer.mesh import Material, Mesh
+from renderer.mesh import Material, Mesh, builtins
 from renderer.mesh.draft import draft_mesh, needs_draft
-from renderer.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES, RenderParams
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
+from renderer.render.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES, RenderParams
 from tests.conftest import skip_or_fail
 from tests.fixtures_server import LiveServer
 from tests.procmem import children, running

@@ -3,7 +3,7 @@
 import numpy as np
 import trimesh
 
-from renderer.edges import feature_edges
+from renderer.mesh.edges import feature_edges
 
 
 def _split(mesh):

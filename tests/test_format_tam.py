@@ -1,6 +1,6 @@
 """``format=tam``: the hatching style's tonal art map as a PNG atlas, a JSON index and a GLSL
-lookup. The atlas's tones are renderer/tam.py's arrays (to 8 bits), the JSON's coverage is the
-ink measured on the PNG, and the ramp's texels land on the tones the hatching style picks."""
+lookup. The atlas's tones are renderer/render/tam.py's arrays (to 8 bits), the JSON's coverage is
+the ink measured on the PNG, and the ramp's texels land on the tones the hatching style picks."""
 
 import io
 import json
@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import formats, tam
+from renderer import formats
 from renderer.errors import FormatError, LimitError
 from renderer.formats.base import file_stem, grey
-from renderer.presets import PRESETS
-from renderer.ramp import sample
+from renderer.ramp.model import sample
+from renderer.ramp.presets import PRESETS
+from renderer.render import tam
 from tests.conftest import skip_or_fail
 
 RAMP = PRESETS["lander-default"]

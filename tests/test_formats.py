@@ -13,12 +13,12 @@ import pytest
 from PIL import Image
 
 from renderer import formats
-from renderer.color import parse_hex
 from renderer.errors import FormatError, LimitError, UnsupportedFormatError
 from renderer.formats.base import shortest_level
 from renderer.formats.godot import read_tres
-from renderer.presets import PRESETS
-from renderer.ramp import Ramp, Stop, sample
+from renderer.ramp.color import parse_hex
+from renderer.ramp.model import Ramp, Stop, sample
+from renderer.ramp.presets import PRESETS
 
 LANDER_DEFAULT = [0.4] * 8 + [0.9] * 21 + [1.0] * 3
 

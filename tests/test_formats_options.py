@@ -10,10 +10,10 @@ import pytest
 from PIL import Image
 
 from renderer import formats
-from renderer.color import parse_hex
 from renderer.errors import FormatError, UnsupportedFormatError
-from renderer.presets import PRESETS
-from renderer.ramp import Ramp, Stop, sample
+from renderer.ramp.color import parse_hex
+from renderer.ramp.model import Ramp, Stop, sample
+from renderer.ramp.presets import PRESETS
 
 DARK = parse_hex("#66667f")
 LIGHT = parse_hex("#ffffff")
@@ -137,7 +137,7 @@ def test_bad_mapping_names_the_option(name):
 def test_half_lambert_smooth_ramp_texels():
     ramp = PRESETS["soft-two-tone"].with_width(64)
     u = np.maximum(2 * (np.arange(64) + 0.5) / 64 - 1, 0)
-    from renderer.ramp import evaluate
+    from renderer.ramp.model import evaluate
 
     want = evaluate(ramp, u).astype(np.float32)
     got = np.load(io.BytesIO(formats.write(ramp, "npy", mapping="half_lambert")))

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 from tests.conftest import corpus_files
 
 pytestmark = pytest.mark.gl
@@ -89,8 +89,8 @@ def load_shd(path):
 def test_lander_donut_is_two_tone_purple_with_black_silhouettes(corpus, render):
     from PIL import Image
 
-    from renderer.color import linear_to_srgb, srgb_to_linear
     from renderer.mesh import load
+    from renderer.ramp.color import linear_to_srgb, srgb_to_linear
 
     table = load_shd(corpus / "lander" / "oneshad.shd")
     assert table.shape == (32, 4)

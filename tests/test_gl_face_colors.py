@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from renderer.mesh import load
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 from tests.test_mesh import TWO_FACE_PLY
 
 pytestmark = pytest.mark.gl

@@ -4,9 +4,9 @@ pass over the cached G-buffer, draws no geometry, and gives the image a full ren
 import numpy as np
 import pytest
 
-from renderer import builtins
-from renderer.params import RenderParams
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.model import Ramp
+from renderer.render.params import RenderParams
 
 pytestmark = pytest.mark.gl
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer import builtins
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.model import Ramp
 
 pytestmark = pytest.mark.gl
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from renderer import builtins
-from renderer.color import linear_to_srgb, srgb_to_linear
-from renderer.edges import edges_of
-from renderer.params import RenderParams
-from renderer.ramp import Ramp
-from renderer.scene import frame, project
+from renderer.mesh import builtins
+from renderer.mesh.edges import edges_of
+from renderer.ramp.color import linear_to_srgb, srgb_to_linear
+from renderer.ramp.model import Ramp
+from renderer.render.params import RenderParams
+from renderer.render.scene import frame, project
 
 pytestmark = pytest.mark.gl
 

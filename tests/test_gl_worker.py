@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer import builtins
-from renderer.params import RenderParams
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.model import Ramp
+from renderer.render.params import RenderParams
 from tests.procmem import reset_peak, vm_kib
 
 pytestmark = pytest.mark.gl

@@ -16,9 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
         "renderer",
         "renderer.ramp",
         "renderer.formats",
-        "renderer.presets",
+        "renderer.ramp.presets",
         "renderer.mesh",
-        "renderer.scene",
+        "renderer.render.scene",
     ],
 )
 def test_renderer_import_creates_no_gl(module):
@@ -39,8 +39,8 @@ def _imports(path: Path) -> set[str]:
 
 
 def test_renderer_knows_no_http_and_no_server():
-    # pydantic is allowed: the render request's data model (renderer/params.py) is declared in
-    # it, and nothing of HTTP comes with it.
+    # pydantic is allowed: the render request's data model (renderer/render/params.py) is declared
+    # in it, and nothing of HTTP comes with it.
     for path in (ROOT / "renderer").rglob("*.py"):
         banned = _imports(path) & {"fastapi", "starlette", "uvicorn", "httpx", "server"}
         assert not banned, f"{path.relative_to(ROOT)} imports {sorted(banned)}"

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import builtins
-from renderer.params import COMPOSITE_ONLY, RenderParams
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.model import Ramp
+from renderer.render.params import COMPOSITE_ONLY, RenderParams
 
 REDS = {
     "name": "reds",

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from renderer.color import srgb_to_linear
 from renderer.errors import LimitError, MeshError, UnsupportedFormatError
 from renderer.mesh import Material, Mesh, MeshLimits, load
+from renderer.ramp.color import srgb_to_linear
 
 OK_FILES = [
     "BoxTextured.glb", "CesiumMilkTruck.glb", "Duck.glb", "cow.obj", "cube_with_vertexcolors.obj",

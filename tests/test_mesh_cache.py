@@ -1,7 +1,7 @@
 """The server's in-memory meshes (server/meshes.py MeshLRU): bounded by count and by bytes,
 so a few big uploads can't hold the server's memory however many are asked for."""
 
-from renderer import builtins
+from renderer.mesh import builtins
 from server.meshes import MeshLRU
 from tests.conftest import skip_or_fail
 from tests.fixtures_server import LiveServer

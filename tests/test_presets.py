@@ -3,10 +3,10 @@ import re
 import numpy as np
 import pytest
 
-from renderer.color import parse_hex
 from renderer.errors import RampError
-from renderer.presets import DESCRIPTIONS, PRESETS, describe, get_preset, lander_table
-from renderer.ramp import Ramp
+from renderer.ramp.color import parse_hex
+from renderer.ramp.model import Ramp
+from renderer.ramp.presets import DESCRIPTIONS, PRESETS, describe, get_preset, lander_table
 
 
 def test_ids_are_kebab_case_and_described():

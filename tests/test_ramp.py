@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from renderer.color import format_hex, linear_to_oklab, parse_hex, srgb_to_linear
 from renderer.errors import LimitError, RampError
-from renderer.ramp import Ramp, Stop, evaluate, sample
+from renderer.ramp.color import format_hex, linear_to_oklab, parse_hex, srgb_to_linear
+from renderer.ramp.model import Ramp, Stop, evaluate, sample
 
 BLACK, WHITE = (0.0, 0.0, 0.0, 1.0), (1.0, 1.0, 1.0, 1.0)
 

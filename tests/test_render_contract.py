@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer.params import RenderParams
+from renderer.render.params import RenderParams
 from tests.test_cli import run_cli
 
 REQUEST = {

@@ -8,9 +8,9 @@ wide as the full frame does."""
 import numpy as np
 import pytest
 
-from renderer import builtins
-from renderer.params import ParamsError, RenderParams
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.model import Ramp
+from renderer.render.params import ParamsError, RenderParams
 
 pytestmark = pytest.mark.gl
 
@@ -42,7 +42,7 @@ def outline(silhouette: float, material: float) -> dict:
 def test_half_the_resolution_is_the_half_size_render_with_its_sizes_halved(render, style, scaled):
     mesh = builtins.knot()
     common = {"camera": {"yaw": 35, "pitch": 15}, "background": "#3a3d42"}
-    # large enough that the silhouette does not widen the framing margin (renderer/scene.py
+    # large enough that the silhouette does not widen the framing margin (renderer/render/scene.py
     # frame_margin: it counts a pixel beside the line, which does not scale)
     half = render(
         mesh,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from renderer.errors import LimitError, ShadeTableError
-from renderer.params import Camera, RenderParams
-from renderer.scene import eye_direction, frame, project, rotation
+from renderer.render.params import Camera, RenderParams
+from renderer.render.scene import eye_direction, frame, project, rotation
 
 
 def test_defaults_match_the_design():

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from renderer import builtins, styles
-from renderer.color import srgb_to_linear
-from renderer.params import ParamsError, RenderParams
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.color import srgb_to_linear
+from renderer.ramp.model import Ramp
+from renderer.render import styles
+from renderer.render.params import ParamsError, RenderParams
 from tests.test_gl_pipeline import ortho_normals
 
 pytestmark = pytest.mark.gl
@@ -205,7 +206,7 @@ def _turned(render, mesh, style, yaw):
 def _stick(render, mesh, style):
     """How well frame A's ink, carried along with the surface, matches frame B's: the
     correlation over the middle of the disk, for two frames 6° apart of a turntable."""
-    from renderer.scene import frame, project
+    from renderer.render.scene import frame, project
 
     body_a, a = _turned(render, mesh, style, 0.0)
     body_b, b = _turned(render, mesh, style, 6.0)
@@ -358,7 +359,7 @@ def test_changing_only_the_image_runs_only_the_composite(render, renderer, spher
 
 
 def test_a_jpeg_image_is_read_too():
-    from renderer import styles as st
+    from renderer.render import styles as st
 
     url = _data_url(np.zeros((4, 4, 3), np.uint8), "JPEG")
     style = RenderParams.from_dict({"style": {"kind": "textured", "image": url}}).style
@@ -369,7 +370,7 @@ def _limit_cases():
     import base64
     import zlib
 
-    from renderer.params import MAX_PATTERN_IMAGE_BYTES, MAX_PATTERN_IMAGE_SIDE
+    from renderer.render.params import MAX_PATTERN_IMAGE_BYTES, MAX_PATTERN_IMAGE_SIDE
 
     side = MAX_PATTERN_IMAGE_SIDE + 1
     # A 1025×1025 PNG is small compressed; its header alone must refuse it.

@@ -1,9 +1,9 @@
-"""The tonal art map generator (renderer/tam.py), without GL."""
+"""The tonal art map generator (renderer/render/tam.py), without GL."""
 
 import numpy as np
 import pytest
 
-from renderer import tam
+from renderer.render import tam
 
 
 @pytest.mark.parametrize("tones, cross_from", [(2, None), (4, None), (6, 4), (9, 1), (9, 9)])

@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import builtins, targets
 from renderer.formats.bundle import bundle_files
-from renderer.params import COMPOSITE_ONLY, RenderParams
-from renderer.presets import PRESETS
-from renderer.ramp import Ramp
+from renderer.mesh import builtins
+from renderer.ramp.model import Ramp
+from renderer.ramp.presets import PRESETS
+from renderer.render import targets
+from renderer.render.params import COMPOSITE_ONLY, RenderParams
 
 GREY = Ramp.from_dict(
     {

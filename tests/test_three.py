@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import builtins
-from renderer.params import RenderParams
-from renderer.scene import frame, project
+from renderer.mesh import builtins
+from renderer.render.params import RenderParams
+from renderer.render.scene import frame, project
 
 pytestmark = [pytest.mark.browser, pytest.mark.gl]
 

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from renderer.edges import edges_of, feature_edges
 from renderer.mesh import DEFAULT_SMOOTHING_ANGLE, load
 from renderer.mesh._normals import split_normals
-from renderer.topology import (
+from renderer.mesh.edges import edges_of, feature_edges
+from renderer.mesh.topology import (
     corner_angles,
     cross3,
     face_corners,

@@ -5,7 +5,7 @@ toolchain needed. The sampler is checked against renderer.ramp, the Python refer
 import numpy as np
 import pytest
 
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 
 pytestmark = pytest.mark.browser
 
@@ -68,7 +68,7 @@ def test_format_hex_round_trips_and_drops_opaque_alpha(js):
 
 
 def test_transfer_functions_and_oklab_match_the_reference(js):
-    from renderer.color import linear_to_oklab, srgb_to_linear
+    from renderer.ramp.color import linear_to_oklab, srgb_to_linear
 
     xs = [0.0, 0.02, 0.04045, 0.2, 0.5, 0.8, 1.0]
     out = js(
@@ -274,7 +274,7 @@ def test_latest_only_ignores_stale_results_and_aborts_them(js):
 
 def _server_defaults():
     """What GET /api/render/defaults answers (the route returns exactly this)."""
-    from renderer.params import RenderParams, parts_on
+    from renderer.render.params import RenderParams, parts_on
 
     return {"request": RenderParams().to_dict(), "parts_on": parts_on()}
 

@@ -1,7 +1,7 @@
 // Colour maths for the editor. No DOM: every function here is pure and runs in any JS engine.
 //
 // Colours travel as {r, g, b, a} with sRGB-encoded channels in [0, 1], the same encoding the
-// ramp document's hex strings use (docs/DESIGN.md §2). Conversions mirror renderer/color.py so the
+// ramp document's hex strings use (docs/DESIGN.md §2). Conversions mirror renderer/ramp/color.py so the
 // bar the artist drags over matches the table the server samples.
 
 const HEX_RE = /^#?([0-9a-f]{3,4}|[0-9a-f]{6}|[0-9a-f]{8})$/i;

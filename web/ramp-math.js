@@ -1,5 +1,5 @@
 // Ramp maths for the editor: stop lists, clamping, keyboard steps and a sampler that mirrors
-// renderer/ramp.py (docs/DESIGN.md §2). No DOM.
+// renderer/ramp/model.py (docs/DESIGN.md §2). No DOM.
 //
 // In the editor a stop is {id, position, color} with ``color`` a canonical hex string. The id
 // only gives a stop an identity while it is dragged past its neighbours; ``toDocument`` drops
@@ -199,7 +199,7 @@ function fromSpace(v, space) {
   return lin.map(linearToSrgb);
 }
 
-/** The ramp at one u: [r, g, b, a] sRGB-encoded, as renderer.ramp.evaluate computes it. */
+/** The ramp at one u: [r, g, b, a] sRGB-encoded, as renderer.ramp.model.evaluate computes it. */
 export function evaluate(ramp, u) {
   const stops = sortStops(ramp.stops);
   const colors = stops.map((s) => {

@@ -1,6 +1,6 @@
 // The editor's view settings <-> the /api/render request body (docs/DESIGN.md). No DOM.
 //
-// The defaults are the server's (GET /api/render/defaults, declared once in renderer/params.py);
+// The defaults are the server's (GET /api/render/defaults, declared once in renderer/render/params.py);
 // the editor only adds the choices below, which are its own and not the API's.
 
 import { toDocument } from "./ramp-math.js";
@@ -62,7 +62,7 @@ export function useDefaults(defaults) {
 
 /** Azimuth/elevation in degrees -> a unit direction towards the light, view space: azimuth 0
  * is straight at the viewer (+z), positive azimuth to the right (+x), elevation up (+y) —
- * the convention renderer/scene.py uses for the same two angles. */
+ * the convention renderer/render/scene.py uses for the same two angles. */
 export function lightDirection(azimuth, elevation) {
   const a = rad(azimuth);
   const e = rad(elevation);

@@ -28,7 +28,7 @@ from renderer.formats import (
     tam,
 )
 from renderer.formats.base import Format, int_option
-from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp
+from renderer.ramp.model import MAX_WIDTH, MIN_WIDTH, Ramp
 
 __all__ = [
     "FORMATS",

@@ -30,7 +30,7 @@ from renderer.formats.base import (
 )
 from renderer.formats.bundle import zip_files
 from renderer.formats.image import _encode_png8
-from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp, sample
+from renderer.ramp.model import MAX_WIDTH, MIN_WIDTH, Ramp, sample
 
 MAX_RAMPS = 64
 MAX_ROW_HEIGHT = 64

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from renderer.color import linear_to_srgb, srgb_to_linear
 from renderer.errors import FormatError, LimitError, RampError, whole_number
-from renderer.ramp import (
+from renderer.ramp.color import linear_to_srgb, srgb_to_linear
+from renderer.ramp.model import (
     ENCODINGS,
     MAPPINGS,
     MAX_STOPS,

@@ -23,9 +23,9 @@ import json
 
 import numpy as np
 
-from renderer.color import srgb_to_linear
 from renderer.formats.base import Format, FormatError, _simplify, file_stem, shortest_float
-from renderer.ramp import Ramp, sample
+from renderer.ramp.color import srgb_to_linear
+from renderer.ramp.model import Ramp, sample
 
 MAX_ELEMENTS = 32  # Blender's MAXCOLORBAND
 INTERPOLATIONS = {"constant": "CONSTANT", "linear": "LINEAR", "smooth": "EASE", "cubic": "CARDINAL"}

@@ -13,7 +13,7 @@ import zipfile
 
 from renderer.formats import blender, code, godot, image, raw
 from renderer.formats.base import Format, FormatError, choice_option, file_stem
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 
 TARGETS = ("godot", "unity", "three", "blender", "gl")
 UNITY_MIN_WIDTH = 256  # the ramp width Unity toon shaders' sample ramps have (256×4)

@@ -11,7 +11,6 @@ import re
 
 import numpy as np
 
-from renderer.color import format_hex
 from renderer.formats.base import (
     ENCODING_OPTION,
     MAPPING_OPTION,
@@ -25,7 +24,8 @@ from renderer.formats.base import (
     shortest_level,
     texels,
 )
-from renderer.ramp import Ramp, evaluate
+from renderer.ramp.color import format_hex
+from renderer.ramp.model import Ramp, evaluate
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 _CSS_SPACE = {"srgb": "", "linear": " in srgb-linear", "oklab": " in oklab"}

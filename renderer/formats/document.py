@@ -4,7 +4,7 @@ import json
 
 from renderer.errors import RampError
 from renderer.formats.base import Format, FormatError, LimitError, as_format_error, decode_text
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 
 MAX_JSON_BYTES = 1024 * 1024
 

@@ -45,7 +45,7 @@ from renderer.formats.base import (
     decode_text,
     parse_float,
 )
-from renderer.ramp import DEFAULT_WIDTH, MAX_STOPS, RGBA, Ramp, Stop, evaluate
+from renderer.ramp.model import DEFAULT_WIDTH, MAX_STOPS, RGBA, Ramp, Stop, evaluate
 
 LINEAR, CURVED, SINE, SPHERE_INCREASING, SPHERE_DECREASING, STEP = range(6)
 RGB, HSV_CCW, HSV_CW = range(3)

@@ -42,7 +42,7 @@ from renderer.formats.base import (
     decode_text,
     parse_float,
 )
-from renderer.ramp import DEFAULT_WIDTH, MAX_STOPS, MAX_WIDTH, MIN_WIDTH, Ramp, Stop, sample
+from renderer.ramp.model import DEFAULT_WIDTH, MAX_STOPS, MAX_WIDTH, MIN_WIDTH, Ramp, Stop, sample
 
 MODES = {"linear": 0, "constant": 1, "cubic": 2}
 SPACES = {"srgb": 0, "linear": 1, "oklab": 2}

@@ -26,7 +26,7 @@ from renderer.formats.base import (
     ramp_from_table,
     texels,
 )
-from renderer.ramp import MAX_WIDTH, MIN_WIDTH, Ramp, sample
+from renderer.ramp.model import MAX_WIDTH, MIN_WIDTH, Ramp, sample
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _STRIP_OPTIONS = {"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION}

@@ -15,7 +15,7 @@ import numpy as np
 from renderer.errors import FormatError
 from renderer.formats.base import Format, choice_option, int_option, parse_float
 from renderer.formats.image import _encode_png8
-from renderer.ramp import MAPPINGS, Ramp, sample
+from renderer.ramp.model import MAPPINGS, Ramp, sample
 
 MIN_SIZE, MAX_SIZE, DEFAULT_SIZE = 16, 4096, 256
 

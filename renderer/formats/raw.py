@@ -17,7 +17,7 @@ from renderer.formats.base import (
     choice_option,
     texels,
 )
-from renderer.ramp import Ramp
+from renderer.ramp.model import Ramp
 
 
 def _texels(ramp: Ramp, channels, encoding, mapping) -> np.ndarray:

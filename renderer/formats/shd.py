@@ -29,7 +29,7 @@ from renderer.formats.base import (
     shortest_level,
     texels,
 )
-from renderer.ramp import MAX_WIDTH, Ramp
+from renderer.ramp.model import MAX_WIDTH, Ramp
 
 
 def write_shd(

@@ -1,4 +1,4 @@
-"""``tam``: the hatching style's tonal art map (renderer/tam.py) for an engine, as a zip of
+"""``tam``: the hatching style's tonal art map (renderer/render/tam.py) for an engine, as a zip of
 ``<name>.tam.png`` (the tones side by side, lightest on the left, each ``size`` px square,
 grey = 1 − ink, 8-bit, linear data), ``<name>.tam.json`` (the tones in order with each one's
 mean ink, the layout, and the ramp's texels as ink amounts and tone positions) and
@@ -14,12 +14,12 @@ import json
 
 import numpy as np
 
-from renderer import tam
 from renderer.formats.base import Format, FormatError, file_stem, grey, int_option
 from renderer.formats.bundle import zip_files
 from renderer.formats.image import _encode_png8
-from renderer.params import HatchingStyle
-from renderer.ramp import Ramp, sample
+from renderer.ramp.model import Ramp, sample
+from renderer.render import tam
+from renderer.render.params import HatchingStyle
 
 MIN_SIZE, MAX_SIZE = 16, 1024
 _DEFAULTS = {

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import moderngl
 import numpy as np
 
-from renderer.edges import FeatureEdges, edges_of
 from renderer.gl.errors import GpuAllocationError
+from renderer.mesh.edges import FeatureEdges, edges_of
 
 GL_SRGB8_ALPHA8 = 0x8C43
 DEFAULT_MAX_BYTES = 512 * 1024 * 1024

@@ -150,8 +150,8 @@ def probe(renderer) -> bool:
     """Draw a small cube with a one-texel red table: True when it comes out lit red and GL
     reports no error."""
     try:
-        from renderer import builtins
         from renderer.gl import pipeline
+        from renderer.mesh import builtins
 
         table = np.array([[c / 255 for c in PROBE_COLOR] + [1.0]], dtype=np.float32)
         # The parameter class the pipeline itself draws with, wherever it is defined.

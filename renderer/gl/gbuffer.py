@@ -25,8 +25,8 @@ from collections.abc import Callable
 
 import moderngl
 
-from renderer.cost import GBUFFER_BYTES_PER_SAMPLE
 from renderer.gl.errors import GpuAllocationError
+from renderer.render.cost import GBUFFER_BYTES_PER_SAMPLE
 
 log = logging.getLogger("shade_table.gl")
 
@@ -34,7 +34,7 @@ DEFAULT_GBUFFER_BYTES = 192 * 1024 * 1024
 DEFAULT_GBUFFER_ENTRIES = 3
 # surface RGBA32F + fwidth/material RG16F + depth: declared once, with the cost model
 BYTES_PER_SAMPLE = GBUFFER_BYTES_PER_SAMPLE
-AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/styles.py aux)
+AUX_BYTES_PER_SAMPLE = 8  # the aux RG32F a style may ask for (renderer/render/styles.py aux)
 MiB = 1024 * 1024
 
 

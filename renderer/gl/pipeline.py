@@ -30,8 +30,6 @@ from importlib import resources
 import moderngl
 import numpy as np
 
-from renderer import presets, styles, targets
-from renderer.color import srgb_to_linear
 from renderer.gl.cache import DEFAULT_MAX_BYTES, GpuMesh, MeshCache
 from renderer.gl.errors import GpuAllocationError
 from renderer.gl.gbuffer import (
@@ -43,10 +41,13 @@ from renderer.gl.gbuffer import (
     max_samples,
 )
 from renderer.gl.result import RenderResult, Timings
+from renderer.ramp import presets
+from renderer.ramp.color import srgb_to_linear
+from renderer.render import styles, targets
 
 # The G-buffer records a line sample's kind by its index in LINE_KINDS; the composite colours it.
-from renderer.params import LINE_KINDS, ParamsError, RampDocument, RenderParams, linear_rgb
-from renderer.scene import Frame, frame
+from renderer.render.params import LINE_KINDS, ParamsError, RampDocument, RenderParams, linear_rgb
+from renderer.render.scene import Frame, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
 # the bounding radius wins the depth test against their own faces without showing edges that
@@ -151,7 +152,7 @@ class CelRenderer:
         self.split_composite = True
         self._style_tex: tuple[tuple, moderngl.Texture | moderngl.TextureArray] | None = None
         self._table_srgb = np.ones((1, 4))
-        # a target's lookup (renderer/targets.py) or the material_ramps atlas: rows of tables
+        # a target's lookup (renderer/render/targets.py) or the material_ramps atlas: rows of tables
         self._lookup: moderngl.Texture | None = None
 
     # -- resources -----------------------------------------------------------------------
@@ -239,7 +240,7 @@ class CelRenderer:
         classify: bool = False,
     ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
-        loop bounds), with or without soften, for a style (``renderer.styles.CODES``: cel
+        loop bounds), with or without soften, for a style (``renderer.render.styles.CODES``: cel
         compiles none of the others' code), and for one part of a split composite
         (``_draw_composite``). Each is its own program because llvmpipe pays for a branch on a
         uniform nearly as much as for both of its sides."""

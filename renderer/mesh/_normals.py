@@ -2,7 +2,7 @@
 
 A file without normals (STL, most OFF/PLY, many OBJ) gets normals the way a DCC tool's "auto
 smooth" would make them: around each vertex, the corners of faces joined across welded edges
-(``renderer.topology``) whose dihedral angle is below the smoothing angle share one
+(``renderer.mesh.topology``) whose dihedral angle is below the smoothing angle share one
 angle-weighted normal; across sharper edges the vertex is split. Curved CAD surfaces come out
 smooth and their feature lines stay crisp — face normals would make every triangle its own cel
 band; fully smooth normals would smear the shading over fandisk's creases.
@@ -16,7 +16,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from renderer import topology
+from renderer.mesh import topology
 
 
 def row_ids(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +113,7 @@ def _first_of_each(ids: np.ndarray, count: int) -> np.ndarray:
 @dataclass
 class Split:
     """``split``'s result, over the new vertices. ``welded``: the welded topology it built
-    (``renderer.topology.Welded``), renumbered to the new vertices, so feature edges need no
+    (``renderer.mesh.topology.Welded``), renumbered to the new vertices, so feature edges need no
     second weld; face normals, areas and angles in it are from the positions as given."""
 
     positions: np.ndarray
@@ -142,7 +142,7 @@ def split(
     smoothing_angle: float,
     geometry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> Split:
-    """Weld (``renderer.topology``), then split vertices at creases and at attribute
+    """Weld (``renderer.mesh.topology``), then split vertices at creases and at attribute
     (uv/colour) seams.
 
     positions : (n, 3) float64; faces : (m, 3) int64; attributes : per-vertex arrays (n, k)
@@ -158,7 +158,7 @@ def split(
     corners, fn, area2 = geometry
     corner_positions = corners.reshape(-1, 3)
     # Welded as the float32 values the mesh keeps: over the same positions, the same grid as
-    # feature edges weld (``renderer.edges``), so a fold smoothed here is a welded crease
+    # feature edges weld (``renderer.mesh.edges``), so a fold smoothed here is a welded crease
     # there. Only the positions faces use set the grid's bounds.
     # The corner angles beside the weld: the two are independent, and a big mesh's load is
     # mostly these.

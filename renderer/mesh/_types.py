@@ -1,8 +1,8 @@
 """The plain-array mesh the renderer draws: no trimesh objects, no GL.
 
 Everything here is numpy. ``load`` (in ``renderer.mesh.loader``) builds a :class:`Mesh` from a
-file; ``renderer.builtins`` builds one procedurally. Both go through the same constructor, which
-checks shapes and dtypes so the GL code can upload the arrays as they are.
+file; ``renderer.mesh.builtins`` builds one procedurally. Both go through the same constructor,
+which checks shapes and dtypes so the GL code can upload the arrays as they are.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from renderer.edges import FeatureEdges
 from renderer.errors import MeshError
-from renderer.topology import bounds
+from renderer.mesh.edges import FeatureEdges
+from renderer.mesh.topology import bounds
 
 MiB = 1024 * 1024
 _EDGE_ARRAYS = (
@@ -116,7 +116,7 @@ class Mesh:
     name: str = ""
     format: str = ""
     warnings: list[str] = field(default_factory=list)
-    #: ``renderer.edges.FeatureEdges`` when already computed (by the loader, beside the
+    #: ``renderer.mesh.edges.FeatureEdges`` when already computed (by the loader, beside the
     #: normals, or read from the cache file); derived from the arrays, so not in the hash
     edges: object = field(default=None, repr=False)
 

@@ -21,10 +21,10 @@ import fast_simplification
 import numpy as np
 from scipy.spatial import cKDTree
 
-from renderer import topology
+from renderer.mesh import topology
 from renderer.mesh._normals import row_ids
 from renderer.mesh._types import Mesh
-from renderer.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES
+from renderer.render.params import DRAFT_ABOVE, DRAFT_MAX, DRAFT_TRIANGLES
 
 #: original vertices considered for each corner of the copy
 _CANDIDATES = 8

@@ -23,8 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from renderer.color import srgb_to_linear
-from renderer.edges import feature_edges
 from renderer.errors import LimitError, MeshError, ShadeTableError, UnsupportedFormatError
 from renderer.mesh._diagnose import bad_face_index
 from renderer.mesh._face_colors import (
@@ -40,7 +38,9 @@ from renderer.mesh._resolve import ContainedResolver, Reads, directory_resolver
 from renderer.mesh._textures import Textures
 from renderer.mesh._types import Material, Mesh, MeshLimits
 from renderer.mesh._zip import extension, unzip
-from renderer.topology import Welded, bounds, face_corners, face_normals
+from renderer.mesh.edges import feature_edges
+from renderer.mesh.topology import Welded, bounds, face_corners, face_normals
+from renderer.ramp.color import srgb_to_linear
 
 #: extension → the name used in messages
 FORMAT_NAMES = {

@@ -5,7 +5,7 @@
 //                            1 + u + 2 specular + 4 rim (u in [0, 1], bands 0 or 1) a surface
 //   g_fwidth   RG16F    r: fwidth(u) per pixel, for soften and a target's mip level
 //                       g: the material's index (cel; 0 for lines), for material_ramps
-//   g_aux      RG32F    only where a style asks for it (renderer/styles.py aux): the texture
+//   g_aux      RG32F    only where a style asks for it (renderer/render/styles.py aux): the texture
 //                       coordinates, or the view-space normal's x and y; not written by lines
 // One fetch a sample in the composite. Nothing here depends on the shade table or on any
 // colour but the surface's, so a ramp, light-colour, line-colour, specular-colour, rim-colour,

@@ -1,5 +1,5 @@
 // The looks of the styles other than cel, included by composite.frag when STYLE != 0
-// (renderer/styles.py CODES). Each turns the ramp texel at u (rgb linear, a alpha) and the
+// (renderer/render/styles.py CODES). Each turns the ramp texel at u (rgb linear, a alpha) and the
 // sample's surface colour into the surface's colour before the light colour and the bands.
 // Halftone and hatching read the texel's luminance, as the sRGB grey an artist sees in the
 // ramp, as paper (1) to ink (0). Positions are in output pixels (supersamples in between).
@@ -21,7 +21,7 @@ float ink_amount(vec4 t) {
 }
 
 #if STYLE == 1
-// Halftone: a dot per cell whose area is the ink amount (renderer/styles.py spot and
+// Halftone: a dot per cell whose area is the ink amount (renderer/render/styles.py spot and
 // halftone_thresholds: the same spot function, and its thresholds for k/32 ink).
 uniform float u_cell;              // output pixels
 uniform float u_thresholds[33];
@@ -45,7 +45,7 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
 #endif
 
 #if STYLE == 2
-// Hatching: the tonal art map (renderer/tam.py) as a texture array, tone 1 in layer 0.
+// Hatching: the tonal art map (renderer/render/tam.py) as a texture array, tone 1 in layer 0.
 // Ink x = ink amount × tones: 0 is bare paper, tones the darkest map; blended between the
 // two nearest. Screen space: one map texel an output pixel. Texture space: uv × scale, its
 // level of detail from the neighbouring pixels' coordinates (explicit, so no shimmer).
@@ -107,12 +107,12 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
 
 #if STYLE == 3
 // Textured (Lander's ToonTex): the ramp's alpha blends the surface colour with a shadow
-// texture, a built-in pattern of ink (renderer/styles.py PATTERNS), antialiased by its
+// texture, a built-in pattern of ink (renderer/render/styles.py PATTERNS), antialiased by its
 // distance to the stroke over a sample's width, or an image's ink (style.image) tiled u_period
 // output pixels wide, mipmapped for the size it is drawn at.
 uniform int u_pattern;     // 0 hatch, 1 crosshatch, 2 dots, 3 paper, 4 the image
 uniform float u_period;    // output pixels
-uniform sampler2D u_image; // ink, bottom row first, repeating (renderer/styles.py PatternImage)
+uniform sampler2D u_image; // ink, bottom row first, repeating (renderer/render/styles.py PatternImage)
 
 float band(float d, float half_width) {  // d, half_width in output pixels
     return clamp((half_width - d) * u_pixel_scale + 0.5, 0.0, 1.0);

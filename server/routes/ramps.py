@@ -7,9 +7,10 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field
 
-from renderer import formats, presets
+from renderer import formats
 from renderer.errors import FormatError, NotFoundError, UnsupportedFormatError
 from renderer.formats import atlas
+from renderer.ramp import presets
 from server.documents import content_disposition, file_stem, media_type_of, sampled
 from server.jsonbody import JSONRoute
 from server.schemas import RampDocument, SampledTable, SampleRequest

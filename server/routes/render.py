@@ -1,6 +1,6 @@
 """Renders: one image, a ramps × views contact sheet, an animated turntable.
 
-The request bodies are renderer.params' models (FastAPI validates them, in the CLI's words);
+The request bodies are renderer.render.params' models (FastAPI validates them, in the CLI's words);
 the handlers check the request's cost, resolve the mesh (in-process LRU, then the .npz cache)
 and the ramp (inline, a saved id or a preset name), then await the GL worker. Only the 1D
 table changes when only the ramp does: the worker keeps the mesh on the GPU under its content
@@ -17,11 +17,13 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, Field
 
-from renderer import compose, cost, presets
 from renderer.errors import LimitError, NotFoundError
 from renderer.gl.errors import RenderTimeoutError
 from renderer.gl.result import RenderResult, Timings
-from renderer.params import (
+from renderer.ramp import presets
+from renderer.ramp.model import Ramp, sample
+from renderer.render import compose, cost
+from renderer.render.params import (
     RampDocument,
     RenderParams,
     RenderRequest,
@@ -29,7 +31,6 @@ from renderer.params import (
     TurntableRequest,
     parts_on,
 )
-from renderer.ramp import Ramp, sample
 from server.deps import MeshServiceDep, RampStoreDep, RendererDep, SettingsDep
 from server.documents import parse_ramp, sampled
 from server.jsonbody import JSONRoute
@@ -239,7 +240,7 @@ async def render(
                 # fewer than the mesh's for a draft drawn from its simplified copy
                 "triangles_drawn": result.info["triangles"],
                 "params": params.to_dict(),
-                # with params.target: the drift from the canonical render (renderer/targets.py)
+                # with params.target: the drift from the canonical render (render/targets.py)
                 **({"target": result.info["target"]} if "target" in result.info else {}),
                 "timings": {
                     **result.timings.as_dict(),

@@ -1,5 +1,5 @@
 // The style selector: each render style (cel, halftone, hatching, textured, matcap) and its
-// options, built from the server's OpenAPI schema (renderer/params.py's style models: kinds,
+// options, built from the server's OpenAPI schema (renderer/render/params.py's style models: kinds,
 // ranges, defaults, descriptions), so no option or range is repeated here; and the matcap
 // download. Separate as the only code that edits ``view.style``.
 

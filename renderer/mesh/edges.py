@@ -1,7 +1,7 @@
 """Feature edges of a triangle mesh: creases, material borders, open boundaries, and the
 adjacency the silhouette pass needs. Pure numpy.
 
-Everything is computed on *position-welded* topology (``renderer.topology``, the same welding
+Everything is computed on *position-welded* topology (``renderer.mesh.topology``, the same welding
 and adjacency the loader's normals use): loaders split a vertex wherever its normal or UV
 changes (hard edges, UV seams, STL's three vertices per triangle), and an edge between split
 copies is still one edge of the surface. Without welding, every UV seam would be a false
@@ -17,7 +17,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from renderer.topology import PARALLEL_FACES, Welded, bounds, norm3, side_by_side, welded
+from renderer.mesh.topology import PARALLEL_FACES, Welded, bounds, norm3, side_by_side, welded
 
 
 @dataclass
@@ -91,7 +91,7 @@ def feature_edges(
     """Feature edges of a triangle mesh.
 
     positions : (n, 3) float, indices : (m, 3) integer, face_materials : (m,) integer or None.
-    topology : the mesh's ``renderer.topology.welded`` if it is at hand (the loader's normal
+    topology : the mesh's ``renderer.mesh.topology.welded`` if it is at hand (the loader's normal
         generation built it), else it is computed here.
     """
     positions = np.asarray(positions, dtype=np.float64)
@@ -211,7 +211,7 @@ def closed_side(positions: np.ndarray, indices: np.ndarray, t: Welded) -> int:
     piece must be closed (every edge between exactly two faces, wound consistently, no
     degenerate face) and its signed volume must have the same sign as every other piece's.
     Closed means closed after welding: a gap welding closes is under a millionth of the
-    mesh's diagonal (``renderer.topology.WELD_TOLERANCE``), far below a pixel at any size
+    mesh's diagonal (``renderer.mesh.topology.WELD_TOLERANCE``), far below a pixel at any size
     a render may have.
     """
     he = t.half

@@ -1,8 +1,8 @@
 """Camera and light maths for a render: view and projection matrices, auto-framing. Pure numpy.
 
 The parameters themselves (``RenderParams``, ``Camera``, ``Light``...) are declared and validated
-in ``renderer.params``; this module turns them into the matrices the GL side needs, so that the
-framing can be tested without a GPU.
+in ``renderer.render.params``; this module turns them into the matrices the GL side needs, so
+that the framing can be tested without a GPU.
 
 Conventions: right-handed, column vectors, OpenGL clip space (NDC z in [-1, 1]). View space
 looks down -z with +y up and +x right. ``up="z"`` (CAD, STL) is handled by rotating world +z
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderer.params import Camera, Light, RenderParams
+from renderer.render.params import Camera, Light, RenderParams
 
 # The bounding sphere fills the shorter side of the frame less this margin, so that silhouette
 # lines a few pixels wide stay inside the picture.
@@ -100,7 +100,7 @@ class Frame:
     def outside(self) -> bool:
         """The near plane (so the camera too) is outside the bounding sphere: nothing of the
         mesh is clipped open, so a closed mesh shows only the faces on its near side
-        (``renderer.edges.closed_side``)."""
+        (``renderer.mesh.edges.closed_side``)."""
         # the sphere's nearest point is at depth distance - radius
         return _near_far(self.distance, self.radius)[0] < self.distance - self.radius
 

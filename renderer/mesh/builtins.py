@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderer.color import srgb_to_linear
 from renderer.errors import MeshError
 from renderer.mesh import Material, Mesh
+from renderer.ramp.color import srgb_to_linear
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,8 @@
 """Welded topology of a triangle mesh: which positions are one vertex, which faces share an edge,
 and each face's normal and corner angles. Pure numpy.
 
-Normal generation (``renderer.mesh._normals``) and feature edges (``renderer.edges``) both build
-on this module, so a fold that the loader smooths across is the same fold that feature edges
+Normal generation (``renderer.mesh._normals``) and feature edges (``renderer.mesh.edges``) both
+build on this module, so a fold that the loader smooths across is the same fold that feature edges
 call one welded crease, never a hard cel edge beside a welded line.
 
 One welding rule: positions in the same cell of a grid whose step is ``WELD_TOLERANCE`` × the
@@ -238,8 +238,8 @@ def half_edges(welded_faces: np.ndarray, n_welded: int, keep: np.ndarray) -> Hal
 
 @dataclass
 class Welded:
-    """A mesh's welded topology, as feature edges need it (``renderer.edges``): the welded id of
-    every vertex, the welded faces, per-face normals, doubled areas and corner angles, which
+    """A mesh's welded topology, as feature edges need it (``renderer.mesh.edges``): the welded
+    id of every vertex, the welded faces, per-face normals, doubled areas and corner angles, which
     faces are proper, and their half-edges. Normal generation builds exactly this on its way,
     so the loader hands it on and feature edges cost no second weld (``Split.welded``).
     """

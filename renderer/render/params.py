@@ -32,8 +32,8 @@ from pydantic import (
     model_validator,
 )
 
-from renderer.color import format_hex, parse_hex, srgb_to_linear
 from renderer.errors import LimitError, ShadeTableError, UnsupportedFormatError
+from renderer.ramp.color import format_hex, parse_hex, srgb_to_linear
 
 MAX_SIZE = 4096
 MAX_LINE_WIDTH = 64.0
@@ -299,7 +299,7 @@ class Rim(_Coloured, _Model):
 
 # --- styles: the look each sample of the surface gets from the ramp -------------------------
 # Every style keeps the outlines, the surface colour and both lookups (clamped, half-Lambert);
-# each reads the ramp texel at u. renderer/styles.py turns them into composite uniforms.
+# each reads the ramp texel at u. renderer/render/styles.py turns them into composite uniforms.
 
 
 class CelStyle(_Model):
@@ -327,7 +327,7 @@ class HalftoneStyle(_Model):
 
 
 class HatchingStyle(_Model):
-    """Pen and ink from a tonal art map (renderer/tam.py): the ramp texel's ink (1 − its sRGB
+    """Pen and ink from a tonal art map (renderer/render/tam.py): the ramp texel's ink (1 − its sRGB
     grey) picks one of ``tones`` nested hatch textures, blending the two either side; white
     is bare paper. Strokes lie in screen space, or in texture space on a mesh with UVs so
     they stay on the surface as it turns (a mesh without UVs is hatched in screen space)."""
@@ -402,7 +402,7 @@ class TexturedStyle(_Model):
     def _decodable(cls, value: str | None) -> str | None:
         if value is None:
             return None
-        from renderer.styles import pattern_image
+        from renderer.render.styles import pattern_image
 
         try:
             pattern_image(value)  # cached: the render decodes it from the cache
@@ -422,7 +422,7 @@ class MatcapStyle(_Model):
     )
 
 
-# --- target: the preview as an engine shows the exported file (renderer/targets.py) ---------
+# --- target: the preview as an engine shows the exported file (renderer/render/targets.py) ---
 
 
 class Target(_Model):
@@ -637,9 +637,9 @@ COMPOSITE_ONLY: dict[str, Any] = {
     "background": True,
     "soften": True,
     # The style's options are the composite's; what the geometry pass writes for a style (its
-    # extra G-buffer channel) is added to the key by the pipeline (renderer/styles.py AUX).
+    # extra G-buffer channel) is added to the key by the pipeline (renderer/render/styles.py AUX).
     "style": True,
-    # an engine's lookup replaces the table in the composite (renderer/targets.py)
+    # an engine's lookup replaces the table in the composite (renderer/render/targets.py)
     "target": True,
     # the G-buffer always holds the material index; which ramp each gets is the composite's
     "material_ramps": True,
@@ -711,7 +711,7 @@ class RampDocument(BaseModel):
     @model_validator(mode="wrap")
     @classmethod
     def _checked_as_a_ramp(cls, data: Any, handler: Any) -> Any:
-        from renderer.ramp import Ramp
+        from renderer.ramp.model import Ramp
 
         # A subclass's own fields (how to sample, say) are not part of the document.
         own = set(cls.model_fields) - set(RampDocument.model_fields)
@@ -725,7 +725,7 @@ class RampDocument(BaseModel):
         return model
 
     def to_ramp(self):
-        """The validated ``renderer.ramp.Ramp``."""
+        """The validated ``renderer.ramp.model.Ramp``."""
         return self._ramp
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from renderer.errors import LimitError
-from renderer.params import RenderParams
+from renderer.render.params import RenderParams
 
 #: G-buffer bytes per sample: RGBA32F surface + RG16F fwidth/material + 32-bit depth/stencil
 GBUFFER_BYTES_PER_SAMPLE = 16 + 4 + 4

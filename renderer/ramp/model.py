@@ -11,7 +11,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from renderer.color import (
+from renderer.errors import LimitError, RampError, whole_number
+from renderer.ramp.color import (
     format_hex,
     linear_to_oklab,
     linear_to_srgb,
@@ -19,7 +20,6 @@ from renderer.color import (
     parse_hex,
     srgb_to_linear,
 )
-from renderer.errors import LimitError, RampError, whole_number
 
 INTERPOLATIONS = ("constant", "linear", "smooth", "cubic")
 COLOR_SPACES = ("srgb", "linear", "oklab")

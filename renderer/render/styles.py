@@ -1,7 +1,7 @@
 """What each render style asks of the GL pipeline: its composite shader variant, its uniforms,
 its texture and the extra G-buffer channel (if any) its geometry pass writes.
 
-The styles themselves are declared in ``renderer.params`` (``style``, a union on ``kind``);
+The styles themselves are declared in ``renderer.render.params`` (``style``, a union on ``kind``);
 the shading is in ``renderer/shaders/styles.glsl``. Every style reads the ramp texel at u: the
 colour (cel, matcap), its luminance as an amount of ink (halftone, hatching) or its alpha as
 the share of a shadow texture (textured).
@@ -17,11 +17,11 @@ from functools import lru_cache
 import numpy as np
 from PIL import Image
 
-from renderer import tam
-from renderer.color import linear_to_srgb, srgb_to_linear
 from renderer.errors import LimitError
 from renderer.formats import matcap as matcap_format
-from renderer.params import (
+from renderer.ramp.color import linear_to_srgb, srgb_to_linear
+from renderer.render import tam
+from renderer.render.params import (
     MAX_PATTERN_IMAGE_BYTES,
     MAX_PATTERN_IMAGE_SIDE,
     ParamsError,

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from renderer.color import linear_to_srgb, srgb_to_linear
 from renderer.formats.base import grey
 from renderer.formats.bundle import UNITY_MIN_WIDTH
+from renderer.ramp.color import linear_to_srgb, srgb_to_linear
 
 FINE = 16
 MAX_FINE_WIDTH = 4096

@@ -3,9 +3,9 @@ Gouraud baseline. ``PRESETS`` maps a stable kebab-case id to a ``Ramp`` (whose `
 people); ``DESCRIPTIONS`` says what each is for; ``describe()`` gives both for the API and CLI.
 """
 
-from renderer.color import parse_hex
 from renderer.errors import RampError
-from renderer.ramp import DEFAULT_WIDTH, Ramp, Stop
+from renderer.ramp.color import parse_hex
+from renderer.ramp.model import DEFAULT_WIDTH, Ramp, Stop
 
 MAX_BANDS = 16
 
