@@ -8,7 +8,7 @@ from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 from sqlalchemy.engine import Engine
 
-from server import __version__, errors
+from server import __version__, errors, openapi
 from server.drain import RenderAdmission, drain_on_sigterm
 from server.limits import BodyLimitMiddleware
 from server.meshes import ARRAYS, MeshService
@@ -88,6 +88,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         # /docs and /redoc come from routes/docs.py, their assets served here, not from a CDN.
         docs_url=None,
         redoc_url=None,
+        separate_input_output_schemas=False,  # one schema per model: see server/openapi.py
         openapi_tags=[
             {"name": "ramps", "description": "sample, export and import ramps; presets"},
             {"name": "library", "description": "saved ramps"},
@@ -98,6 +99,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     errors.install(app)
+    openapi.install(app)
     # Innermost of the middleware, so a "draining" refusal still gets the CORS headers.
     app.add_middleware(RenderAdmission)
     app.add_middleware(
