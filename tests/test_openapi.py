@@ -80,3 +80,58 @@ def test_typed_render_request_draws_the_torus(generated, live_server):
     )
     assert by_hand.status_code == 200
     assert answer.content == by_hand.content
+
+
+def _leaf_defaults(node, path=""):
+    """(path, schema, default) for every schema in the document that states a default."""
+    if isinstance(node, dict):
+        if "default" in node:
+            yield path, node, node["default"]
+        for key, value in node.items():
+            yield from _leaf_defaults(value, f"{path}/{key}")
+    elif isinstance(node, list):
+        for i, value in enumerate(node):
+            yield from _leaf_defaults(value, f"{path}/{i}")
+
+
+def _allows(schema: dict, value) -> bool:
+    """The checks a generator makes of a default: type, bounds, choices (anyOf: any branch)."""
+    if "anyOf" in schema or "oneOf" in schema:
+        return any(_allows(branch, value) for branch in schema.get("anyOf", schema.get("oneOf")))
+    kind = schema.get("type")
+    if kind == "null":
+        return value is None
+    if kind in ("number", "integer"):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return False
+        if kind == "integer" and not float(value).is_integer():
+            return False
+        return all(
+            check
+            for check in (
+                "minimum" not in schema or value >= schema["minimum"],
+                "maximum" not in schema or value <= schema["maximum"],
+                "exclusiveMinimum" not in schema or value > schema["exclusiveMinimum"],
+                "exclusiveMaximum" not in schema or value < schema["exclusiveMaximum"],
+            )
+        )
+    if kind == "string" and not isinstance(value, str):
+        return False
+    if kind == "boolean" and not isinstance(value, bool):
+        return False
+    if kind == "array" and not isinstance(value, list):
+        return False
+    if "enum" in schema and value not in schema["enum"]:
+        return False
+    return "const" not in schema or value == schema["const"]
+
+
+def test_every_default_in_the_document_is_valid_against_its_schema(tmp_path):
+    schema = create_app(Settings(data_dir=tmp_path, renderer=False)).openapi()
+    checked = 0
+    for path, node, default in _leaf_defaults(schema["components"]):
+        assert not isinstance(default, dict), f"{path}: an object default generators refuse"
+        if any(key in node for key in ("type", "anyOf", "oneOf", "enum", "const")):
+            assert _allows(node, default), f"{path}: default {default!r} is not valid"
+            checked += 1
+    assert checked > 50  # every render field states one
