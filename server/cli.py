@@ -11,27 +11,31 @@ from pathlib import Path
 
 from renderer.errors import ShadeTableError
 from renderer.ramp.model import Ramp
+from renderer.ramp.resolve import DEFAULT_RAMP, resolve
 from renderer.render.params import RenderParams
 from server.cli_flags import add_render_flags, apply_render_flags, flag_for
 
 EXIT_BAD_INPUT = 2
 EXIT_PARTIAL = 1
-DEFAULT_RAMP = "lander-two-tone"
 
 
-def load_ramp(spec: str) -> Ramp:
-    """A preset name, or a ramp file in any readable format (by extension)."""
+def _ramp_file(spec: str) -> Ramp:
+    """The CLI's lookup for a name no preset has: a ramp file in any readable format (by
+    extension)."""
     from renderer import formats
     from renderer.ramp import presets
 
     path = Path(spec)
-    if not path.exists():
-        if spec in presets.PRESETS:
-            return presets.get_preset(spec)
-        if path.suffix:
-            raise ShadeTableError(f"no such file: {spec}", "RAMP")
-        return presets.get_preset(spec)  # raises, listing the preset names
-    return formats.read(_read_bytes(path), filename=path)
+    if path.exists():
+        return formats.read(_read_bytes(path), filename=path)
+    if path.suffix:
+        raise ShadeTableError(f"no such file: {spec}", "RAMP")
+    return presets.get_preset(spec)  # raises, listing the preset names
+
+
+def load_ramp(spec: object, field: str = "RAMP") -> Ramp:
+    """A preset name, a ramp file, or (from --params) an inline document."""
+    return resolve(spec, _ramp_file, field)
 
 
 def _read_bytes(path: Path) -> bytes:
@@ -114,7 +118,7 @@ def cmd_render(args) -> int:
     from tqdm import tqdm
 
     from renderer import batch
-    from renderer.render import cost, params
+    from renderer.render import cost, job, params
 
     request = apply_render_flags(args, _read_params(args.params) if args.params else {})
     meshes = args.meshes or ([request["mesh"]] if isinstance(request.get("mesh"), str) else [])
@@ -134,9 +138,9 @@ def cmd_render(args) -> int:
     except ShadeTableError as exc:
         exc.field = flag_for(args, exc.field) or exc.field
         raise
-    render_params = body.params()
+    render_params = job.with_material_documents(body.params(), _ramp_file)
     cost.check(render_params, cost.RenderLimits())
-    ramp = _ramp(ramp_spec)
+    ramp = load_ramp(ramp_spec, "ramp" if args.ramp is None else "RAMP")
     with tqdm(total=len(meshes), unit="mesh", disable=args.quiet or None) as bar:
 
         def progress(done, total, item):
@@ -164,15 +168,6 @@ def _read_params(path: str) -> dict:
     if not isinstance(doc, dict):
         raise ShadeTableError("must hold a JSON object (a render request body)", "--params")
     return doc
-
-
-def _ramp(spec) -> Ramp:
-    """--ramp or the request's ramp: a preset name, a ramp file, or an inline document."""
-    if isinstance(spec, dict):
-        return Ramp.from_dict(spec)
-    if not isinstance(spec, str):
-        raise ShadeTableError("must be a ramp document, a preset name or a ramp file", "ramp")
-    return load_ramp(spec)
 
 
 def cmd_serve(args) -> int:

@@ -26,8 +26,10 @@ def generated(tmp_path_factory):
     schema.write_text(json.dumps(app.openapi()))
     tools = Path(sys.executable).parent  # the generator, and the ruff it formats its output with
     out = subprocess.run(
-        [str(tools / "openapi-python-client"), "generate", "--path", str(schema)]
-        + ["--output-path", str(root / PACKAGE), "--meta", "none"],
+        [
+            *(str(tools / "openapi-python-client"), "generate", "--path", str(schema)),
+            *("--output-path", str(root / PACKAGE), "--meta", "none"),
+        ],
         env={**os.environ, "PATH": f"{tools}{os.pathsep}{os.environ.get('PATH', '')}"},
         capture_output=True,
         text=True,

@@ -41,12 +41,12 @@ from renderer.gl.gbuffer import (
     max_samples,
 )
 from renderer.gl.result import RenderResult, Timings
-from renderer.ramp import presets
 from renderer.ramp.color import srgb_to_linear
 from renderer.render import styles, targets
 
 # The G-buffer records a line sample's kind by its index in LINE_KINDS; the composite colours it.
-from renderer.render.params import LINE_KINDS, ParamsError, RampDocument, RenderParams, linear_rgb
+from renderer.render.job import check_materials
+from renderer.render.params import LINE_KINDS, RampDocument, RenderParams, linear_rgb
 from renderer.render.scene import Frame, frame
 
 # Lines lie on the surface they outline; pulling them towards the camera by this fraction of
@@ -409,25 +409,14 @@ class CelRenderer:
         refs = params.material_ramps
         if not refs:
             return None
-        if params.target is not None:
-            raise ParamsError(
-                "give target or material_ramps, not both: an engine preview of "
-                "several ramps is not drawn yet",
-                "material_ramps",
-            )
         names = [m.name for m in gm.materials]
+        check_materials(params, names)
         tables = [self._table_srgb] * len(names)
         for name, ref in refs.items():
-            if name not in names:
-                known = ", ".join(repr(n) for n in names[:20]) or "none"
-                raise ParamsError(
-                    f"the mesh has no material {name!r:.80} (its materials: {known})",
-                    f"material_ramps.{name}",
-                )
-            ramp = ref.to_ramp() if isinstance(ref, RampDocument) else presets.PRESETS.get(ref)
-            if ramp is None:  # a saved ramp's id: the server resolves those into documents
-                raise ParamsError(f"no preset {ref!r:.80}", f"material_ramps.{name}")
-            table = np.asarray(ramp.sample(), dtype=np.float64)
+            # a resolved job's references are documents (renderer/render/job.py)
+            if not isinstance(ref, RampDocument):
+                raise TypeError(f"material_ramps.{name} is not resolved: {ref!r:.80}")
+            table = np.asarray(ref.to_ramp().sample(), dtype=np.float64)
             table = np.c_[table[:, :3], table[:, 3] if table.shape[1] == 4 else np.ones(len(table))]
             for i, n in enumerate(names):
                 if n == name:

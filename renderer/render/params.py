@@ -563,6 +563,16 @@ class RenderParams(_Model):
     )
 
     @model_validator(mode="after")
+    def _target_or_material_ramps(self) -> RenderParams:
+        if self.target is not None and self.material_ramps:
+            raise _Breach(
+                "give target or material_ramps, not both: an engine preview of "
+                "several ramps is not drawn yet",
+                "material_ramps",
+            )
+        return self
+
+    @model_validator(mode="after")
     def _supersampled_side(self) -> RenderParams:
         side = max(self.size) * self.antialias.supersample
         if side > MAX_SUPERSAMPLED_SIDE:

@@ -21,10 +21,10 @@ from renderer.errors import LimitError, NotFoundError
 from renderer.gl.errors import RenderTimeoutError
 from renderer.gl.result import RenderResult, Timings
 from renderer.ramp import presets
-from renderer.ramp.model import Ramp, sample
-from renderer.render import compose, cost
+from renderer.ramp.model import Ramp
+from renderer.ramp.resolve import resolve
+from renderer.render import compose, cost, job
 from renderer.render.params import (
-    RampDocument,
     RenderParams,
     RenderRequest,
     SheetRequest,
@@ -38,7 +38,6 @@ from server.schemas import RENDER_EXAMPLE, SHEET_EXAMPLE, TURNTABLE_EXAMPLE
 
 router = APIRouter(prefix="/api/render", tags=["render"], route_class=JSONRoute)
 
-DEFAULT_RAMP = "lander-two-tone"
 IMAGE_RESPONSES: dict[int | str, dict[str, Any]] = {
     200: {
         "description": "the image (or JSON with Accept: application/json)",
@@ -48,47 +47,6 @@ IMAGE_RESPONSES: dict[int | str, dict[str, Any]] = {
     413: {"description": "over a size, sample or frame limit (the message names it)"},
     503: {"description": "render queue full or render timed out (Retry-After)"},
 }
-
-
-def ramp_without_store(ramp: RampDocument | str | None, ramp_id: str | None) -> Ramp | None:
-    """An inline document, a preset name, or (neither given) the default; None when it names a
-    saved ramp, which only the store has."""
-    if ramp_id is not None:
-        return None
-    if isinstance(ramp, str):
-        return presets.PRESETS.get(ramp)
-    if not isinstance(ramp, RampDocument):
-        return presets.PRESETS[DEFAULT_RAMP]
-    return ramp.to_ramp()  # checked as the request was
-
-
-def resolve_ramp(
-    ramp: RampDocument | str | None, ramp_id: str | None, store, field: str = "ramp"
-) -> Ramp:
-    """An inline document, a preset name, a saved ramp's id, or (neither given) the default."""
-    found = ramp_without_store(ramp, ramp_id)
-    if found is not None:
-        return found
-    saved_id = ramp_id if ramp_id is not None else ramp  # a name no preset has
-    try:
-        saved = store.get(saved_id)
-    except NotFoundError:
-        raise NotFoundError(
-            f"no saved ramp or preset with id {saved_id!r:.80}",
-            "ramp_id" if field == "ramp" else field,
-        ) from None
-    return parse_ramp(saved.doc)
-
-
-def resolve_material_ramps(refs: dict, store) -> dict[str, RampDocument]:
-    """``material_ramps`` with every preset or saved-ramp id resolved as ``ramp`` is, so the
-    renderer (which has no store) gets documents."""
-    return {
-        name: RampDocument.model_validate(
-            resolve_ramp(ref, None, store, f"material_ramps.{name}").to_dict()
-        )
-        for name, ref in refs.items()
-    }
 
 
 def _wants_json(accept: str | None) -> bool:
@@ -116,19 +74,40 @@ class RenderContext:
         self.meshes = meshes
         self.store = store
 
+    def saved(self, ramp_id: str) -> Ramp | None:
+        """A saved ramp by id (the resolver's lookup: a name no preset has), or None."""
+        try:
+            return parse_ramp(self.store.get(ramp_id).doc)
+        except NotFoundError:
+            return None
+
     async def ramp(self, ramp: Any, ramp_id: str | None = None, field: str = "ramp") -> Ramp:
         """Only a saved ramp reads the store (on the thread pool); an inline document or a
         preset is resolved here, without the hop."""
-        found = ramp_without_store(ramp, ramp_id)
-        if found is not None:
-            return found
-        return await run_in_threadpool(resolve_ramp, ramp, ramp_id, self.store, field)
+        ref, field = (ramp_id, "ramp_id") if ramp_id is not None else (ramp, field)
+        if isinstance(ref, str) and ref not in presets.PRESETS:
+            return await run_in_threadpool(resolve, ref, self.saved, field)
+        return resolve(ref, field=field)
 
     def check(self, params: RenderParams, frames: int = 1, what: str = "render") -> None:
         """The whole request's cost against this server's budget, before any work."""
         cost.check(params, self.settings.render_limits(), frames, what)
 
-    async def render(self, mesh_id: str, jobs: list[tuple[Ramp, RenderParams]]):
+    def resolve(self, mesh, pairs: list[tuple[Ramp, RenderParams]]) -> list[job.Job]:
+        """The request's jobs, resolved before any is queued: every job of a request shares
+        its material_ramps, resolved once (saved ids read the store) and checked against the
+        mesh's materials; each ramp sampled once."""
+        if not pairs:
+            return []
+        first = job.with_material_documents(pairs[0][1], self.saved)
+        job.check_materials(first, [m.name for m in mesh.materials])
+        docs = first.material_ramps
+        return job.jobs(
+            (ramp, params.model_copy(update={"material_ramps": docs}) if docs else params)
+            for ramp, params in pairs
+        )
+
+    async def render(self, mesh_id: str, pairs: list[tuple[Ramp, RenderParams]]):
         """Render each (ramp, params) of one mesh -> (mesh, results), all of it within the
         render timeout: a sheet or turntable gets one budget, not one a frame."""
         timeout = self.settings.render_timeout_s
@@ -136,24 +115,21 @@ class RenderContext:
         try:
             async with asyncio.timeout(timeout):
                 mesh, key = await run_in_threadpool(self.meshes.mesh, mesh_id)
-                # Every job of a request shares its material_ramps: resolved once, not a frame.
-                refs = jobs[0][1].material_ramps if jobs else None
-                docs = None
-                if refs:
-                    docs = await run_in_threadpool(resolve_material_ramps, refs, self.store)
-                for ramp, params in jobs:
-                    if docs is not None:
-                        params = params.model_copy(update={"material_ramps": docs})
+                ready = await run_in_threadpool(self.resolve, mesh, pairs)
+                for ready_job in ready:
                     # a draft of a big mesh draws its simplified copy, once one is made
                     drawn, drawn_key = self.meshes.drafts.for_frame(
-                        mesh, key, params.quality == "draft"
+                        mesh, key, ready_job.params.quality == "draft"
                     )
-                    table = sample(ramp)
-                    results.append(await self.renderer.render(drawn, drawn_key, table, params))
+                    results.append(
+                        await self.renderer.render(
+                            drawn, drawn_key, ready_job.table, ready_job.params
+                        )
+                    )
         except TimeoutError:
             raise RenderTimeoutError(
                 f"the request took longer than this server's render timeout of {timeout:g} s "
-                f"({len(results)} of {len(jobs)} images done)"
+                f"({len(results)} of {len(pairs)} images done)"
             ) from None
         return mesh, results
 
