@@ -1,6 +1,7 @@
 """Shared fixtures. Feature-specific fixtures live in the plugin modules named below."""
 
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -17,6 +18,25 @@ def skip_or_fail(reason: str) -> None:
     if IN_CI:
         pytest.fail(f"required in CI: {reason}")
     pytest.skip(reason)
+
+
+def needs_software_gl(gl_renderer: str | None, why: str) -> None:
+    """Skip, with ``why``, where the GL renderer is a GPU and not llvmpipe (Mesa's software
+    driver). For the tests of a failure only llvmpipe is sure to give: it refuses any texture
+    over 1 GiB, where a GPU with the memory simply draws it. A skip under CI too: CI has no
+    GPU, so there the renderer is llvmpipe and these run; this is for the machines that do."""
+    if "llvmpipe" not in (gl_renderer or ""):
+        pytest.skip(f"{why}; needs llvmpipe, and the renderer here is {gl_renderer!r}")
+
+
+@pytest.fixture(scope="session")
+def c_compiler() -> str:
+    """The C compiler ``cc`` (for the generated C header). Skipped locally when missing; a
+    failure in CI, which installs one."""
+    cc = shutil.which("cc")
+    if cc is None:
+        skip_or_fail("no C compiler: cc is not on PATH (apt-get install gcc)")
+    return cc
 
 
 @pytest.fixture(scope="session")

@@ -136,8 +136,6 @@ def test_unknown_paths_and_methods(client):
 
 def test_editor_is_served(client):
     r = client.get("/")
-    if r.status_code == 404:
-        pytest.skip("web/index.html is not written yet")
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
     js = client.get("api.js")
     assert js.status_code == 200 and "javascript" in js.headers["content-type"]

@@ -3,7 +3,6 @@
 import io
 import json
 import re
-import shutil
 import struct
 import subprocess
 import zlib
@@ -514,7 +513,7 @@ def test_glsl_hlsl_h_tables():
         formats.write(ramp, "glsl", symbol="bad name")
 
 
-@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+@pytest.mark.usefixtures("c_compiler")  # cc on PATH: skipped without it locally, fails in CI
 def test_h_compiles(tmp_path):
     (tmp_path / "t.h").write_bytes(formats.write(PRESETS["gooch"], "h"))
     (tmp_path / "t.c").write_text(

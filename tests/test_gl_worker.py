@@ -14,6 +14,7 @@ import pytest
 from renderer.mesh import builtins
 from renderer.ramp.model import Ramp
 from renderer.render.params import RenderParams
+from tests.conftest import needs_software_gl
 from tests.procmem import reset_peak, vm_kib
 
 pytestmark = pytest.mark.gl
@@ -308,9 +309,7 @@ HUGE = {"size": [4096, 4096], "antialias": {"msaa": 4, "supersample": 2}}  # 819
 
 
 def _needs_llvmpipe(info: str) -> None:
-    # A GPU with enough memory may simply draw it; llvmpipe refuses any texture over 1 GiB.
-    if "llvmpipe" not in info:
-        pytest.skip(f"the 6 GiB G-buffer may fit on {info}")
+    needs_software_gl(info, "a GPU with the memory may draw the 6 GiB G-buffer")
 
 
 def test_a_target_the_driver_refuses_leaves_nothing_behind(renderer, gl_ctx):

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.conftest import skip_or_fail
+from tests.conftest import needs_software_gl, skip_or_fail
 from tests.fixtures_server import LiveServer
 from tests.procmem import PeakGrowth, children
 from tests.slow_mesh import squares_obj
@@ -77,8 +77,9 @@ def _upload(client: httpx.Client, name: str, data: bytes) -> str:
 
 def test_a_render_the_gpu_cannot_allocate_is_413_and_the_next_renders(server):
     with server.client() as c:
-        if "llvmpipe" not in (server.health["renderer"] or ""):
-            pytest.skip("a GPU with enough memory may draw the 6 GiB G-buffer")
+        needs_software_gl(
+            server.health["renderer"], "a GPU with the memory may draw the 6 GiB G-buffer"
+        )
         before = _pixels(c.post("api/render", json=SMALL))
         assert (before[..., :3] != 255).any()  # the cube is drawn, not just background
         with PeakGrowth(server.proc.pid) as grew:  # the server and its render process
