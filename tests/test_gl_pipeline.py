@@ -8,7 +8,8 @@ from renderer.mesh.edges import edges_of
 from renderer.ramp.color import linear_to_srgb, srgb_to_linear
 from renderer.ramp.model import Ramp
 from renderer.render.params import RenderParams
-from renderer.render.scene import frame, project
+from renderer.render.scene import frame  # only for Frame.outside: predictions use the oracle
+from tests.camera_oracle import camera
 
 pytestmark = pytest.mark.gl
 
@@ -25,18 +26,17 @@ def fine_sphere():
 
 
 def ortho_normals(params: RenderParams, mesh):
-    """Per pixel (h, w): the exact view-space unit-sphere normal and an inside mask."""
+    """Per pixel (h, w) of an orthographic render of a sphere: the exact view-space unit normal,
+    the distance from the centre in radii, and the camera (``tests.camera_oracle``, not the
+    renderer's: its ``view`` and ``light_dir`` are the contract's)."""
     center, radius = mesh.bounding_sphere()
-    fr = frame(params, center, radius)
-    w, h = params.size
-    xs = (np.arange(w) + 0.5) / w * 2 - 1
-    ys = 1 - (np.arange(h) + 0.5) / h * 2
-    x = xs[None, :] / fr.projection[0, 0] / radius
-    y = ys[:, None] / fr.projection[1, 1] / radius
-    x, y = np.broadcast_arrays(x, y)
+    cam = camera(params, center, radius)
+    cx, cy, _ = cam.to_view([center])[0]
+    px, py = cam.pixel_rays()
+    x, y = (px - cx) / radius, (py - cy) / radius
     rr = x * x + y * y
     z = np.sqrt(np.clip(1 - rr, 0, None))
-    return np.stack([x, y, z], -1), np.sqrt(rr), fr
+    return np.stack([x, y, z], -1), np.sqrt(rr), cam
 
 
 def expected_srgb8(table_rgb, surface_srgb):
@@ -66,8 +66,8 @@ def band_params(size=240, shading="pixel", msaa=1):
 def test_ortho_sphere_bands_match_the_analytic_prediction(render, fine_sphere):
     body = band_params()
     res = render(fine_sphere, TWO_TONE, **body)
-    n, r, fr = ortho_normals(RenderParams.from_dict(body), fine_sphere)
-    u = np.maximum(n @ fr.light_dir.astype(np.float64), 0)
+    n, r, cam = ortho_normals(RenderParams.from_dict(body), fine_sphere)
+    u = np.maximum(n @ cam.light_dir, 0)
     predicted = (np.minimum((u * 32).astype(int), 31) >= 12).astype(int)  # 1 = light band
     colors = [expected_srgb8(DARK, (1, 1, 1)), expected_srgb8(LIGHT, (1, 1, 1))]
     got, dist = classify(res.image, colors)
@@ -98,8 +98,8 @@ def test_constant_ramp_gives_ramp_times_surface_exactly(render, fine_sphere):
     res = render(fine_sphere, TWO_TONE, **body)
     s = tuple(int(surface[i : i + 2], 16) / 255 for i in (1, 3, 5))
     want = [expected_srgb8(DARK, s), expected_srgb8(LIGHT, s)]
-    n, r, fr = ortho_normals(RenderParams.from_dict(body), fine_sphere)
-    u = np.maximum(n @ fr.light_dir.astype(np.float64), 0)
+    n, r, cam = ortho_normals(RenderParams.from_dict(body), fine_sphere)
+    u = np.maximum(n @ cam.light_dir, 0)
     light = u >= 0.42
     dark = (u <= 0.33) & (r < 0.95)
     img = res.image[..., :3].astype(int)
@@ -128,8 +128,8 @@ def test_vertex_shading_interpolates_u_and_differs_from_pixel_shading(render):
     differ = (gp != gv) & obj
     assert differ.mean() > 0.005, "per-vertex band edges follow the coarse triangles"
     # Per-pixel on a coarse mesh still tracks the analytic bands better than per-vertex.
-    n, r, fr = ortho_normals(RenderParams.from_dict(band_params()), coarse)
-    u = np.maximum(n @ fr.light_dir.astype(np.float64), 0)
+    n, r, cam = ortho_normals(RenderParams.from_dict(band_params()), coarse)
+    u = np.maximum(n @ cam.light_dir, 0)
     predicted = (np.minimum((u * 32).astype(int), 31) >= 12).astype(int)
     inside = r < 0.8
     assert (gp[inside] != predicted[inside]).mean() < (gv[inside] != predicted[inside]).mean()
@@ -138,8 +138,8 @@ def test_vertex_shading_interpolates_u_and_differs_from_pixel_shading(render):
 def test_half_lambert_mapping_moves_the_band_edge(render, fine_sphere):
     body = band_params() | {"mapping": "half_lambert"}
     res = render(fine_sphere, TWO_TONE, **body)
-    n, r, fr = ortho_normals(RenderParams.from_dict(body), fine_sphere)
-    u = 0.5 * (n @ fr.light_dir.astype(np.float64)) + 0.5
+    n, r, cam = ortho_normals(RenderParams.from_dict(body), fine_sphere)
+    u = 0.5 * (n @ cam.light_dir) + 0.5
     predicted = (np.minimum((u * 32).astype(int), 31) >= 12).astype(int)
     colors = [expected_srgb8(DARK, (1, 1, 1)), expected_srgb8(LIGHT, (1, 1, 1))]
     got, _ = classify(res.image, colors)
@@ -206,9 +206,9 @@ def test_silhouette_surrounds_the_outline_at_the_requested_width(
     # 1 - blue (linear) is the line's coverage of each pixel, anti-aliasing included.
     coverage = 1.0 - srgb_to_linear(res.image[..., 2] / 255.0)
     center, radius = fine_sphere.bounding_sphere()
-    fr = frame(RenderParams.from_dict(body), center, radius)
-    c = project(fr, [center], (240, 240))[0]
-    r_px = fr.projection[0, 0] * radius * 120
+    cam = camera(RenderParams.from_dict(body), center, radius)
+    c = cam.project([center])[0]
+    r_px = cam.outline_radius_px
     widths = radial_runs(res.image, c, r_px, coverage)
     assert widths.min() > 0.5 * width, "no gaps around the outline"
     assert np.abs(widths - width).max() <= 1.0, widths
@@ -231,18 +231,10 @@ def test_backface_silhouette_is_present_all_round(render, fine_sphere):
     img = res.image[..., :3].astype(int)
     red = (img[..., 0] > 200) & (img[..., 1] < 60)
     center, radius = fine_sphere.bounding_sphere()
-    fr = frame(RenderParams.from_dict(body), center, radius)
-    c = project(fr, [center], (240, 240))[0]
-    widths = radial_runs(res.image, c, fr.projection[0, 0] * radius * 120, red)
+    cam = camera(RenderParams.from_dict(body), center, radius)
+    c = cam.project([center])[0]
+    widths = radial_runs(res.image, c, cam.outline_radius_px, red)
     assert (widths >= 1).all() and widths.max() <= 4
-
-
-def _visible_edges(mesh, fr, pairs):
-    """Edges (pairs of vertex ids) whose midpoints are on a face that faces the camera."""
-    eye = fr.view[:3, :3].T @ np.array([0, 0, 1.0])
-    p = mesh.positions.astype(np.float64)
-    mids = (p[pairs[:, 0]] + p[pairs[:, 1]]) / 2
-    return mids, eye
 
 
 def test_crease_lines_on_cube_edges_not_across_faces(render):
@@ -265,8 +257,8 @@ def test_crease_lines_on_cube_edges_not_across_faces(render):
     red = (img[..., 0] > 200) & (img[..., 1] < 80) & (img[..., 2] < 80)
     params = RenderParams.from_dict(body)
     center, radius = cube.bounding_sphere()
-    fr = frame(params, center, radius)
-    eye = np.linalg.inv(fr.view.astype(np.float64))[:3, 3]
+    cam = camera(params, center, radius)
+    eye = cam.eye
     # The three faces towards the eye and their edges (a cube corner seen from (+x, +y, +z)).
     corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
     edges = [
@@ -285,7 +277,7 @@ def test_crease_lines_on_cube_edges_not_across_faces(render):
         visible += 1
         for t in (0.25, 0.5, 0.75):
             q = corners[a] + t * (corners[b] - corners[a])
-            x, y = project(fr, [q], params.size)[0]
+            x, y = cam.project([q])[0]
             win = red[int(y) - 1 : int(y) + 2, int(x) - 1 : int(x) + 2]
             assert win.any(), f"no crease line at edge {a}-{b} t={t}"
     assert visible == 9
@@ -299,7 +291,7 @@ def test_crease_lines_on_cube_edges_not_across_faces(render):
             u, v = np.eye(3)[(k + 1) % 3], np.eye(3)[(k + 2) % 3]
             for du in np.linspace(-0.35, 0.35, 5):
                 for dv in np.linspace(-0.35, 0.35, 5):
-                    x, y = project(fr, [c + du * u + dv * v], params.size)[0]
+                    x, y = cam.project([c + du * u + dv * v])[0]
                     assert not red[int(y), int(x)], "crease line across a flat face"
 
 
@@ -347,15 +339,15 @@ def test_material_lines_separate_the_two_materials(render):
     img = res.image[..., :3].astype(int)
     green = (img[..., 1] > 200) & (img[..., 0] < 60) & (img[..., 2] < 60)
     params = RenderParams.from_dict(body)
-    fr = frame(params, *mesh.bounding_sphere())
+    cam = camera(params, *mesh.bounding_sphere())
     # The front-facing part of the y = 0 ring: points on the +x and +z faces (yaw 30).
     for q in ([0.5, 0.0, 0.0], [0.5, 0.0, 0.3], [0.0, 0.0, 0.5], [-0.3, 0.0, 0.5]):
-        x, y = project(fr, [q], params.size)[0]
+        x, y = cam.project([q])[0]
         assert green[int(y) - 1 : int(y) + 2, int(x) - 1 : int(x) + 2].any(), q
     # Above and below the line: the two material colours, not the line.
-    x, y = project(fr, [[0.0, 0.25, 0.5]], params.size)[0]
+    x, y = cam.project([[0.0, 0.25, 0.5]])[0]
     upper = img[int(y), int(x)]
-    x, y = project(fr, [[0.0, -0.25, 0.5]], params.size)[0]
+    x, y = cam.project([[0.0, -0.25, 0.5]])[0]
     lower = img[int(y), int(x)]
     assert upper[0] > upper[2] and lower[2] > lower[0]
     assert green.sum() < 0.05 * green.size

@@ -211,3 +211,81 @@ def test_project_puts_the_centre_mid_frame():
 )
 def test_auto_up_is_z_for_cad_meshes_only(up, fmt, want):
     assert Camera(up=up).for_mesh(fmt).up == want
+
+
+# --- the renderer's camera against the test oracle (tests/camera_oracle.py) ----------------
+
+ORACLE_CAMERAS = [
+    ({}, "obj"),  # the defaults: yaw 30, pitch 20, fov 35, perspective
+    ({"camera": {"yaw": -140, "pitch": -35, "fov": 10}}, "obj"),
+    ({"camera": {"yaw": 725, "pitch": 90, "fov": 90, "zoom": 3}}, "obj"),
+    ({"camera": {"yaw": 45, "pitch": -90, "zoom": 0.5}}, "obj"),
+    ({"size": [800, 300], "camera": {"fov": 150, "up": "z"}}, "obj"),
+    ({"size": [300, 800], "camera": {"yaw": 200, "pitch": 60}}, "stl"),  # auto: z up
+    ({"camera": {"projection": "orthographic", "yaw": 0, "pitch": 0}}, "obj"),
+    ({"size": [240, 640], "camera": {"projection": "orthographic", "zoom": 2.5}}, "obj"),
+    ({"size": [900, 240], "camera": {"projection": "orthographic", "up": "z"}}, "obj"),
+    # a wide silhouette on a small frame widens the margin, a tiny frame quarters the sphere
+    ({"size": [64, 48], "outline": {"silhouette": {"width": 9}}}, "obj"),
+    ({"size": [16, 16], "outline": {"silhouette": {"width": 8}}}, "obj"),
+    ({"light": {"direction": [1, -2, 0.5], "space": "world"}, "camera": {"yaw": 70}}, "obj"),
+    ({"light": {"azimuth": 40, "elevation": 30, "space": "world"}, "camera": {"up": "z"}}, "obj"),
+]
+
+
+@pytest.mark.parametrize(("body", "mesh_format"), ORACLE_CAMERAS)
+def test_the_renderers_camera_agrees_with_the_oracle(body, mesh_format):
+    """scene.frame() and scene.project() put every point where the camera contract says
+    (tests/camera_oracle.py, written from the docs): a camera bug fails here, and so cannot
+    move a GL test's image and its prediction together."""
+    from tests.camera_oracle import camera
+
+    params = RenderParams.from_dict(body)
+    resolved = params.model_copy(update={"camera": params.camera.for_mesh(mesh_format)})
+    center, radius = np.array([3.0, -2.0, 10.0]), 7.5
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-1, 1, size=(200, 3)) * radius * 0.57 + center  # inside the sphere
+    fr = frame(resolved, center, radius)
+    oracle = camera(params, center, radius, mesh_format)
+    got = project(fr, points, params.size)
+    want = oracle.project(points)
+    assert np.abs(got - want).max() < 1e-3  # pixels: the renderer's matrices are float32
+    assert np.allclose(fr.light_dir, oracle.light_dir, atol=1e-6)
+    assert np.allclose(eye_direction(resolved.camera), (oracle.eye - center) / oracle.distance)
+    if not oracle.orthographic:  # (an orthographic camera's distance only moves the depth)
+        assert fr.distance == pytest.approx(oracle.distance, rel=1e-9)
+    # the points are spread over the sphere's outline, not bunched at its centre
+    assert np.ptp(want, axis=0).min() > 0.3 * oracle.outline_radius_px
+
+
+def test_the_oracle_knows_a_front_view():
+    """The oracle itself on a camera that can be worked out by hand: yaw 0, pitch 0, fov 90,
+    square, no silhouette. The eye is on +z at d = r / sin(atan(1 / 1.06)); the unit sphere's
+    centre is mid-frame, a point at (d tan 45°, 0, 0) level with the eye is at the right edge,
+    and +y is up (a smaller pixel y)."""
+    from tests.camera_oracle import camera
+
+    params = RenderParams.from_dict(
+        {"size": [200, 200], "camera": {"yaw": 0, "pitch": 0, "fov": 90}, "outline": None}
+    )
+    oracle = camera(params, np.zeros(3), 1.0)
+    d = 1.0 / math.sin(math.atan(1 / 1.06))
+    assert np.allclose(oracle.eye, [0, 0, d])
+    assert np.allclose(
+        oracle.project([[0, 0, 0], [d, 0, 0], [0, 0.5, 0]]),
+        [[100, 100], [200, 100], [100, 100 - 0.5 / d * 100]],
+    )
+    # the outline's radius: tan(asin(1 / d)) = tan(45°) / 1.06 of the half frame
+    assert oracle.outline_radius_px == pytest.approx(100 / 1.06)
+    # yaw 90 puts the eye on +x; up z puts a front view's eye on -y
+    assert np.allclose(
+        camera(RenderParams.from_dict({"camera": {"yaw": 90, "pitch": 0}}), np.zeros(3), 1.0).eye[
+            [1, 2]
+        ],
+        0,
+        atol=1e-12,
+    )
+    zup = camera(
+        RenderParams.from_dict({"camera": {"yaw": 0, "pitch": 0, "up": "z"}}), np.zeros(3), 1.0
+    )
+    assert zup.eye[1] < 0 and np.allclose(zup.eye[[0, 2]], 0, atol=1e-12)

@@ -22,7 +22,8 @@ from PIL import Image
 
 from renderer.mesh import builtins
 from renderer.render.params import RenderParams
-from renderer.render.scene import frame, project
+from renderer.render.scene import frame
+from tests.camera_oracle import camera
 
 pytestmark = [pytest.mark.browser, pytest.mark.gl]
 
@@ -181,7 +182,8 @@ def _spec(extra: dict) -> tuple[dict, tuple[int, int]]:
         "cameraWorld": np.linalg.inv(view).T.ravel().tolist(),
         "projection": fr.projection.astype(np.float64).T.ravel().tolist(),
     }
-    cx, cy = project(fr, np.asarray([center]), SIZE)[0]
+    # where the centre lands: the oracle's prediction, not our own matrices' (which three takes)
+    cx, cy = camera(params, center, radius).project([center])[0]
     return spec, (int(cx), int(cy))
 
 
