@@ -258,7 +258,7 @@ def test_blender_bundle_and_format(client):
     assert f'filename="{STEM}.py"' in r.headers["content-disposition"]
     assert z.read(f"{STEM}.py") == r.content
     script = r.content.decode()
-    compile(script, f"{STEM}.py", "exec")  # valid Python (Blender runs it: tests/test_blender.py)
+    compile(script, f"{STEM}.py", "exec")  # valid Python (Blender runs it: test_formats_blender.py)
     assert "INTERPOLATION = 'CONSTANT'" in script
     assert "    (0.0, (0.4, 0.4, 0.49803922, 1.0)),\n    (0.375, (1.0, 1.0, 1.0, 1.0))" in script
 
