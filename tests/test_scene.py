@@ -1,137 +1,13 @@
-"""RenderParams validation and the camera maths (no GL)."""
+"""The camera maths (renderer/render/scene.py, no GL), and the renderer's camera held to the
+independent oracle of tests/camera_oracle.py."""
 
 import math
 
 import numpy as np
 import pytest
 
-from renderer.errors import LimitError, ShadeTableError
 from renderer.render.params import Camera, RenderParams
 from renderer.render.scene import eye_direction, frame, project, rotation
-
-
-def test_defaults_match_the_design():
-    p = RenderParams.from_dict({})
-    assert p.size == (512, 512)
-    # The design's example says y-up; "auto" keeps that for glTF/OBJ and turns STL (CAD) z-up.
-    assert p.camera == Camera(
-        yaw=30, pitch=20, zoom=1.0, fov=35, projection="perspective", up="auto"
-    )
-    assert p.camera.for_mesh("glb").up == "y"
-    assert p.light.direction == (0.5, 0.6, 0.62) and p.light.space == "view"
-    assert p.outline.silhouette.width == 2 and p.outline.crease.width == 1
-    assert p.outline.crease.angle == 40 and p.outline.material.width == 1
-    assert p.outline.boundary is None and p.outline.silhouette.method == "edges"
-    assert p.background == "#ffffff"
-    assert (p.shading, p.mapping, p.msaa, p.supersample, p.soften) == ("pixel", "clamped", 4, 1, 0)
-    assert p.base_color is None and p.specular is None and p.rim is None
-
-
-def test_design_example_parses_and_round_trips():
-    body = {
-        "mesh": "torus",
-        "format": "png",
-        "size": [512, 512],
-        "background": "#ffffff",
-        "shading": "pixel",
-        "mapping": "clamped",
-        "light": {"direction": [0.5, 0.6, 0.62], "color": "#ffffff", "space": "view"},
-        "camera": {
-            "yaw": 30,
-            "pitch": 20,
-            "zoom": 1.0,
-            "fov": 35,
-            "projection": "perspective",
-            "up": "y",
-        },
-        "outline": {
-            "silhouette": {"width": 2, "color": "#000000"},
-            "crease": {"width": 1, "color": "#000000", "angle": 40},
-            "material": {"width": 1, "color": "#000000"},
-        },
-        "base_color": None,
-    }
-    body = {k: v for k, v in body.items() if k not in ("mesh", "format")}
-    p = RenderParams.from_dict(body)
-    # Every default but the up axis, which defaults to "auto" (z for STL, y otherwise).
-    assert p == RenderParams(camera=Camera(up="y"))
-    assert RenderParams.from_dict(p.to_dict()) == p
-
-
-@pytest.mark.parametrize(
-    "body, field",
-    [
-        ({"camera": {"fov": 0}}, "camera.fov"),
-        ({"camera": {"fov": "wide"}}, "camera.fov"),
-        ({"camera": {"pitch": 91}}, "camera.pitch"),
-        ({"camera": {"projection": "fisheye"}}, "camera.projection"),
-        ({"camera": {"up": "x"}}, "camera.up"),
-        ({"camera": {"zoom": float("nan")}}, "camera.zoom"),
-        ({"camera": {"yaww": 3}}, "camera.yaww"),
-        ({"camera": []}, "camera"),
-        ({"size": [0, 10]}, "size[0]"),
-        ({"size": [10, 10.5]}, "size[1]"),
-        ({"size": "big"}, "size"),
-        ({"background": "red"}, "background"),
-        ({"light": {"direction": [0, 0, 0]}}, "light.direction"),
-        ({"light": {"direction": [0, 1]}}, "light.direction[2]"),
-        ({"light": {"direction": [0, 1, 1], "azimuth": 3}}, "light.direction"),
-        ({"light": {"space": "model"}}, "light.space"),
-        ({"light": {"color": "#12"}}, "light.color"),
-        ({"outline": {"silhouette": {"width": -1}}}, "outline.silhouette.width"),
-        ({"outline": {"silhouette": {"method": "magic"}}}, "outline.silhouette.method"),
-        ({"outline": {"crease": {"angle": 200}}}, "outline.crease.angle"),
-        ({"outline": {"glow": {}}}, "outline.glow"),
-        ({"shading": "flat"}, "shading"),
-        ({"mapping": "lambert"}, "mapping"),
-        ({"antialias": 3}, "antialias.msaa"),
-        ({"antialias": {"supersample": 5}}, "antialias.supersample"),
-        ({"soften": -1}, "soften"),
-        ({"specular": {"threshold": 2}}, "specular.threshold"),
-        ({"rim": {"lit_only": "yes"}}, "rim.lit_only"),
-        ({"base_color": 7}, "base_color"),
-        ({"sizee": [1, 1]}, "sizee"),
-    ],
-)
-def test_bad_params_name_the_field(body, field):
-    with pytest.raises(ShadeTableError) as e:
-        RenderParams.from_dict(body)
-    assert e.value.field == field
-
-
-def test_limits():
-    with pytest.raises(LimitError) as e:
-        RenderParams.from_dict({"size": [4097, 10]})
-    assert e.value.field == "size[0]"
-    assert RenderParams.from_dict({"size": [4096, 4096]}).size == (4096, 4096)
-    with pytest.raises(LimitError):
-        RenderParams.from_dict({"size": [4096, 4096], "antialias": {"supersample": 4}})
-
-
-def test_line_off_forms():
-    p = RenderParams.from_dict(
-        {"outline": {"silhouette": None, "crease": {"width": 0}, "boundary": True}}
-    )
-    assert p.outline.silhouette is None and p.outline.crease is None
-    assert p.outline.boundary.width == 1 and p.outline.material is not None
-    assert RenderParams.from_dict({"outline": None}).outline.silhouette is None
-
-
-def test_antialias_forms():
-    assert RenderParams.from_dict({"antialias": 2}).msaa == 2
-    p = RenderParams.from_dict({"antialias": {"supersample": 2}})
-    assert (p.msaa, p.supersample) == (4, 2)
-    draft = RenderParams.from_dict({"antialias": {"supersample": 2}, "quality": "draft"})
-    assert (draft.msaa, draft.supersample) == (1, 1)
-    assert RenderParams.from_dict({"antialias": "none"}).msaa == 1
-    assert RenderParams.from_dict({"background": "transparent"}).background is None
-
-
-def test_azimuth_elevation():
-    p = RenderParams.from_dict({"light": {"azimuth": 90, "elevation": 0}})
-    assert np.allclose(p.light.direction, [1, 0, 0], atol=1e-12)
-    p = RenderParams.from_dict({"light": {"elevation": 90}})
-    assert np.allclose(p.light.direction, [0, 1, 0], atol=1e-12)
 
 
 def _corners_of_sphere_silhouette(params, center, radius):
@@ -197,17 +73,79 @@ def test_project_puts_the_centre_mid_frame():
     assert np.allclose(project(fr, [[1.0, 2.0, 3.0]], p.size), [[320, 240]], atol=1e-6)
 
 
-@pytest.mark.parametrize(
-    ("up", "fmt", "want"),
-    [
-        ("auto", "stl", "z"),
-        ("auto", "STL", "z"),
-        ("auto", "glb", "y"),
-        ("auto", "obj", "y"),
-        ("auto", "builtin", "y"),
-        ("y", "stl", "y"),
-        ("z", "obj", "z"),
-    ],
-)
-def test_auto_up_is_z_for_cad_meshes_only(up, fmt, want):
-    assert Camera(up=up).for_mesh(fmt).up == want
+# --- the renderer's camera against the test oracle (tests/camera_oracle.py) ----------------
+
+ORACLE_CAMERAS = [
+    ({}, "obj"),  # the defaults: yaw 30, pitch 20, fov 35, perspective
+    ({"camera": {"yaw": -140, "pitch": -35, "fov": 10}}, "obj"),
+    ({"camera": {"yaw": 725, "pitch": 90, "fov": 90, "zoom": 3}}, "obj"),
+    ({"camera": {"yaw": 45, "pitch": -90, "zoom": 0.5}}, "obj"),
+    ({"size": [800, 300], "camera": {"fov": 150, "up": "z"}}, "obj"),
+    ({"size": [300, 800], "camera": {"yaw": 200, "pitch": 60}}, "stl"),  # auto: z up
+    ({"camera": {"projection": "orthographic", "yaw": 0, "pitch": 0}}, "obj"),
+    ({"size": [240, 640], "camera": {"projection": "orthographic", "zoom": 2.5}}, "obj"),
+    ({"size": [900, 240], "camera": {"projection": "orthographic", "up": "z"}}, "obj"),
+    # a wide silhouette on a small frame widens the margin, a tiny frame quarters the sphere
+    ({"size": [64, 48], "outline": {"silhouette": {"width": 9}}}, "obj"),
+    ({"size": [16, 16], "outline": {"silhouette": {"width": 8}}}, "obj"),
+    ({"light": {"direction": [1, -2, 0.5], "space": "world"}, "camera": {"yaw": 70}}, "obj"),
+    ({"light": {"azimuth": 40, "elevation": 30, "space": "world"}, "camera": {"up": "z"}}, "obj"),
+]
+
+
+@pytest.mark.parametrize(("body", "mesh_format"), ORACLE_CAMERAS)
+def test_the_renderers_camera_agrees_with_the_oracle(body, mesh_format):
+    """scene.frame() and scene.project() put every point where the camera contract says
+    (tests/camera_oracle.py, written from the docs): a camera bug fails here, and so cannot
+    move a GL test's image and its prediction together."""
+    from tests.camera_oracle import camera
+
+    params = RenderParams.from_dict(body)
+    resolved = params.model_copy(update={"camera": params.camera.for_mesh(mesh_format)})
+    center, radius = np.array([3.0, -2.0, 10.0]), 7.5
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-1, 1, size=(200, 3)) * radius * 0.57 + center  # inside the sphere
+    fr = frame(resolved, center, radius)
+    oracle = camera(params, center, radius, mesh_format)
+    got = project(fr, points, params.size)
+    want = oracle.project(points)
+    assert np.abs(got - want).max() < 1e-3  # pixels: the renderer's matrices are float32
+    assert np.allclose(fr.light_dir, oracle.light_dir, atol=1e-6)
+    assert np.allclose(eye_direction(resolved.camera), (oracle.eye - center) / oracle.distance)
+    if not oracle.orthographic:  # (an orthographic camera's distance only moves the depth)
+        assert fr.distance == pytest.approx(oracle.distance, rel=1e-9)
+    # the points are spread over the sphere's outline, not bunched at its centre
+    assert np.ptp(want, axis=0).min() > 0.3 * oracle.outline_radius_px
+
+
+def test_the_oracle_knows_a_front_view():
+    """The oracle itself on a camera that can be worked out by hand: yaw 0, pitch 0, fov 90,
+    square, no silhouette. The eye is on +z at d = r / sin(atan(1 / 1.06)); the unit sphere's
+    centre is mid-frame, a point at (d tan 45°, 0, 0) level with the eye is at the right edge,
+    and +y is up (a smaller pixel y)."""
+    from tests.camera_oracle import camera
+
+    params = RenderParams.from_dict(
+        {"size": [200, 200], "camera": {"yaw": 0, "pitch": 0, "fov": 90}, "outline": None}
+    )
+    oracle = camera(params, np.zeros(3), 1.0)
+    d = 1.0 / math.sin(math.atan(1 / 1.06))
+    assert np.allclose(oracle.eye, [0, 0, d])
+    assert np.allclose(
+        oracle.project([[0, 0, 0], [d, 0, 0], [0, 0.5, 0]]),
+        [[100, 100], [200, 100], [100, 100 - 0.5 / d * 100]],
+    )
+    # the outline's radius: tan(asin(1 / d)) = tan(45°) / 1.06 of the half frame
+    assert oracle.outline_radius_px == pytest.approx(100 / 1.06)
+    # yaw 90 puts the eye on +x; up z puts a front view's eye on -y
+    assert np.allclose(
+        camera(RenderParams.from_dict({"camera": {"yaw": 90, "pitch": 0}}), np.zeros(3), 1.0).eye[
+            [1, 2]
+        ],
+        0,
+        atol=1e-12,
+    )
+    zup = camera(
+        RenderParams.from_dict({"camera": {"yaw": 0, "pitch": 0, "up": "z"}}), np.zeros(3), 1.0
+    )
+    assert zup.eye[1] < 0 and np.allclose(zup.eye[[0, 2]], 0, atol=1e-12)
