@@ -363,7 +363,8 @@ def test_a_jpeg_image_is_read_too():
 
     url = _data_url(np.zeros((4, 4, 3), np.uint8), "JPEG")
     style = RenderParams.from_dict({"style": {"kind": "textured", "image": url}}).style
-    assert np.allclose(st.pattern_image(style.image).ink, 1.0, atol=0.02)
+    assert style.image_file().kind == "JPEG" and style.image_file().size == (4, 4)
+    assert np.allclose(st.pattern_image(style.image_file()).ink, 1.0, atol=0.02)
 
 
 def _limit_cases():

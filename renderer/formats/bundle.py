@@ -14,9 +14,10 @@ import zipfile
 from renderer.formats import blender, code, godot, image, raw
 from renderer.formats.base import Format, FormatError, choice_option, file_stem
 from renderer.ramp.model import Ramp
+from renderer.render.engines import BUNDLE_NAMES, ENGINES, UNITY_MIN_WIDTH
 
-TARGETS = ("godot", "unity", "three", "blender", "gl")
-UNITY_MIN_WIDTH = 256  # the ramp width Unity toon shaders' sample ramps have (256×4)
+#: the engines a bundle is made for (renderer/render/engines.py); each has a writer in WRITERS
+TARGETS = BUNDLE_NAMES
 UNITY_HEIGHT = 4
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # fixed, so one ramp always gives the same bytes
 
@@ -379,12 +380,15 @@ lookup as GL_NEAREST with clamp-to-edge: texel min(floor(u·W), W − 1).
     }
 
 
-_BUILDERS = {"godot": _godot, "unity": _unity, "three": _three, "blender": _blender, "gl": _gl}
+#: each engine's bundle writer, by its name in renderer/render/engines.py
+WRITERS = {"godot": _godot, "unity": _unity, "three": _three, "blender": _blender, "gl": _gl}
+if set(WRITERS) != set(ENGINES):  # an engine without a writer, or a writer for none
+    raise ImportError(f"bundle writers {sorted(WRITERS)} do not match the engines {TARGETS}")
 
 
 def bundle_files(ramp: Ramp, target: str) -> dict[str, bytes]:
     """The bundle's files by name, before zipping."""
-    return _BUILDERS[target_option({"target": target})](ramp, file_stem(ramp.name))
+    return WRITERS[target_option({"target": target})](ramp, file_stem(ramp.name))
 
 
 def write_bundle(ramp: Ramp, target: object = None) -> bytes:
@@ -403,8 +407,7 @@ FORMATS = {
         description="a zip for one engine (target): the ramp file(s), their import settings "
         "and loading code, and a README saying how to load it",
         write=write_bundle,
-        lossy="as the formats inside it: godot png + tres, unity 8-bit half-Lambert png, "
-        "three red-channel png, blender ColorRamp, gl float32",
+        lossy="as the formats inside it: " + ", ".join(e.bundle for e in ENGINES.values()),
         options={"target": f"the engine: {', '.join(TARGETS)} (required)"},
         extension_for=_extension,
     ),

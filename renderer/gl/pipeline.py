@@ -64,11 +64,20 @@ class GLError(RuntimeError):
     pass
 
 
-def _shader_source(name: str, defines: dict[str, int] | None = None) -> str:
+def _shader_source(
+    name: str, defines: dict[str, int] | None = None, chunks: dict[str, str | None] | None = None
+) -> str:
+    """A shader's text with its ``#include "file"`` lines replaced by the files (or, for a
+    name in ``chunks``, by the file given there, None for nothing: styles.glsl's "style.glsl"
+    is the render's style's chunk) and ``defines`` after its ``#version``."""
     text = resources.files("renderer.shaders").joinpath(name).read_text(encoding="utf-8")
 
     def include(m: re.Match) -> str:
-        return _shader_source(m.group(1))
+        file = m.group(1)
+        if chunks is not None and file in chunks:
+            chunk = chunks[file]
+            return "" if chunk is None else _shader_source(chunk, chunks=chunks)
+        return _shader_source(file, chunks=chunks)
 
     text = re.sub(r'^#include "([^"]+)"\s*$', include, text, flags=re.MULTILINE)
     if defines:
@@ -232,7 +241,7 @@ class CelRenderer:
         samples: int,
         factor: int,
         soften: bool,
-        style: int = 0,
+        style: str = "cel",
         target: bool = False,
         atlas: bool = False,
         *,
@@ -240,8 +249,9 @@ class CelRenderer:
         classify: bool = False,
     ) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The composite shader for a sample count and a supersampling factor (compile-time
-        loop bounds), with or without soften, for a style (``renderer.render.styles.CODES``: cel
-        compiles none of the others' code), and for one part of a split composite
+        loop bounds), with or without soften, for a style kind (its defines and GLSL chunk
+        from ``renderer.render.styles.SPECS``: cel compiles none of the others' code), and for
+        one part of a split composite
         (``_draw_composite``). Each is its own program because llvmpipe pays for a branch on a
         uniform nearly as much as for both of its sides."""
         key = (samples, factor, soften, style, target, atlas, uniform, classify)
@@ -256,10 +266,11 @@ class CelRenderer:
                     "SOFTEN": int(soften),
                     "UNIFORM": int(uniform),
                     "CLASSIFY": int(classify),
-                    "STYLE": style,
+                    **styles.defines(style),
                     "TARGET": int(target),
                     "ATLAS": int(atlas),
                 },
+                {"style.glsl": styles.SPECS[style].glsl},
             )
             prog = self.ctx.program(
                 vertex_shader=_shader_source("fullscreen.vert"), fragment_shader=frag
@@ -495,10 +506,10 @@ class CelRenderer:
         The other looks vary per sample, a target's mip level per pixel, a material's row per
         sample: they shade every sample."""
         ctx = self.ctx
-        style = styles.code(params.style)
+        style = params.style.kind
         atlas = isinstance(lookup, MaterialAtlas)
         several = gb.samples > 1 or ss > 1
-        split = self.split_composite and several and style == 0 and params.soften == 0
+        split = self.split_composite and several and style == "cel" and params.soften == 0
         split = split and lookup is None
         soften = params.soften > 0 and (lookup is None or atlas)  # an engine does not soften
         variant = (gb.samples, ss, soften, style, lookup is not None and not atlas, atlas)

@@ -34,6 +34,8 @@ from pydantic import (
 
 from renderer.errors import LimitError, ShadeTableError, UnsupportedFormatError
 from renderer.ramp.color import format_hex, parse_hex, srgb_to_linear
+from renderer.render import engines
+from renderer.render import pattern as patterns  # TexturedStyle has a field named pattern
 
 MAX_SIZE = 4096
 MAX_LINE_WIDTH = 64.0
@@ -363,8 +365,8 @@ class HatchingStyle(_Model):
 
 
 #: the textured style's ``image``: at most this many pixels a side, and bytes of PNG/JPEG file
-MAX_PATTERN_IMAGE_SIDE = 1024
-MAX_PATTERN_IMAGE_BYTES = 2 * 1024 * 1024
+MAX_PATTERN_IMAGE_SIDE = patterns.MAX_SIDE
+MAX_PATTERN_IMAGE_BYTES = patterns.MAX_BYTES
 
 
 class TexturedStyle(_Model):
@@ -396,19 +398,27 @@ class TexturedStyle(_Model):
     )
     angle: Angle = Field(45.0)
     ink: Hex = Field("#000000", description="the pattern's colour, sRGB")
+    # the image's file, checked from its header (renderer/render/pattern.py); its pixels are
+    # decoded in the render process, never while a request is validated
+    _file: patterns.PatternFile | None = PrivateAttr(None)
 
     @field_validator("image")
     @classmethod
-    def _decodable(cls, value: str | None) -> str | None:
-        if value is None:
-            return None
-        from renderer.render.styles import pattern_image
-
-        try:
-            pattern_image(value)  # cached: the render decodes it from the cache
-        except ShadeTableError as e:
-            raise _Breach(e.message, None, type(e)) from None
+    def _readable(cls, value: str | None) -> str | None:
+        if value is not None:
+            try:
+                patterns.check(value)
+            except ShadeTableError as e:
+                error = LimitError if isinstance(e, LimitError) else ParamsError
+                raise _Breach(e.message, None, error) from None
         return value
+
+    def model_post_init(self, context: Any, /) -> None:
+        self._file = None if self.image is None else patterns.check(self.image)
+
+    def image_file(self) -> patterns.PatternFile | None:
+        """``image``'s file, checked, still encoded."""
+        return self._file
 
 
 class MatcapStyle(_Model):
@@ -431,8 +441,9 @@ class Target(_Model):
     import. The JSON response's ``target`` says how far that drifts from the canonical render.
     (``importer``, not ``import``: every field is also a CLI flag and a Python name.)"""
 
-    engine: Literal["three", "godot", "unity", "gl"] = Field(
-        "three", description="the engine whose shading of the exported file to reproduce"
+    engine: engines.PreviewEngine = Field(
+        engines.DEFAULT_PREVIEW,
+        description="the engine whose shading of the exported file to reproduce",
     )
     importer: Literal["as_bundled", "engine_default"] = Field(
         "as_bundled",

@@ -1,62 +1,80 @@
-"""What each render style asks of the GL pipeline: its composite shader variant, its uniforms,
-its texture and the extra G-buffer channel (if any) its geometry pass writes.
+"""The render styles, declared once: one ``StyleSpec`` per kind of ``style`` (the request's
+union on ``kind``, renderer/render/params.py), saying all the GL pipeline asks of it: its
+model, its composite uniforms, the texture it samples and what that costs, the extra G-buffer
+channel its geometry pass writes, and its GLSL chunk (renderer/shaders/style_<kind>.glsl).
 
-The styles themselves are declared in ``renderer.render.params`` (``style``, a union on ``kind``);
-the shading is in ``renderer/shaders/styles.glsl``. Every style reads the ramp texel at u: the
-colour (cel, matcap), its luminance as an amount of ink (halftone, hatching) or its alpha as
-the share of a shadow texture (textured).
+The composite's ``STYLE`` and a ``#define STYLE_<KIND> <code>`` for every kind are generated
+from ``SPECS`` (``defines``), so the shaders say ``#if STYLE == STYLE_HATCHING`` and never a
+number. Every style reads the ramp texel at u: the colour (cel, matcap), its luminance as an
+amount of ink (halftone, hatching) or its alpha as the share of a shadow texture (textured).
+
+Adding a style: its model in params.py's style section (and the ``Style`` union), its spec
+here, its GLSL chunk. tests/test_styles_registry.py checks that every kind has a spec and that
+no shader names a style by its number.
 """
 
-import base64
-import binascii
-import hashlib
+from __future__ import annotations
+
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
-from PIL import Image
+from pydantic import BaseModel
 
-from renderer.errors import LimitError
-from renderer.formats import matcap as matcap_format
 from renderer.ramp.color import linear_to_srgb, srgb_to_linear
-from renderer.render import tam
-from renderer.render.params import (
-    MAX_PATTERN_IMAGE_BYTES,
-    MAX_PATTERN_IMAGE_SIDE,
-    ParamsError,
-    linear_rgb,
-)
+from renderer.render import params as p
+from renderer.render import pattern, tam
 
-#: the composite shader's STYLE define for each kind
-CODES = {"cel": 0, "halftone": 1, "hatching": 2, "textured": 3, "matcap": 4}
 #: what the geometry pass writes into the G-buffer's extra channel (``gbuffer.glsl`` g_aux)
 AUX_NONE, AUX_UV, AUX_NORMAL = 0, 1, 2
-#: the textured style's built-in shadow textures, by their index in styles.glsl
+#: the textured style's built-in shadow textures, by their index in style_textured.glsl
 PATTERNS = ("hatch", "crosshatch", "dots", "paper")
-#: styles.glsl's u_pattern for an image given as ``style.image``
+#: style_textured.glsl's u_pattern for an image given as ``style.image``
 IMAGE_PATTERN = len(PATTERNS)
-#: the media types ``style.image`` may hold, with Pillow's name for each
-IMAGE_TYPES = {"image/png": "PNG", "image/jpeg": "JPEG"}
-_PNG_SIGNATURE, _PNG_END = b"\x89PNG\r\n\x1a\n", b"IEND\xaeB`\x82"
 #: texels a side of the hatching style's tonal art map (one texel an output pixel on screen)
 TAM_SIZE = 256
 #: the halftone's spot-function threshold for each ink amount k / (N - 1)
 THRESHOLDS = 33
 
+#: the render process's peak bytes per texel of making and holding a style's texture,
+#: measured (peak RSS, /tmp-free: ``styles.texture`` then the float32 copy uploaded):
+#: a matcap of side 1024 +157 MiB, 2048 +589 MiB, 4096 +2,353 MiB (147 bytes a texel: the
+#: float64 normals, N·L, indices and texels of renderer/formats/matcap.py, then linear float32)
+MATCAP_BYTES_PER_TEXEL = 160
+#: the tonal art map: float64 ink of two directions and the tones being made, then the
+#: float32 tones and their mipmaps (9 tones at spacing 1: +10 MiB)
+TAM_BYTES = 8 * 8 * TAM_SIZE * TAM_SIZE
+TAM_BYTES_PER_TONE = 2 * 4 * TAM_SIZE * TAM_SIZE
+#: an image's pixels decoded: 8-bit RGBA, float32 RGBA and its linear copy, the float64
+#: luminance, grey and ink, the float32 ink and its mipmaps
+IMAGE_BYTES_PER_PIXEL = 4 + 16 + 24 + 3 * 8 + 2 * 4
 
-def code(style) -> int:
-    return CODES[style.kind]
+Uniforms = dict[str, object]
 
 
-def aux(style, has_uv: bool) -> int:
-    """The extra G-buffer channel a style reads: texture coordinates for strokes that stick to
-    the surface, the view-space normal for a matcap, or none."""
-    if style.kind == "matcap":
-        return AUX_NORMAL
-    if getattr(style, "space", "screen") == "texture" and has_uv:
-        return AUX_UV
-    return AUX_NONE
+@dataclass(frozen=True)
+class StyleSpec:
+    """What one kind of style asks of the pipeline.
+
+    ``uniforms(style)``: its composite uniforms (sizes in output pixels; the shader scales by
+    the supersampling factor itself). ``texture(style, params, table)``: (key, data) of the
+    texture it samples at unit 3, or None; ``texture_bytes(style)``: the render process's
+    memory for making and holding it, known from the request alone, blamed on
+    ``cost_field``. ``aux(style, has_uv)``: what the geometry pass writes into g_aux.
+    ``glsl``: the chunk (in renderer/shaders) that defines its ``style_look``; None: cel's
+    own look in composite.frag."""
+
+    kind: str
+    model: type[BaseModel]
+    glsl: str | None
+    uniforms: Callable[[Any], Uniforms] = lambda style: {}
+    texture: Callable[[Any, Any, np.ndarray], tuple[tuple, np.ndarray] | None] | None = None
+    texture_bytes: Callable[[Any], int] = lambda style: 0
+    cost_field: str = "style"
+    aux: Callable[[Any, bool], int] = lambda style, has_uv: AUX_NONE
 
 
 def _rotation(degrees: float) -> tuple[float, float, float, float]:
@@ -66,35 +84,39 @@ def _rotation(degrees: float) -> tuple[float, float, float, float]:
 
 
 def _rgb(hex_color: str) -> tuple[float, float, float]:
-    r, g, b = (float(c) for c in linear_rgb(hex_color))
+    r, g, b = (float(c) for c in p.linear_rgb(hex_color))
     return (r, g, b)
 
 
-def uniforms(style) -> dict[str, object]:
-    """The composite uniforms of a style (sizes in output pixels; the shader scales by the
-    supersampling factor itself)."""
-    kind = style.kind
-    if kind == "cel":
-        return {}
-    out: dict[str, object] = {}
-    if hasattr(style, "ink"):
-        out["u_ink"] = _rgb(style.ink)
-    if hasattr(style, "paper"):
+def _inked(style, *, paper: bool = True) -> Uniforms:
+    """styles.glsl's common uniforms: the ink (and paper) colours and the pattern's turn."""
+    out: Uniforms = {"u_ink": _rgb(style.ink)}
+    if paper:
         out["u_paper"] = _rgb(style.paper)
-    if hasattr(style, "angle"):
-        out["u_rotation"] = _rotation(style.angle)
-    if kind == "halftone":
-        out["u_cell"] = float(style.cell)
-        out["u_thresholds"] = tuple(float(t) for t in halftone_thresholds())
-    if kind == "textured":
-        out["u_pattern"] = IMAGE_PATTERN if style.image else PATTERNS.index(style.pattern)
-        out["u_period"] = float(style.period)
-    if kind == "hatching":
-        out["u_tones"] = style.tones
-        out["u_blend"] = int(style.blend)
-        out["u_tam_size"] = float(TAM_SIZE)
-        out["u_tam_scale"] = float(style.scale)
+    out["u_rotation"] = _rotation(style.angle)
     return out
+
+
+# --- halftone ------------------------------------------------------------------------------
+
+
+def _halftone_uniforms(style) -> Uniforms:
+    return _inked(style) | {
+        "u_cell": float(style.cell),
+        "u_thresholds": tuple(float(t) for t in halftone_thresholds()),
+    }
+
+
+# --- hatching ------------------------------------------------------------------------------
+
+
+def _hatching_uniforms(style) -> Uniforms:
+    return _inked(style) | {
+        "u_tones": style.tones,
+        "u_blend": int(style.blend),
+        "u_tam_size": float(TAM_SIZE),
+        "u_tam_scale": float(style.scale),
+    }
 
 
 def tonal_art_map(style) -> tam.TonalArtMap:
@@ -104,25 +126,135 @@ def tonal_art_map(style) -> tam.TonalArtMap:
     )
 
 
+def _hatching_texture(style, params, table) -> tuple[tuple, np.ndarray]:
+    """The tonal art map as (tones, size, size) ink: a texture array."""
+    key = ("tam", style.tones, style.stroke_width, style.spacing, style.cross_from, style.seed)
+    return key, tonal_art_map(style).tones
+
+
+def _hatching_aux(style, has_uv: bool) -> int:
+    # strokes that stick to the surface need its texture coordinates
+    return AUX_UV if style.space == "texture" and has_uv else AUX_NONE
+
+
+# --- textured ------------------------------------------------------------------------------
+
+
+def _textured_uniforms(style) -> Uniforms:
+    return _inked(style, paper=False) | {
+        "u_pattern": IMAGE_PATTERN if style.image else PATTERNS.index(style.pattern),
+        "u_period": float(style.period),
+    }
+
+
+def _textured_texture(style, params, table) -> tuple[tuple, np.ndarray] | None:
+    """An image's ink as (h, w), tiled; the built-in patterns are computed in the shader."""
+    file = style.image_file()
+    if file is None:
+        return None
+    own = pattern_image(file)
+    return ("image", own.digest), own.ink
+
+
+def _textured_bytes(style) -> int:
+    file = style.image_file()
+    return 0 if file is None else file.size[0] * file.size[1] * IMAGE_BYTES_PER_PIXEL
+
+
+# --- matcap --------------------------------------------------------------------------------
+
+
+def _matcap_texture(style, params, table) -> tuple[tuple, np.ndarray]:
+    """The sphere map of ``table`` (W, 4 sRGB) as (size, size, 4) linear texels, bottom row
+    first (GL's v up)."""
+    from renderer.formats import matcap as matcap_format  # the render process's, not the API's
+
+    light = matcap_format.parse_light(params.light.direction)
+    key: tuple = ("matcap", style.size, tuple(light), params.mapping, table.tobytes())
+    image = matcap_format.matcap(table, style.size, light, params.mapping)
+    lin = np.array(image, dtype=np.float32)
+    lin[..., :3] = srgb_to_linear(np.clip(lin[..., :3], 0.0, 1.0))
+    return key, lin[::-1]
+
+
+# --- the registry --------------------------------------------------------------------------
+
+#: every style, in code order (cel is 0: the composite compiles no style code for it)
+SPECS: dict[str, StyleSpec] = {
+    spec.kind: spec
+    for spec in (
+        StyleSpec("cel", p.CelStyle, None),
+        StyleSpec("halftone", p.HalftoneStyle, "style_halftone.glsl", _halftone_uniforms),
+        StyleSpec(
+            "hatching",
+            p.HatchingStyle,
+            "style_hatching.glsl",
+            _hatching_uniforms,
+            _hatching_texture,
+            lambda style: TAM_BYTES + style.tones * TAM_BYTES_PER_TONE,
+            "style.tones",
+            _hatching_aux,
+        ),
+        StyleSpec(
+            "textured",
+            p.TexturedStyle,
+            "style_textured.glsl",
+            _textured_uniforms,
+            _textured_texture,
+            _textured_bytes,
+            "style.image",
+        ),
+        StyleSpec(
+            "matcap",
+            p.MatcapStyle,
+            "style_matcap.glsl",
+            texture=_matcap_texture,
+            texture_bytes=lambda style: style.size * style.size * MATCAP_BYTES_PER_TEXEL,
+            cost_field="style.size",
+            aux=lambda style, has_uv: AUX_NORMAL,
+        ),
+    )
+}
+#: the composite shader's STYLE define for each kind
+CODES = {kind: code for code, kind in enumerate(SPECS)}
+
+
+def spec(style) -> StyleSpec:
+    return SPECS[style.kind]
+
+
+def code(style) -> int:
+    return CODES[style.kind]
+
+
+def defines(kind: str) -> dict[str, int]:
+    """The composite's style defines for a style ``kind``: ``STYLE_<KIND>`` for every kind,
+    and ``STYLE``, this one's code."""
+    return {f"STYLE_{k.upper()}": c for k, c in CODES.items()} | {"STYLE": CODES[kind]}
+
+
+def aux(style, has_uv: bool) -> int:
+    """The extra G-buffer channel a style reads: texture coordinates for strokes that stick to
+    the surface, the view-space normal for a matcap, or none."""
+    return spec(style).aux(style, has_uv)
+
+
+def uniforms(style) -> Uniforms:
+    """The composite uniforms of a style (sizes in output pixels; the shader scales by the
+    supersampling factor itself)."""
+    return spec(style).uniforms(style)
+
+
 def texture(params, table: np.ndarray) -> tuple[tuple, np.ndarray] | None:
-    """(key, data) of the texture a render's style samples, or None: the tonal art map as
-    (tones, size, size) ink for hatching; the sphere map of ``table`` (W, 4 sRGB) as
-    (size, size, 4) linear texels, bottom row first (GL's v up), for matcap."""
-    style = params.style
-    if style.kind == "matcap":
-        light = matcap_format.parse_light(params.light.direction)
-        key: tuple = ("matcap", style.size, tuple(light), params.mapping, table.tobytes())
-        image = matcap_format.matcap(table, style.size, light, params.mapping)
-        lin = np.array(image, dtype=np.float32)
-        lin[..., :3] = srgb_to_linear(np.clip(lin[..., :3], 0.0, 1.0))
-        return key, lin[::-1]
-    if style.kind == "hatching":
-        key = ("tam", style.tones, style.stroke_width, style.spacing, style.cross_from, style.seed)
-        return key, tonal_art_map(style).tones
-    if style.kind == "textured" and style.image:
-        own = pattern_image(style.image)
-        return ("image", own.digest), own.ink
-    return None
+    """(key, data) of the texture a render's style samples, or None: (layers, h, w) ink is a
+    texture array, (h, w) ink a tiled texture, (h, w, 4) colour a clamped one."""
+    make = spec(params.style).texture
+    return None if make is None else make(params.style, params, table)
+
+
+def texture_bytes(style) -> int:
+    """What making and holding the style's texture costs the render process, in bytes."""
+    return spec(style).texture_bytes(style)
 
 
 @dataclass(frozen=True)
@@ -135,62 +267,25 @@ class PatternImage:
     size: tuple[int, int]  # width, height
 
 
-def _image_error(message: str) -> ParamsError:
-    return ParamsError(message, "style.image")
-
-
 @lru_cache(maxsize=4)
-def pattern_image(data_url: str) -> PatternImage:
-    """Decode a ``data:image/png;base64,...`` (or image/jpeg) URL, within the limits: the
-    encoded size is checked from the URL's length before base64 decoding, the width and
-    height from the image's header before its pixels are decoded. Cached by content (the
-    URL), so validation and each render process decode one image once.
+def pattern_image(file: pattern.PatternFile) -> PatternImage:
+    """Decode a style image's file (checked from its header when the request was validated,
+    renderer/render/pattern.py) into ink. Here, in the render process, and cached by
+    content, so a sheet or turntable decodes one image once.
 
-    Raises ``LimitError`` (413) over a limit, ``ParamsError`` (422) for anything else,
-    each naming ``style.image``."""
-    head, comma, payload = data_url.partition(",")
-    parts = head.removeprefix("data:").split(";") if head.startswith("data:") else []
-    media = parts[0].strip().lower() if parts else ""
-    if not comma or not parts or parts[-1].strip().lower() != "base64":
-        raise _image_error("must be a data URL: data:image/png;base64,... or image/jpeg")
-    if media not in IMAGE_TYPES:
-        raise _image_error(f"must be a PNG or JPEG image (image/png, image/jpeg), got {media!r}")
-    payload = "".join(payload.split())
-    encoded = len(payload) // 4 * 3 - payload[-2:].count("=")
-    if encoded > MAX_PATTERN_IMAGE_BYTES:
-        raise LimitError(
-            f"the image file is {encoded} bytes, over the limit of {MAX_PATTERN_IMAGE_BYTES} "
-            f"({MAX_PATTERN_IMAGE_BYTES // 1024 // 1024} MiB)",
-            "style.image",
-        )
+    Raises ``ParamsError`` naming ``style.image`` for damaged or truncated pixel data."""
+    from PIL import Image  # the render process decodes; validating a request does not
+
     try:
-        data = base64.b64decode(payload, validate=True)
-    except (binascii.Error, ValueError):
-        raise _image_error("the data URL's base64 is malformed") from None
-    name = IMAGE_TYPES[media]
-    if name == "PNG" and data.startswith(_PNG_SIGNATURE) and _PNG_END not in data[-4096:]:
-        # Pillow decodes a PNG whose last chunk is cut short; the file is still truncated.
-        raise _image_error("truncated PNG image: the IEND chunk is missing")
-    try:
-        image = Image.open(io.BytesIO(data), formats=[name])
-    except Exception:  # Pillow says 'cannot identify image file' with several types
-        raise _image_error(f"not a {name} image (its header cannot be read)") from None
-    w, h = image.size
-    if max(w, h) > MAX_PATTERN_IMAGE_SIDE:
-        raise LimitError(
-            f"the image is {w}×{h} pixels, over the limit of {MAX_PATTERN_IMAGE_SIDE}×"
-            f"{MAX_PATTERN_IMAGE_SIDE}",
-            "style.image",
-        )
-    try:
+        image = Image.open(io.BytesIO(file.data), formats=[file.kind])
         rgba = np.asarray(image.convert("RGBA"), dtype=np.float32) / 255.0
-    except Exception:  # truncated or damaged pixel data
-        raise _image_error(f"damaged or truncated {name} image") from None
+    except Exception:  # truncated or damaged pixel data (Pillow raises several types)
+        raise p.ParamsError(f"damaged or truncated {file.kind} image", "style.image") from None
     luminance = srgb_to_linear(rgba[..., :3]) @ np.array([0.2126, 0.7152, 0.0722], np.float32)
     grey = linear_to_srgb(np.clip(luminance, 0.0, 1.0))
     ink = ((1.0 - grey) * rgba[..., 3]).astype(np.float32)
-    digest = hashlib.sha256(data_url.encode()).hexdigest()
-    return PatternImage(digest, np.ascontiguousarray(ink[::-1]), (w, h))
+    h, w = ink.shape
+    return PatternImage(file.digest, np.ascontiguousarray(ink[::-1]), (w, h))
 
 
 def spot(fx: np.ndarray, fy: np.ndarray) -> np.ndarray:

@@ -15,11 +15,12 @@ The strips are the bundle's files (renderer/formats/bundle.py), rebuilt from the
          moves the offsets so that bake lands on our texels, so the baked texels are the
          table (8-bit, as GradientTexture1D stores them)
   gl     the float strip, nearest, clamped: the canonical table itself
-all 8-bit but gl's. ``importer``: ``as_bundled`` samples them as the bundle's import settings
-say (nearest, clamped, no mipmaps); ``engine_default`` as the engine's default import does:
-bilinear, with mipmaps, and the engine's default wrap (DEFAULT_IMPORT). Mipmaps depend on the
-screen-space rate of the index, so the lookup has a row per mip level and the composite picks
-the level from the G-buffer's fwidth(u). VRAM compression (Godot's Detect 3D, Unity's default)
+all 8-bit but gl's (each engine's ``Preview`` in renderer/render/engines.py). ``importer``:
+``as_bundled`` samples them as the bundle's import settings say (nearest, clamped, no
+mipmaps); ``engine_default`` as the engine's default import does (its ``default_import``):
+bilinear, with mipmaps, and the engine's default wrap. Mipmaps depend on the screen-space
+rate of the index, so the lookup has a row per mip level and the composite picks the level
+from the G-buffer's fwidth(u). VRAM compression (Godot's Detect 3D, Unity's default)
 is not reproduced.
 """
 
@@ -31,23 +32,11 @@ import numpy as np
 from scipy import ndimage
 
 from renderer.formats.base import grey
-from renderer.formats.bundle import UNITY_MIN_WIDTH
 from renderer.ramp.color import linear_to_srgb, srgb_to_linear
+from renderer.render.engines import AS_BUNDLED, ENGINES, Import, preview
 
 FINE = 16
 MAX_FINE_WIDTH = 4096
-#: (engine, import) defaults: magnification filter, minification filter (None: no mipmaps),
-#: wrap. GL's are the spec's initial texture state (with glGenerateMipmap); three's the
-#: Texture constructor's; Unity's the TextureImporter's Bilinear (no blend between mip levels);
-#: Godot's a sampler with no hint (the project's linear-mipmap default, repeat).
-DEFAULT_IMPORT = {
-    "gl": ("linear", ("nearest", "linear"), "repeat"),
-    "three": ("linear", ("linear", "linear"), "clamp"),
-    "unity": ("linear", ("linear", "nearest"), "repeat"),
-    "godot": ("linear", ("linear", "linear"), "repeat"),
-}
-BUNDLED = ("nearest", None, "clamp")
-ENGINE_NAMES = {"gl": "OpenGL", "three": "three.js", "unity": "Unity", "godot": "Godot"}
 #: a pixel differs when a channel differs by more than this many 8-bit levels
 DIFFERS = 1
 #: neighbouring pixels further apart than this many levels lie on a band edge
@@ -67,24 +56,22 @@ class Lookup:
 
 
 def _strip(table: np.ndarray, engine: str) -> tuple[np.ndarray, bool]:
-    """The engine's strip from the (W, 4) sRGB table, and whether it is indexed half-Lambert."""
+    """The engine's strip from the (W, 4) sRGB table (its ``Preview``: resampled for
+    half-Lambert, widened, grey, 8-bit), and whether it is indexed half-Lambert."""
     t = np.asarray(table, dtype=np.float64)
     w = len(t)
-
-    def half_lambert(width: int) -> np.ndarray:
+    model = preview(engine)[1]
+    strip = t
+    if model.half_lambert:
+        width = max(w, model.min_width)
         u = np.maximum(2.0 * (np.arange(width) + 0.5) / width - 1.0, 0.0)
-        return t[np.minimum((u * w).astype(np.int64), w - 1)]
-
-    if engine == "gl":
-        return t, False
-    if engine == "godot":
-        return np.round(t * 255.0) / 255.0, False
-    if engine == "three":
-        g = np.round(grey(half_lambert(w)) * 255.0) / 255.0
-        return np.c_[g, g, g, np.ones(w)], True
-    if engine == "unity":
-        return np.round(half_lambert(max(w, UNITY_MIN_WIDTH)) * 255.0) / 255.0, True
-    raise ValueError(f"unknown engine {engine!r}")
+        strip = t[np.minimum((u * w).astype(np.int64), w - 1)]
+    if model.red_only:
+        g = grey(strip)
+        strip = np.c_[g, g, g, np.ones(len(g))]
+    if model.eight_bit:
+        strip = np.round(strip * 255.0) / 255.0
+    return strip, model.half_lambert
 
 
 def _sample(strip: np.ndarray, c: np.ndarray, filt: str, wrap: str) -> np.ndarray:
@@ -141,7 +128,7 @@ def lookup(table: np.ndarray, engine: str, importer: str, mapping: str) -> Looku
     dc_du = 0.5 if hl else 1.0
     if mapping != "clamped":
         dc_du *= 2.0
-    mag, minify, wrap = BUNDLED if importer == "as_bundled" else DEFAULT_IMPORT[engine]
+    mag, minify, wrap = _import(engine, importer)
     rows = [_sample(strip, c, mag, wrap)]
     mip_linear = False
     if minify is not None:
@@ -151,10 +138,17 @@ def lookup(table: np.ndarray, engine: str, importer: str, mapping: str) -> Looku
     return Lookup(np.stack(rows).astype(np.float32), dc_du * len(strip), mip_linear)
 
 
+def _import(engine: str, importer: str) -> tuple[str, tuple[str, str] | None, str]:
+    how: Import = AS_BUNDLED if importer == "as_bundled" else preview(engine)[2]
+    return how.mag, how.mipmaps, how.wrap
+
+
 def describe_import(engine: str, importer: str) -> str:
     if importer == "as_bundled":
         return "as bundled (nearest, clamped, no mipmaps)"
-    _, (within, between), wrap = DEFAULT_IMPORT[engine]
+    _, mipmaps, wrap = _import(engine, importer)
+    assert mipmaps is not None  # every engine's default import mipmaps
+    within, between = mipmaps
     minified = "bilinear" if within == "linear" else "nearest"
     levels = "blended" if between == "linear" else "the nearest"
     return (
@@ -179,7 +173,7 @@ def drift(canonical: np.ndarray, target: np.ndarray, engine: str, importer: str)
     elif ea.any() or eb.any():
         shift = float(max(a.shape[:2]))
     shift = round(shift, 2)
-    name = ENGINE_NAMES[engine]
+    name = ENGINES[engine].title
     how = describe_import(engine, importer)
     if shift <= 1.0:
         edges = f"band edges within {shift:g} px of ours"

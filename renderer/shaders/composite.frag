@@ -14,10 +14,11 @@
 // from that map (UNIFORM 1) and, in a second draw, only the edge pixels sample by sample: the
 // depth test skips the others before this shader runs, which llvmpipe does not do for a branch.
 // MSAA (1 or 0), SAMPLES, FACTOR (supersampling), SOFTEN (1 or 0), CLASSIFY, UNIFORM, STYLE
-// (renderer/styles.py CODES; 0 is cel), TARGET (1: u_ramp is an engine's lookup,
-// renderer/targets.py) and ATLAS (1: u_ramp has a row per material, material_ramps; the G-buffer
-// gives each sample's) are defined by the renderer when it compiles this shader; the other
-// styles' looks are in styles.glsl.
+// with a STYLE_<KIND> for every style (renderer/render/styles.py SPECS: test STYLE against
+// those, never a number), TARGET (1: u_ramp is an engine's lookup, renderer/render/targets.py)
+// and ATLAS (1: u_ramp has a row per material, material_ramps; the G-buffer gives each
+// sample's) are defined by the renderer when it compiles this shader; the other styles' looks
+// are in styles.glsl and their style_<kind>.glsl.
 
 #if MSAA
 uniform sampler2DMS u_gsurface;
@@ -104,7 +105,7 @@ vec3 encode_srgb(vec3 c) {
     return mix(lo, hi, step(vec3(0.0031308), c));
 }
 
-#if STYLE != 0
+#if STYLE != STYLE_CEL
 #include "styles.glsl"
 #endif
 
@@ -123,7 +124,7 @@ vec4 shade(vec4 g, ivec2 p, int s) {
 #if ATLAS
     row = clamp(int(fm.g + 0.5), 0, u_rows - 1);
 #endif
-#if STYLE == 0
+#if STYLE == STYLE_CEL
     vec3 look = ramp(u, fw).rgb * g.rgb;
 #else
     vec3 look = style_look(ramp(u, fw), g.rgb, u, p, s);
