@@ -120,6 +120,12 @@ class Settings(BaseSettings):
         ge=1,
         description=("samples a whole request shades (frames × samples a frame): its time budget"),
     )
+    max_work_bytes: int = Field(
+        RenderLimits.max_work_bytes,
+        ge=0,
+        description="the render process's memory for a request's style texture (a matcap, a "
+        "tonal art map, a decoded image) and engine preview together",
+    )
     max_sheet_cells: int = Field(64, ge=1)
     max_frames: int = Field(120, ge=1)
     max_queue: int = Field(16, ge=1, description="render jobs waiting before 503")
@@ -185,6 +191,7 @@ class Settings(BaseSettings):
             self.max_frame_samples,
             self.max_request_pixels,
             self.max_request_samples,
+            self.max_work_bytes,
         )
 
     @property

@@ -8,17 +8,19 @@ at half-Lambert, Unity's 256-wide strip, Godot's baked texels); the renders thro
 
 import base64
 import io
+import time
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from renderer.formats.bundle import bundle_files
+from renderer.errors import LimitError
+from renderer.formats.bundle import TARGETS, WRITERS, bundle_files
 from renderer.mesh import builtins
 from renderer.ramp.model import Ramp
 from renderer.ramp.presets import PRESETS
-from renderer.render import targets
-from renderer.render.params import COMPOSITE_ONLY, RenderParams
+from renderer.render import cost, engines, targets
+from renderer.render.params import RenderParams
 
 GREY = Ramp.from_dict(
     {
@@ -100,11 +102,68 @@ def test_engine_default_blurs_and_mipmaps():
     assert lk.lod_scale == pytest.approx(0.5 * 32)
 
 
-def test_target_is_composite_only():
-    assert COMPOSITE_ONLY["target"] is True
-    base = RenderParams.from_dict({})
-    other = RenderParams.from_dict({"target": {"engine": "unity", "importer": "engine_default"}})
-    assert base.geometry_key() == other.geometry_key()
+def test_a_target_leaves_the_geometry_key_alone():
+    """Every engine and importer shares the canonical render's G-buffer key, while a field
+    the geometry pass reads does change the key (so the equality says something)."""
+    base = RenderParams.from_dict({}).geometry_key()
+    keys = {
+        RenderParams.from_dict({"target": {"engine": e, "importer": i}}).geometry_key()
+        for e in engines.PREVIEW_NAMES
+        for i in ("as_bundled", "engine_default")
+    }
+    assert keys == {base}
+    assert RenderParams.from_dict({"size": 256}).geometry_key() != base
+    assert RenderParams.from_dict({"shading": "vertex"}).geometry_key() != base
+
+
+# --- the engine registry (renderer/render/engines.py) ----------------------------------------
+
+
+def test_the_schema_the_bundles_and_the_previews_read_one_engine_list():
+    schema = RenderParams.model_json_schema()["$defs"]["Target"]["properties"]["engine"]
+    previewed = [n for n, e in engines.ENGINES.items() if e.preview is not None]
+    assert schema["enum"] == list(engines.PREVIEW_NAMES)
+    assert sorted(schema["enum"]) == sorted(previewed) and schema["default"] == "three"
+    assert tuple(engines.ENGINES) == TARGETS and set(WRITERS) == set(engines.ENGINES)
+    for name, engine in engines.ENGINES.items():
+        assert engine.citations and all(c.startswith("https://") for c in engine.citations)
+        assert bundle_files(GREY, name), name  # every engine has a bundle
+        if engine.preview is None:
+            with pytest.raises(ValueError):
+                targets.lookup(GREY.sample(), name, "as_bundled", "clamped")
+            continue
+        lk = targets.lookup(GREY.sample(), name, "engine_default", "clamped")
+        assert len(lk.rows) > 1  # every default import mipmaps
+        drift = targets.drift(
+            np.zeros((4, 4, 4), np.uint8), np.zeros((4, 4, 4), np.uint8), name, "as_bundled"
+        )
+        assert drift["summary"].startswith(f"{engine.title}, as bundled")
+
+
+def test_a_preview_over_budget_is_refused_naming_target():
+    big = RenderParams.from_dict(
+        {"size": 4096, "target": {"engine": "unity", "importer": "engine_default"}}
+    )
+    with pytest.raises(LimitError) as e:
+        cost.check(big, cost.RenderLimits())
+    assert e.value.field == "target"
+    assert "previewing a 4096×4096 render as Unity" in e.value.message
+    assert "(max_work_bytes)" in e.value.message
+    assert (
+        cost.check(big.model_copy(update={"target": None}), cost.RenderLimits()).target_bytes == 0
+    )
+    # resolution draws fewer pixels: the preview's cost follows what is drawn
+    half = big.model_copy(update={"resolution": 0.5})
+    assert cost.cost(half).target_bytes == engines.preview_bytes(2048 * 2048)
+
+
+def test_a_preview_over_budget_is_413_at_once(render_client):
+    body = {**SPHERE, "size": 4096, "target": {"engine": "unity", "importer": "engine_default"}}
+    t = time.perf_counter()
+    r = render_client.post("api/render", json=body)
+    assert r.status_code == 413, r.text
+    assert r.json()["error"]["field"] == "target"
+    assert time.perf_counter() - t < 1.0
 
 
 # --- renders ---------------------------------------------------------------------------------

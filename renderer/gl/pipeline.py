@@ -606,13 +606,10 @@ class CelRenderer:
             else tuple(float(c) for c in linear_rgb(background))
         )
         s(prog, "u_background", bg)
-        for name, value in styles.uniforms(params.style).items():
+        # The style's sampler on unit 3, always a unit of its own: a sampler left on unit 0
+        # would meet u_gsurface's type there.
+        for name, value in styles.uniforms(params.style, aux).items():
             s(prog, name, value)
-        s(prog, "u_tam_space", int(aux == styles.AUX_UV))
-        s(prog, "u_tam", 3)
-        s(prog, "u_matcap", 3)
-        # Always a unit of its own: a sampler left on unit 0 would meet u_gsurface's type there.
-        s(prog, "u_image", 3)
         s(prog, "u_gaux", 4)
 
     def _common(self, prog: moderngl.Program, fr: Frame) -> None:

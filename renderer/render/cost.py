@@ -4,6 +4,12 @@ A render's memory is its G-buffer (per sample: RGBA32F surface, R16F fwidth, 32-
 its output images; its time grows with the samples it shades and the frames it draws. Both are
 products of numbers in the request (size × MSAA × supersample² × frames), so a request over
 budget is refused with a ``LimitError`` naming the limit, instead of failing gigabytes later.
+
+Beside those, what the render process makes for the request's look: its style's texture (a
+matcap's sphere map, a tonal art map, a decoded image: each style's ``texture_bytes`` in
+renderer/render/styles.py) and an engine preview's frames and drift figure (``preview_bytes``
+in renderer/render/engines.py), checked together against ``max_work_bytes`` and refused naming
+the field that asked for them (``style.size``, ``style.image``, ``target``).
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from renderer.errors import LimitError
+from renderer.render import engines, styles
 from renderer.render.params import RenderParams
 
 #: G-buffer bytes per sample: RGBA32F surface + RG16F fwidth/material + 32-bit depth/stencil
@@ -28,6 +35,8 @@ class RenderLimits:
     max_frame_samples: int = 4096 * 4096 * 4  # one frame's G-buffer samples
     max_request_pixels: int = 64 * 1024 * 1024  # output pixels of every frame or cell together
     max_request_samples: int = 256 * 1024 * 1024  # samples shaded by the whole request
+    #: the render process's memory for a request's style texture and engine preview together
+    max_work_bytes: int = 1024 * 1024 * 1024
 
 
 @dataclass(frozen=True)
@@ -35,6 +44,8 @@ class Cost:
     frames: int
     pixels: int  # output pixels of one frame
     samples: int  # G-buffer samples of one frame
+    style_bytes: int = 0  # the style's texture, made once for every frame
+    target_bytes: int = 0  # an engine preview of one frame (frames are drawn one at a time)
 
     @property
     def gbuffer_bytes(self) -> int:
@@ -44,7 +55,11 @@ class Cost:
 def cost(params: RenderParams, frames: int = 1) -> Cost:
     w, h = params.size
     ss = params.supersample
-    return Cost(frames, w * h, w * h * ss * ss * params.msaa)
+    dw, dh = params.drawn_size
+    preview = 0 if params.target is None else engines.preview_bytes(dw * dh)
+    return Cost(
+        frames, w * h, w * h * ss * ss * params.msaa, styles.texture_bytes(params.style), preview
+    )
 
 
 def check(
@@ -81,4 +96,32 @@ def check(
             f"{limits.max_request_samples:,} (max_request_samples)",
             "antialias",
         )
+    _check_work(params, c, limits)
     return c
+
+
+def _gib(n: int) -> str:
+    return f"{n / 2**30:.2f} GiB"
+
+
+def _check_work(params: RenderParams, c: Cost, limits: RenderLimits) -> None:
+    budget = limits.max_work_bytes
+    kind = params.style.kind
+    if c.style_bytes > budget:
+        field = styles.SPECS[kind].cost_field
+        raise LimitError(
+            f"the {kind} style's texture takes {_gib(c.style_bytes)} of the render process's "
+            f"memory, over the limit of {_gib(budget)} (max_work_bytes); lower {field}",
+            field,
+        )
+    if c.style_bytes + c.target_bytes > budget:
+        assert params.target is not None  # only a preview adds target_bytes
+        title = engines.ENGINES[params.target.engine].title
+        w, h = params.drawn_size
+        with_style = f" with the {kind} style's {_gib(c.style_bytes)}" if c.style_bytes else ""
+        raise LimitError(
+            f"previewing a {w}×{h} render as {title} shows it takes "
+            f"{_gib(c.target_bytes)} of the render process's memory{with_style}, over the "
+            f"limit of {_gib(budget)} (max_work_bytes); lower the size or drop target",
+            "target",
+        )

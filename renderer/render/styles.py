@@ -59,9 +59,10 @@ Uniforms = dict[str, object]
 class StyleSpec:
     """What one kind of style asks of the pipeline.
 
-    ``uniforms(style)``: its composite uniforms (sizes in output pixels; the shader scales by
-    the supersampling factor itself). ``texture(style, params, table)``: (key, data) of the
-    texture it samples at unit 3, or None; ``texture_bytes(style)``: the render process's
+    ``uniforms(style, aux)``: its composite uniforms (sizes in output pixels; the shader
+    scales by the supersampling factor itself; ``aux`` what the G-buffer's aux channel holds
+    for this render). ``texture(style, params, table)``: (key, data) of the texture it
+    samples as ``sampler`` (texture unit 3), or None; ``texture_bytes(style)``: the render process's
     memory for making and holding it, known from the request alone, blamed on
     ``cost_field``. ``aux(style, has_uv)``: what the geometry pass writes into g_aux.
     ``glsl``: the chunk (in renderer/shaders) that defines its ``style_look``; None: cel's
@@ -70,7 +71,8 @@ class StyleSpec:
     kind: str
     model: type[BaseModel]
     glsl: str | None
-    uniforms: Callable[[Any], Uniforms] = lambda style: {}
+    uniforms: Callable[[Any, int], Uniforms] = lambda style, aux: {}
+    sampler: str | None = None
     texture: Callable[[Any, Any, np.ndarray], tuple[tuple, np.ndarray] | None] | None = None
     texture_bytes: Callable[[Any], int] = lambda style: 0
     cost_field: str = "style"
@@ -100,7 +102,7 @@ def _inked(style, *, paper: bool = True) -> Uniforms:
 # --- halftone ------------------------------------------------------------------------------
 
 
-def _halftone_uniforms(style) -> Uniforms:
+def _halftone_uniforms(style, aux: int) -> Uniforms:
     return _inked(style) | {
         "u_cell": float(style.cell),
         "u_thresholds": tuple(float(t) for t in halftone_thresholds()),
@@ -110,8 +112,9 @@ def _halftone_uniforms(style) -> Uniforms:
 # --- hatching ------------------------------------------------------------------------------
 
 
-def _hatching_uniforms(style) -> Uniforms:
+def _hatching_uniforms(style, aux: int) -> Uniforms:
     return _inked(style) | {
+        "u_tam_space": int(aux == AUX_UV),
         "u_tones": style.tones,
         "u_blend": int(style.blend),
         "u_tam_size": float(TAM_SIZE),
@@ -140,7 +143,7 @@ def _hatching_aux(style, has_uv: bool) -> int:
 # --- textured ------------------------------------------------------------------------------
 
 
-def _textured_uniforms(style) -> Uniforms:
+def _textured_uniforms(style, aux: int) -> Uniforms:
     return _inked(style, paper=False) | {
         "u_pattern": IMAGE_PATTERN if style.image else PATTERNS.index(style.pattern),
         "u_period": float(style.period),
@@ -190,6 +193,7 @@ SPECS: dict[str, StyleSpec] = {
             p.HatchingStyle,
             "style_hatching.glsl",
             _hatching_uniforms,
+            "u_tam",
             _hatching_texture,
             lambda style: TAM_BYTES + style.tones * TAM_BYTES_PER_TONE,
             "style.tones",
@@ -200,6 +204,7 @@ SPECS: dict[str, StyleSpec] = {
             p.TexturedStyle,
             "style_textured.glsl",
             _textured_uniforms,
+            "u_image",
             _textured_texture,
             _textured_bytes,
             "style.image",
@@ -208,6 +213,7 @@ SPECS: dict[str, StyleSpec] = {
             "matcap",
             p.MatcapStyle,
             "style_matcap.glsl",
+            sampler="u_matcap",
             texture=_matcap_texture,
             texture_bytes=lambda style: style.size * style.size * MATCAP_BYTES_PER_TEXEL,
             cost_field="style.size",
@@ -239,10 +245,11 @@ def aux(style, has_uv: bool) -> int:
     return spec(style).aux(style, has_uv)
 
 
-def uniforms(style) -> Uniforms:
+def uniforms(style, aux: int = AUX_NONE) -> Uniforms:
     """The composite uniforms of a style (sizes in output pixels; the shader scales by the
-    supersampling factor itself)."""
-    return spec(style).uniforms(style)
+    supersampling factor itself), its texture's sampler on unit 3 included."""
+    own = spec(style)
+    return own.uniforms(style, aux) | ({own.sampler: 3} if own.sampler else {})
 
 
 def texture(params, table: np.ndarray) -> tuple[tuple, np.ndarray] | None:
