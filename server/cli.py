@@ -11,6 +11,7 @@ from pathlib import Path
 
 from renderer.errors import ShadeTableError
 from renderer.ramp.model import Ramp
+from renderer.render import engines
 from renderer.render.params import RenderParams
 from server.cli_flags import add_render_flags, apply_render_flags, flag_for
 
@@ -213,7 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--target",
-        help="-f bundle: the engine (godot, unity, three, blender, gl); the same as -O target=...",
+        help=f"-f bundle: the engine ({', '.join(engines.BUNDLE_NAMES)}); the same as "
+        "-O target=...",
     )
     p.set_defaults(func=cmd_export)
 
