@@ -22,7 +22,6 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel
 
 from renderer.ramp.color import linear_to_srgb, srgb_to_linear
 from renderer.render import params as p
@@ -40,7 +39,7 @@ TAM_SIZE = 256
 THRESHOLDS = 33
 
 #: the render process's peak bytes per texel of making and holding a style's texture,
-#: measured (peak RSS, /tmp-free: ``styles.texture`` then the float32 copy uploaded):
+#: measured as the peak RSS of a fresh process over ``texture`` and the float32 copy uploaded:
 #: a matcap of side 1024 +157 MiB, 2048 +589 MiB, 4096 +2,353 MiB (147 bytes a texel: the
 #: float64 normals, N·L, indices and texels of renderer/formats/matcap.py, then linear float32)
 MATCAP_BYTES_PER_TEXEL = 160
@@ -69,7 +68,7 @@ class StyleSpec:
     own look in composite.frag."""
 
     kind: str
-    model: type[BaseModel]
+    model: type  # its pydantic model, a member of params.py's Style union
     glsl: str | None
     uniforms: Callable[[Any, int], Uniforms] = lambda style, aux: {}
     sampler: str | None = None
