@@ -47,9 +47,10 @@ MATCAP_BYTES_PER_TEXEL = 160
 #: float32 tones and their mipmaps (9 tones at spacing 1: +10 MiB)
 TAM_BYTES = 8 * 8 * TAM_SIZE * TAM_SIZE
 TAM_BYTES_PER_TONE = 2 * 4 * TAM_SIZE * TAM_SIZE
-#: an image's pixels decoded: 8-bit RGBA, float32 RGBA and its linear copy, the float64
-#: luminance, grey and ink, the float32 ink and its mipmaps
-IMAGE_BYTES_PER_PIXEL = 4 + 16 + 24 + 3 * 8 + 2 * 4
+#: an image's pixels decoded: 8-bit RGBA, float32 RGBA, its float64 linear copy (and
+#: srgb_to_linear's temporaries), the float64 luminance, grey and ink, the float32 ink.
+#: Measured: a 1024² JPEG (0.9 MB) +119 MiB, 119 bytes a pixel
+IMAGE_BYTES_PER_PIXEL = 128
 
 Uniforms = dict[str, object]
 
