@@ -45,7 +45,7 @@ THRESHOLDS = 33
 MATCAP_BYTES_PER_TEXEL = 160
 #: the tonal art map: float64 ink of two directions and the tones being made, then the
 #: float32 tones and their mipmaps (9 tones at spacing 1: +10 MiB)
-TAM_BYTES = 8 * 8 * TAM_SIZE * TAM_SIZE
+TAM_BYTES = 12 * 8 * TAM_SIZE * TAM_SIZE
 TAM_BYTES_PER_TONE = 2 * 4 * TAM_SIZE * TAM_SIZE
 #: an image's pixels decoded: 8-bit RGBA, float32 RGBA, its float64 linear copy (and
 #: srgb_to_linear's temporaries), the float64 luminance, grey and ink, the float32 ink.
