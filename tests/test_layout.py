@@ -63,11 +63,6 @@ def test_only_renderer_gl_imports_moderngl():
 
 RENDERER = ROOT / "renderer"
 
-# Cycles still in the tree, each a pair of modules that import each other (one of them lazily,
-# inside a function). renderer.render.params validates a textured style's image with
-# styles.pattern_image, and styles reads its parameter models from params. The registry work
-# (issue 18) removes it; empty this set once it has, so that no new cycle can come in.
-KNOWN_CYCLES = {frozenset({"renderer.render.params", "renderer.render.styles"})}
 
 # At most this many loose modules at renderer's top (issue 18: renderer/ by subsystem, the rest
 # in ramp/, mesh/, render/, gl/ and formats/; today __init__, errors, proc and batch).
@@ -113,13 +108,15 @@ def _imports_of(name: str, modules: dict[str, Path]) -> set[str]:
             targets = [f"{module}.{alias.name}" for alias in node.names] + [module]
         else:
             continue
+        if isinstance(node, ast.ImportFrom):
+            # each name is a submodule (from renderer.render import pattern, tam) or, when none
+            # is, a name of the module itself (from renderer.mesh import Mesh)
+            targets = [t for t in targets[:-1] if t in modules] or targets[-1:]
         for target in targets:
             while target and target not in modules:
                 target = target.rpartition(".")[0]
             if target and target != name:
                 found.add(target)
-                if isinstance(node, ast.ImportFrom):
-                    break  # the deepest module named is the one imported
     return found
 
 
@@ -188,7 +185,7 @@ def test_renderer_modules_import_each_other_in_no_cycle():
     modules = _modules(RENDERER)
     graph = {m: _imports_of(m, modules) for m in modules}
     assert graph["renderer.render.styles"] >= {"renderer.formats.matcap", "renderer.render.tam"}
-    cycles = [c for c in _cycles(graph) if frozenset(c) not in KNOWN_CYCLES]
+    cycles = list(_cycles(graph))
     assert cycles == [], f"renderer modules that import each other: {cycles}"
 
 
