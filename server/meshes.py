@@ -38,7 +38,7 @@ from renderer.proc import background_worker
 from renderer.render.params import DRAFT_TRIANGLES
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
-from server.storage.blobs import check_key
+from server.storage.blobs import check_key, missing_blob_hint
 from server.storage.meshes import mesh_id_for
 
 UPLOADS, ARRAYS = "uploads", "meshes"
@@ -328,7 +328,10 @@ class MeshService:
             with self.blobs.local_file(UPLOADS, record.sha256) as raw:
                 mesh = self._parse(raw, record.filename)
         except FileNotFoundError:
-            raise GoneError(f"the stored data of mesh {record.id!r} is missing", "mesh") from None
+            hint = missing_blob_hint(self.settings.blob_store, self.settings.shared_database)
+            raise GoneError(
+                f"the stored data of mesh {record.id!r} is missing: {hint}", "mesh"
+            ) from None
         self.blobs.write_with(ARRAYS, record.id, ".npz", mesh.save_npz)
         return mesh
 

@@ -7,19 +7,21 @@ environment.
 
 import os
 import socket
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal, TypeVar, cast
 
 import platformdirs
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, create_model, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from renderer.limits import Limit, declared, limit
 from renderer.mesh import MeshLimits
 from renderer.render.cost import RenderLimits
-from renderer.render.params import MAX_SIZE
 
 MiB = 1024 * 1024
+L = TypeVar("L")
 
 
 def default_data_dir() -> Path:
@@ -27,7 +29,62 @@ def default_data_dir() -> Path:
     return Path(platformdirs.user_data_dir("shade-table", appauthor=False))
 
 
-class Settings(BaseSettings):
+@dataclass(frozen=True)
+class ServiceLimits:
+    """The limits the HTTP service applies itself (the renderer's are its own dataclasses)."""
+
+    max_body_bytes: int = limit(
+        4 * MiB, "a JSON body", unit="bytes", ge=1024, reader="HTTP body (server.limits)"
+    )
+    max_sheet_cells: int = limit(64, "a sheet's cells (ramps × views)", unit="cells")
+    max_frames: int = limit(120, "a turntable's frames", unit="frames")
+    max_queue: int = limit(
+        16,
+        "render jobs waiting; past it, 503 with Retry-After",
+        unit="jobs",
+        reader="render queue (server.rendering)",
+    )
+    render_timeout_s: float = limit(
+        60.0,
+        "a whole render request, sheets and turntables included; past it the render process "
+        "is stopped and restarted, and the request gets 503",
+        unit="s",
+        reader="render queue (server.rendering)",
+    )
+
+
+#: Every limit, in the order the docs list them: the one registry ``Settings``, ``/api/health``
+#: and the docs' tables (``tools/limits_table.py``) are made from. A new limits dataclass is
+#: one more line here; a new limit in an existing one, nothing.
+LIMITS: tuple[Limit, ...] = (
+    declared(MeshLimits, "upload (renderer.mesh)")
+    + declared(RenderLimits, "render cost (renderer.render.cost)")
+    + declared(ServiceLimits, "API (server.routes)")
+)
+
+
+def _limit_field(spec: Limit) -> tuple[type, Any]:
+    return spec.type, Field(
+        spec.default, description=spec.description, ge=spec.ge, gt=spec.gt, le=spec.le
+    )
+
+
+# The limit settings as pydantic fields, made from LIMITS; ``Settings`` adds the rest. (Typed
+# as Any: their names come from the registry, so mypy can't see them; code that wants them
+# typed asks for its dataclass, ``Settings.limits_for(MeshLimits)``.)
+_LimitSettings: Any = cast(
+    Any,
+    create_model(
+        "_LimitSettings",
+        __base__=BaseSettings,
+        **{spec.setting: _limit_field(spec) for spec in LIMITS},  # type: ignore[call-overload]
+    ),
+)
+
+
+class Settings(_LimitSettings):
+    """The settings; every limit of ``LIMITS`` is a field too (``settings.max_triangles``)."""
+
     model_config = SettingsConfigDict(env_prefix="SHADE_TABLE_", extra="ignore")
 
     data_dir: Path = Field(
@@ -40,11 +97,13 @@ class Settings(BaseSettings):
         "PostgreSQL: postgresql+psycopg://user:pass@host/db",
     )
     blob_store: Literal["folder", "database"] = Field(
-        "folder",
+        "folder",  # replaced by _default_blob_store when not set
         description=(
             "where uploads and parsed arrays are kept: 'folder' under data_dir, or 'database' "
             "(PostgreSQL only), shared by every server on that database; each server still "
-            "caches parsed arrays under its own data_dir"
+            "caches parsed arrays under its own data_dir. Default: 'database' when "
+            "database_url is PostgreSQL (servers sharing a database then share the uploads "
+            "too), 'folder' otherwise"
         ),
     )
     node_name: str | None = Field(
@@ -64,66 +123,6 @@ class Settings(BaseSettings):
         ),
     )
     api_key: str | None = Field(None, description="when set, writes need X-API-Key")
-    max_upload_bytes: int = Field(64 * MiB, ge=1)
-    max_body_bytes: int = Field(4 * MiB, ge=1024, description="JSON request bodies")
-    max_triangles: int = Field(5_000_000, ge=1)
-    max_vertices: int = Field(
-        MeshLimits.max_vertices,
-        ge=1,
-        description=("vertices of an uploaded mesh, after splitting at creases and seams"),
-    )
-    max_accessor_bytes: int = Field(
-        MeshLimits.max_accessor_bytes,
-        ge=1,
-        description=(
-            "glTF: bytes all accessors declare (count × element size), those without data "
-            "included, checked from the JSON before parsing"
-        ),
-    )
-    max_texture_size: int = Field(
-        MeshLimits.max_texture_size,
-        ge=1,
-        description=("texture side kept; larger textures are scaled down (with a warning)"),
-    )
-    max_texture_pixels: int = Field(
-        MeshLimits.max_texture_pixels,
-        ge=1,
-        description=("pixels of one texture as decoded, read from its header first"),
-    )
-    max_texture_bytes: int = Field(
-        MeshLimits.max_texture_bytes,
-        ge=0,
-        description=("all distinct textures of one mesh, RGBA after scaling down"),
-    )
-    upload_timeout_s: float = Field(
-        MeshLimits.max_load_seconds,
-        gt=0,
-        description=(
-            "processing one upload (unzip, parse, textures, normals), checked between steps"
-        ),
-    )
-    max_image: int = Field(4096, ge=16, le=MAX_SIZE, description="largest render side, pixels")
-    max_frame_samples: int = Field(
-        RenderLimits.max_frame_samples,
-        ge=1,
-        description=(
-            "G-buffer samples of one frame (width × height × MSAA × supersample²); 22 bytes each"
-        ),
-    )
-    max_request_pixels: int = Field(
-        RenderLimits.max_request_pixels,
-        ge=1,
-        description=("output pixels of a whole request (every sheet cell or turntable frame)"),
-    )
-    max_request_samples: int = Field(
-        RenderLimits.max_request_samples,
-        ge=1,
-        description=("samples a whole request shades (frames × samples a frame): its time budget"),
-    )
-    max_sheet_cells: int = Field(64, ge=1)
-    max_frames: int = Field(120, ge=1)
-    max_queue: int = Field(16, ge=1, description="render jobs waiting before 503")
-    render_timeout_s: float = Field(60.0, gt=0)
     gpu_cache_bytes: int = Field(512 * MiB, ge=0)
     mesh_cache_items: int = Field(32, ge=0, description="loaded meshes kept in memory")
     mesh_cache_bytes: int = Field(
@@ -140,13 +139,23 @@ class Settings(BaseSettings):
     def _expand(cls, value: Path) -> Path:
         return Path(value).expanduser()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _default_blob_store(cls, data: Any) -> Any:
+        """No blob store set: 'database' when the database is PostgreSQL, which other servers
+        may share (with a folder each they could not see each other's uploads: the default
+        that failed in issue 19), else 'folder'. A setting given explicitly wins."""
+        if isinstance(data, dict) and data.get("blob_store") is None:
+            from server.storage.db import is_postgresql
+
+            url = data.get("database_url")
+            shared = bool(url) and is_postgresql(str(url))
+            data = {**data, "blob_store": "database" if shared else "folder"}
+        return data
+
     @model_validator(mode="after")
     def _blob_store_needs_postgresql(self) -> "Settings":
-        if self.blob_store != "database":
-            return self
-        from server.storage.db import is_postgresql
-
-        if not is_postgresql(self.resolved_database_url):
+        if self.blob_store == "database" and not self.shared_database:
             raise ValueError(
                 "SHADE_TABLE_BLOB_STORE=database keeps blobs in PostgreSQL: set "
                 "SHADE_TABLE_DATABASE_URL to a postgresql+psycopg://... URL, or use "
@@ -155,37 +164,30 @@ class Settings(BaseSettings):
         return self
 
     @property
+    def shared_database(self) -> bool:
+        """Whether the database is PostgreSQL, which other servers may share."""
+        from server.storage.db import is_postgresql
+
+        return is_postgresql(self.resolved_database_url)
+
+    @property
     def node(self) -> str:
         return self.node_name or f"{socket.gethostname()}-{os.getpid()}"
 
     def limits(self) -> dict[str, int | float]:
-        """Every limit this server applies (the ``max_*`` and ``*_timeout_s`` settings), for
-        /api/health: clients can size their requests before they send them."""
-        return {
-            name: getattr(self, name)
-            for name in type(self).model_fields
-            if name.startswith("max_") or name.endswith("_timeout_s")
-        }
+        """Every limit this server applies (``LIMITS``), for /api/health: clients can size
+        their requests before they send them."""
+        return {spec.setting: getattr(self, spec.setting) for spec in LIMITS}
+
+    def limits_for(self, owner: type[L]) -> L:
+        """One limits dataclass with this server's values."""
+        return owner(**{s.attribute: getattr(self, s.setting) for s in LIMITS if s.owner is owner})
 
     def mesh_limits(self) -> MeshLimits:
-        return MeshLimits(
-            max_bytes=self.max_upload_bytes,
-            max_triangles=self.max_triangles,
-            max_vertices=self.max_vertices,
-            max_texture_size=self.max_texture_size,
-            max_accessor_bytes=self.max_accessor_bytes,
-            max_texture_pixels=self.max_texture_pixels,
-            max_texture_bytes=self.max_texture_bytes,
-            max_load_seconds=self.upload_timeout_s,
-        )
+        return self.limits_for(MeshLimits)
 
     def render_limits(self) -> RenderLimits:
-        return RenderLimits(
-            self.max_image,
-            self.max_frame_samples,
-            self.max_request_pixels,
-            self.max_request_samples,
-        )
+        return self.limits_for(RenderLimits)
 
     @property
     def resolved_database_url(self) -> str:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from renderer.errors import MeshError
+from renderer.limits import limit
 from renderer.mesh.edges import FeatureEdges
 from renderer.mesh.topology import bounds
 
@@ -36,27 +37,56 @@ _EDGE_COUNTS = ("welded_vertices", "inconsistent", "nonmanifold", "closed_side")
 
 @dataclass(frozen=True)
 class MeshLimits:
-    """What ``load`` accepts. Over a limit → ``LimitError`` (HTTP 413)."""
+    """What ``load`` accepts. Over a limit → ``LimitError`` (HTTP 413). Each field is declared
+    once here (``renderer/limits.py``): the server's settings and the docs are made from it."""
 
-    max_bytes: int = 64 * MiB  # the upload, and the unpacked total of a zip
-    #: after fanning polygons out (a k-gon is k − 2), counted before trimesh triangulates
-    max_triangles: int = 5_000_000
-    max_vertices: int = 15_000_000  # after splitting vertices at creases and seams
-    max_texture_size: int = 4096  # larger textures are downscaled (with a warning)
-    #: glTF accessors: what all of them declare (count × element size), those without data
-    #: (zero-filled) and sparse ones included, checked from the JSON. A file's own data is at
-    #: most ``max_bytes``; this leaves room for strided views, not for a 500-byte file that
-    #: declares 180M vertices (6 GB in trimesh)
-    max_accessor_bytes: int = 256 * MiB
-    #: one texture as decoded, read from its header first (a JPEG is decoded reduced when
-    #: that is enough): 8192² RGBA, 256 MiB for a moment, before it is scaled down to
-    #: ``max_texture_size``
-    max_texture_pixels: int = 8192 * 8192
-    #: every distinct texture of one mesh as kept (RGBA, after downscaling; one image used by
-    #: many materials counts once): four full-size 4096² textures
-    max_texture_bytes: int = 256 * MiB
-    #: the whole load (unzip, parse, textures, normals), checked between its steps
-    max_load_seconds: float = 60.0
+    max_bytes: int = limit(
+        64 * MiB,
+        "an upload, and a zip's unpacked total (each member read once, capped while inflating)",
+        unit="bytes",
+        setting="max_upload_bytes",
+    )
+    #: counted before trimesh triangulates, so a file of huge polygons is refused unparsed
+    max_triangles: int = limit(
+        5_000_000,
+        "a mesh's triangles, after polygons fan out (a k-gon is k − 2), counted from the file "
+        "before parsing",
+        unit="triangles",
+    )
+    max_vertices: int = limit(
+        15_000_000, "a mesh's vertices after splits at creases and seams", unit="vertices"
+    )
+    max_texture_size: int = limit(
+        4096, "a texture side; larger ones are downscaled with a warning", unit="pixels"
+    )
+    #: checked from the JSON. A file's own data is at most ``max_bytes``; this leaves room for
+    #: strided views, not for a 500-byte file that declares 180M vertices (6 GB in trimesh)
+    max_accessor_bytes: int = limit(
+        256 * MiB,
+        "what a glTF's accessors declare (count × element size; data-less and sparse ones "
+        "too), read from its JSON before parsing",
+        unit="bytes",
+    )
+    #: a JPEG is decoded reduced when that is enough: 8192² RGBA is 256 MiB for a moment,
+    #: before it is scaled down to ``max_texture_size``
+    max_texture_pixels: int = limit(
+        8192 * 8192, "one texture as decoded, read from its header first", unit="pixels"
+    )
+    #: four full-size 4096² textures
+    max_texture_bytes: int = limit(
+        256 * MiB,
+        "a mesh's distinct textures as kept (RGBA after downscaling; one image shared by many "
+        "materials counts once)",
+        unit="bytes",
+        ge=0,
+    )
+    max_load_seconds: float = limit(
+        60.0,
+        "the whole processing of one upload (unzip, parse, textures, normals), checked "
+        "between its steps",
+        unit="s",
+        setting="upload_timeout_s",
+    )
 
 
 @dataclass(eq=False)

@@ -1,9 +1,11 @@
 """What a render request will cost, known before any work starts, and the budget it must fit.
 
-A render's memory is its G-buffer (per sample: RGBA32F surface, R16F fwidth, 32-bit depth) and
-its output images; its time grows with the samples it shades and the frames it draws. Both are
-products of numbers in the request (size × MSAA × supersample² × frames), so a request over
-budget is refused with a ``LimitError`` naming the limit, instead of failing gigabytes later.
+A render's memory is its G-buffer (per sample: RGBA32F surface, RG16F fwidth and material,
+24-bit depth in a 32-bit word: ``GBUFFER_BYTES_PER_SAMPLE``, what ``renderer/gl/gbuffer.py``
+allocates) and its output images; its time grows with the samples it shades and the frames it
+draws. Both are products of numbers in the request (size × MSAA × supersample² × frames), so
+a request over budget is refused with a ``LimitError`` naming the limit, instead of failing
+gigabytes later.
 """
 
 from __future__ import annotations
@@ -11,23 +13,46 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from renderer.errors import LimitError
-from renderer.render.params import RenderParams
+from renderer.limits import limit, setting_of
+from renderer.render.params import MAX_SIZE, MAX_SUPERSAMPLED_SIDE, RenderParams
 
-#: G-buffer bytes per sample: RGBA32F surface + RG16F fwidth/material + 32-bit depth/stencil
+#: G-buffer bytes per sample: RGBA32F surface (16) + RG16F fwidth/material (4) + depth (4: the
+#: depth renderbuffer is GL_DEPTH_COMPONENT24, no stencil, which drivers keep in 32 bits)
 GBUFFER_BYTES_PER_SAMPLE = 16 + 4 + 4
 
 
 @dataclass(frozen=True)
 class RenderLimits:
-    """Per-request budgets; the server reads them from its settings (``SHADE_TABLE_MAX_...``).
+    """Per-request budgets; the server reads them from its settings (``SHADE_TABLE_MAX_...``,
+    made from these declarations: ``renderer/limits.py``).
 
     The defaults let a 4096² image with 4× MSAA through (a 1.5 GB G-buffer), and a 120-frame
     512² turntable, and keep several such requests at once inside a 24 GB machine."""
 
-    max_side: int = 4096  # largest output side, pixels
-    max_frame_samples: int = 4096 * 4096 * 4  # one frame's G-buffer samples
-    max_request_pixels: int = 64 * 1024 * 1024  # output pixels of every frame or cell together
-    max_request_samples: int = 256 * 1024 * 1024  # samples shaded by the whole request
+    max_side: int = limit(
+        MAX_SIZE,
+        f"an output image side (size × supersample stays within {MAX_SUPERSAMPLED_SIDE})",
+        unit="pixels",
+        setting="max_image",
+        ge=16,
+        le=MAX_SIZE,  # the render schema's own bound on a side
+    )
+    max_frame_samples: int = limit(
+        MAX_SIZE * MAX_SIZE * 4,
+        "one frame's G-buffer samples (width × height × MSAA × supersample², "
+        f"{GBUFFER_BYTES_PER_SAMPLE} bytes each); the default is a {MAX_SIZE}² frame at MSAA 4",
+        unit="samples",
+    )
+    max_request_pixels: int = limit(
+        64 * 1024 * 1024,
+        "the output pixels of a whole request: every sheet cell or turntable frame",
+        unit="pixels",
+    )
+    max_request_samples: int = limit(
+        256 * 1024 * 1024,
+        "the samples a whole request shades (frames × samples a frame): its time budget",
+        unit="samples",
+    )
 
 
 @dataclass(frozen=True)
@@ -56,7 +81,7 @@ def check(
     if max(w, h) > limits.max_side:
         raise LimitError(
             f"{max(w, h)} pixels a side is over this server's limit of "
-            f"{limits.max_side} (max_side)",
+            f"{limits.max_side} ({setting_of(RenderLimits, 'max_side')})",
             "size",
         )
     if c.samples > limits.max_frame_samples:

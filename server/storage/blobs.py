@@ -77,6 +77,22 @@ def check_key(key: str) -> str:
     return key
 
 
+def missing_blob_hint(blob_store: str, shared_database: bool) -> str:
+    """What to do about a blob the database names but this server can't read, naming the
+    setting: on a shared database the usual cause is servers that each keep their own folder."""
+    if blob_store == "folder" and shared_database:
+        return (
+            "this server keeps uploads in its own folder (SHADE_TABLE_BLOB_STORE=folder), so it "
+            "can't see those made through another server on the same database: run every "
+            "server with SHADE_TABLE_BLOB_STORE=database (the default with PostgreSQL), then "
+            "upload it again"
+        )
+    return (
+        f"it is gone from this server's blob store (SHADE_TABLE_BLOB_STORE={blob_store}): "
+        "upload it again"
+    )
+
+
 class BlobStore(Protocol):
     """What the services need from a blob store, whichever backend holds the bytes."""
 
