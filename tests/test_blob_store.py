@@ -135,3 +135,20 @@ def test_the_database_store_needs_postgresql(tmp_path):
             DatabaseBlobStore(engine, FolderBlobStore(tmp_path / "blobs"))
     finally:
         engine.dispose()
+
+
+@pytest.mark.postgres
+def test_an_upload_kept_in_the_folder_before_the_database_moves_there_when_read(store, pg_url):
+    """A server on PostgreSQL that kept the folder store (the old default) and now uses the
+    database still has its uploads: the first read stores each in the database, for all."""
+    key = hashlib.sha256(os.urandom(16)).hexdigest()
+    store.local.write_with("uploads", key, "", lambda p: p.write_bytes(b"old upload"))
+    assert not store.exists("uploads", key)
+    with store.local_file("uploads", key) as path:
+        assert path.read_bytes() == b"old upload"
+    assert store.exists("uploads", key) and not store.local.exists("uploads", key)
+    with store.local_file("uploads", key) as path:  # now from the database
+        assert path.read_bytes() == b"old upload"
+    store.delete("uploads", key)
+    with pytest.raises(BlobNotFound), store.local_file("uploads", key):
+        pass

@@ -58,12 +58,12 @@ def _npz(server: LiveServer, mesh_id: str) -> list:
 
 @pytest.fixture(scope="module")
 def pair(pg_url, tmp_path_factory):
-    """Servers "a" and "b": separate data folders, one PostgreSQL, blobs in the database."""
+    """Servers "a" and "b": separate data folders, one PostgreSQL, blobs in the database (no
+    SHADE_TABLE_BLOB_STORE: on PostgreSQL that is the default)."""
     servers = [
         LiveServer(
             tmp_path_factory.mktemp(f"node-{name}"),
             pg_url,
-            blob_store="database",
             node_name=name,
             max_upload_bytes=64 * MiB,
         )
@@ -127,6 +127,32 @@ def test_what_one_server_stores_the_other_serves_and_a_delete_reaches_both(pair)
         assert _npz(b, mesh_id) == []
         assert cb.get(f"api/meshes/{mesh_id}").status_code == 404
         assert mesh_id not in [m["id"] for m in ca.get("api/meshes").json()["items"]]
+
+
+@pytest.mark.postgres
+def test_a_server_told_to_keep_its_own_folder_names_the_setting_it_lacks(pair, start_server):
+    """Issue 19's default that failed: a server on the shared PostgreSQL with a folder store
+    can't read an upload made through another. It says which setting shares them."""
+    a = pair[0]
+    c = start_server(database_url=a.database_url, blob_store="folder", node_name="c")
+    with a.client() as ca, c.client() as cc:
+        assert cc.get("api/health").json()["blob_store"] == "folder"
+        r = ca.post("api/meshes", files={"file": ("tetra.obj", _obj(uuid.uuid4().hex))})
+        assert r.status_code == 201, r.text
+        mesh_id = r.json()["id"]
+        r = cc.post("api/render", json={"mesh": mesh_id, **SMALL})
+        assert r.status_code == 410, r.text
+        assert r.json()["error"] == {
+            "code": "gone",
+            "field": "mesh",
+            "message": f"the stored data of mesh {mesh_id!r} is missing: this server keeps "
+            "uploads in its own folder (SHADE_TABLE_BLOB_STORE=folder), so it can't see those "
+            "made through another server on the same database: run every server with "
+            "SHADE_TABLE_BLOB_STORE=database (the default with PostgreSQL), then upload it "
+            "again",
+        }
+        # the servers on the default still render it
+        assert ca.post("api/render", json={"mesh": mesh_id, **SMALL}).status_code == 200
 
 
 @pytest.mark.postgres

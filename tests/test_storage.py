@@ -175,3 +175,47 @@ def test_blob_writes_are_atomic(tmp_path):
     assert not os.path.exists(tmp.name)
     with pytest.raises(ValueError):
         blobs.path("uploads", "../etc")
+
+
+@pytest.mark.parametrize(
+    "env, blob_store",
+    [
+        ({}, "folder"),  # SQLite: one machine, one folder
+        ({"SHADE_TABLE_DATABASE_URL": "sqlite:////tmp/x.db"}, "folder"),
+        ({"SHADE_TABLE_DATABASE_URL": "postgresql+psycopg://u@db/shade"}, "database"),
+        ({"SHADE_TABLE_DATABASE_URL": "postgresql://u@db/shade"}, "database"),
+        (  # an explicit setting wins
+            {
+                "SHADE_TABLE_DATABASE_URL": "postgresql+psycopg://u@db/s",
+                "SHADE_TABLE_BLOB_STORE": "folder",
+            },
+            "folder",
+        ),
+    ],
+)
+def test_the_blob_store_defaults_to_one_every_server_on_the_database_shares(
+    monkeypatch, tmp_path, env, blob_store
+):
+    """Servers sharing a PostgreSQL must share the uploads too, so that is the default there
+    (with a folder each, server B answered 410 for an upload made on A)."""
+    from server.settings import Settings
+
+    monkeypatch.setenv("SHADE_TABLE_DATA_DIR", str(tmp_path))
+    for key in ("SHADE_TABLE_DATABASE_URL", "SHADE_TABLE_BLOB_STORE"):
+        monkeypatch.delenv(key, raising=False)
+    for key, value in env.items():
+        monkeypatch.setenv(key, value)
+    assert Settings().blob_store == blob_store
+
+
+def test_the_missing_blob_message_names_the_setting():
+    from server.storage.blobs import missing_blob_hint
+
+    assert "SHADE_TABLE_BLOB_STORE=database" in missing_blob_hint("folder", True)
+    assert missing_blob_hint("folder", False) == (
+        "it is gone from this server's blob store (SHADE_TABLE_BLOB_STORE=folder): upload it again"
+    )
+    assert missing_blob_hint("database", True) == (
+        "it is gone from this server's blob store (SHADE_TABLE_BLOB_STORE=database): upload it "
+        "again"
+    )

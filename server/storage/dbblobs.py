@@ -11,12 +11,16 @@ key at once store it once, the second waiting on the first's transaction and the
 blob there. Keys are content addresses, so the blob it finds holds the same bytes.
 
 Kinds named in ``cached_kinds`` (the parsed arrays) are also kept in this server's own folder
-and read from there, fetched from the database on a miss. Whether such a copy may still be
-used is not this store's question: the services check the shared metadata first.
+and read from there, fetched from the database on a miss. A blob of another kind that the
+database lacks but the folder holds (an upload from before the server used the database) is
+moved from the folder into the database when it is read, so the other servers have it too.
+Whether a cached copy may still be used is not this store's question: the services check the
+shared metadata first.
 """
 
 import contextlib
 import math
+import os
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
@@ -89,7 +93,19 @@ class DatabaseBlobStore:
             yield path
             return
         with self._scratch(suffix) as tmp:
-            self._get(kind, name, tmp)
+            try:
+                self._get(kind, name, tmp)
+            except BlobNotFound:
+                if not self.local.exists(kind, key, suffix):
+                    raise
+                # Kept in this server's folder before it used the database (the folder store
+                # was the default on PostgreSQL too): move it there, so every server has it.
+                old = self.local.path(kind, key, suffix)
+                self._put(kind, name, old)
+                try:
+                    os.replace(old, tmp)
+                except FileNotFoundError:  # another request of this server moved it first
+                    self._get(kind, name, tmp)
             yield tmp
 
     def delete(self, kind: str, key: str, suffix: str = "") -> None:
