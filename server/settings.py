@@ -21,7 +21,7 @@ from renderer.mesh import MeshLimits
 from renderer.render.cost import RenderLimits
 
 MiB = 1024 * 1024
-L = TypeVar("L")
+LimitsT = TypeVar("LimitsT")
 
 
 def default_data_dir() -> Path:
@@ -179,7 +179,7 @@ class Settings(_LimitSettings):
         their requests before they send them."""
         return {spec.setting: getattr(self, spec.setting) for spec in LIMITS}
 
-    def limits_for(self, owner: type[L]) -> L:
+    def limits_for(self, owner: type[LimitsT]) -> LimitsT:
         """One limits dataclass with this server's values."""
         return owner(**{s.attribute: getattr(self, s.setting) for s in LIMITS if s.owner is owner})
 

@@ -160,7 +160,7 @@ class LiveServer:
     def blob_names(self, kind: str) -> list[str]:
         """The blobs of one kind this server stores (``uploads``: sha256 names; ``meshes``:
         ``<id>.npz``), from its folder or from PostgreSQL, whichever it uses."""
-        if self.settings.get("blob_store") != "database":
+        if self.health["blob_store"] != "database":  # as the server resolved its default
             return sorted(
                 p.name
                 for p in (self.data_dir / "blobs" / kind).glob("*/*")

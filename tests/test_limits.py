@@ -164,6 +164,7 @@ def test_the_table_tool_checks_and_rewrites(tmp_path, monkeypatch, capsys):
 
 
 DOCS = [ROOT / "README.md", ROOT / "docs" / "DESIGN.md", ROOT / "docs" / "RENDERING.md"]
+HOSTILE = ROOT / "docs" / "HOSTILE.md"
 CODE = [
     ROOT / "renderer/render/cost.py",
     ROOT / "renderer/gl/gbuffer.py",
@@ -198,8 +199,13 @@ def test_every_bytes_a_sample_figure_is_the_codes():
         for m in re.finditer(r"(\d+)² x (\d+) samples is (\d+) MiB", text):
             side, msaa, mib = map(int, m.groups())
             assert mib == side * side * msaa * GBUFFER_BYTES_PER_SAMPLE // MiB, path.name
+    # the refusals hostile.py recorded: samples × bytes a sample, as cost.check words it
+    for m in re.finditer(r"([\d,]+) samples a frame \(([\d.]+) GiB of G-buffer\)", _text(HOSTILE)):
+        samples, gib = int(m.group(1).replace(",", "")), float(m.group(2))
+        assert gib == round(samples * GBUFFER_BYTES_PER_SAMPLE / 2**30, 1), m.group(0)
+        found[HOSTILE.name] = found.get(HOSTILE.name, 0) + 1
     # each says it somewhere, so a reworded figure can't slip past unread
-    assert set(found) >= {"README.md", "DESIGN.md", "RENDERING.md", "gbuffer.py"}
+    assert set(found) >= {"README.md", "DESIGN.md", "RENDERING.md", "HOSTILE.md", "gbuffer.py"}
 
 
 def _rendering_gbuffer_formats() -> dict[str, str]:

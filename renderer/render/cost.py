@@ -26,7 +26,7 @@ class RenderLimits:
     """Per-request budgets; the server reads them from its settings (``SHADE_TABLE_MAX_...``,
     made from these declarations: ``renderer/limits.py``).
 
-    The defaults let a 4096² image with 4× MSAA through (a 1.5 GB G-buffer), and a 120-frame
+    The defaults let a 4096² image with 4× MSAA through (a 1.5 GiB G-buffer), and a 120-frame
     512² turntable, and keep several such requests at once inside a 24 GB machine."""
 
     max_side: int = limit(
