@@ -3,6 +3,10 @@
 Read through ``get_settings()`` (cached) or, inside a request, the ``SettingsDep`` alias; an app
 made with ``create_app(settings)`` uses the object it was given, so tests never touch the
 environment.
+
+The limits are not written out here: each is declared once, as a ``renderer.limits.limit()``
+field of its subsystem's dataclass, and ``LIMITS`` below gathers them; their ``Settings`` fields
+are made from it (docs/ARCHITECTURE.md, "How to add a limit").
 """
 
 import os
@@ -69,9 +73,10 @@ def _limit_field(spec: Limit) -> tuple[type, Any]:
     )
 
 
-# The limit settings as pydantic fields, made from LIMITS; ``Settings`` adds the rest. (Typed
-# as Any: their names come from the registry, so mypy can't see them; code that wants them
-# typed asks for its dataclass, ``Settings.limits_for(MeshLimits)``.)
+# The limit settings as pydantic fields, made from LIMITS; ``Settings`` adds the rest. Cast to
+# Any: their names come from the registry, so no type checker can see them (pydantic's mypy
+# plugin would type the made model as having none, and refuse ``settings.max_queue``); code
+# that wants them typed asks for its dataclass, ``settings.limits_for(MeshLimits)``.
 _LimitSettings: Any = cast(
     Any,
     create_model(
