@@ -5,8 +5,10 @@
     read(data, filename="oneshad.shd")    -> Ramp named "oneshad" (format from the ending)
 
 Every writer takes ``width`` (resample the ramp to that many texels first) and the options its
-``Format.options`` lists; values may be strings, as from a query string. Readers turn damaged
-input into ``FormatError`` naming the line or field, and input over a limit into ``LimitError``.
+``Format.options`` declares (``options.Option`` specs); values may be strings, as from a query
+string. ``resolve`` checks them (the one place options are checked) and ``cost`` says what the
+export will take, before any work. Readers turn damaged input into ``FormatError`` naming the
+line or field, and input over a limit into ``LimitError``.
 """
 
 from dataclasses import replace
@@ -27,12 +29,16 @@ from renderer.formats import (
     shd,
     tam,
 )
-from renderer.formats.base import Format, int_option
-from renderer.ramp.model import MAX_WIDTH, MIN_WIDTH, Ramp
+from renderer.formats import options as _options
+from renderer.formats.base import Format
+from renderer.formats.cost import Cost
+from renderer.ramp.model import Ramp
 
 __all__ = [
     "FORMATS",
     "Format",
+    "cost",
+    "resolve",
     "format_for_path",
     "name_from_path",
     "names",
@@ -57,25 +63,13 @@ FORMATS: dict[str, Format] = {
 }
 
 # File name endings, longest first wins: "toon.three.png" is a three.js map, "toon.png" a strip.
+# Each format's own endings, and a few other names files go by.
+_ALIASES = {".png16.png": "png16", ".raw": "bin"}
 _SUFFIXES = {
-    ".three.png": "three",
-    ".matcap.png": "matcap",
-    ".png16.png": "png16",
-    ".16.png": "png16",
-    ".json": "json",
-    ".png": "png",
-    ".bin": "bin",
-    ".raw": "bin",
-    ".npy": "npy",
-    ".shd": "shd",
-    ".ggr": "ggr",
-    ".tres": "tres",
-    ".css": "css",
-    ".glsl": "glsl",
-    ".hlsl": "hlsl",
-    ".h": "h",
-    ".py": "blender",
+    **{ext: name for name, fmt in FORMATS.items() for ext in fmt.extensions()},
+    **_ALIASES,
 }
+_ENDINGS = sorted(_SUFFIXES, key=len, reverse=True)
 
 
 def names() -> list[str]:
@@ -95,19 +89,32 @@ def get(name: object) -> Format:
     return FORMATS[name.lower()]
 
 
-def write(ramp: Ramp, name: str, **options) -> bytes:
-    """The ramp as a file in format ``name``. Unknown options -> FormatError naming them."""
+def resolve(name: str, options: dict) -> dict:
+    """The options sent for format ``name`` (strings or JSON values) checked against its
+    specs: every option typed, defaults filled in (``width`` is ``None`` for the ramp's own).
+    An unknown option or a bad value is an ``OptionError`` naming it."""
     fmt = get(name)
-    if "width" in options:
-        ramp = ramp.with_width(int_option(options, "width", ramp.width, MIN_WIDTH, MAX_WIDTH))
-        options = {k: v for k, v in options.items() if k != "width"}
-    unknown = sorted(set(options) - set(fmt.options))
-    if unknown:
-        accepted = ", ".join(["width", *fmt.options])
-        raise FormatError(
-            f"format {fmt.name} takes no option {unknown[0]!r}; it takes {accepted}", unknown[0]
-        )
-    return fmt.write(ramp, **options)
+    return _options.resolve(fmt.name, fmt.options, options)
+
+
+def cost(name: str, values: dict, width: int, ramps: int = 1) -> Cost:
+    """What writing ``ramps`` ramps of ``width`` texels in format ``name`` with resolved
+    ``values`` takes (``cost.Cost``), from the request alone."""
+    return get(name).cost(values, values.get("width") or width, ramps)
+
+
+def write(ramp: Ramp, name: str, **options) -> bytes:
+    """The ramp as a file in format ``name``; ``options`` as sent (checked by ``resolve``)."""
+    return write_resolved(ramp, name, resolve(name, options))
+
+
+def write_resolved(ramp: Ramp, name: str, values: dict) -> bytes:
+    """The ramp as a file in format ``name`` for options ``resolve`` gave."""
+    values = dict(values)
+    width = values.pop("width", None)
+    if width is not None:
+        ramp = ramp.with_width(width)
+    return get(name).write(ramp, **values)
 
 
 def read(data: bytes, name: str | None = None, *, filename: object = None) -> Ramp:
@@ -142,7 +149,7 @@ def name_from_path(path: object) -> str:
     characters; ``""`` when nothing is left."""
     base = PureWindowsPath(str(path)).name  # splits on both separators
     lower = base.lower()
-    for suffix in sorted(_SUFFIXES, key=len, reverse=True):
+    for suffix in _ENDINGS:
         if lower.endswith(suffix):
             base = base[: -len(suffix)]
             break
@@ -154,7 +161,7 @@ def name_from_path(path: object) -> str:
 def format_for_path(path) -> str:
     """The format a file name's ending implies (``.ggr`` -> ``ggr``)."""
     lower = PurePath(str(path)).name.lower()
-    for suffix in sorted(_SUFFIXES, key=len, reverse=True):
+    for suffix in _ENDINGS:
         if lower.endswith(suffix) and len(lower) > len(suffix) - 1:
             return _SUFFIXES[suffix]
     ending = PurePath(lower).suffix or lower

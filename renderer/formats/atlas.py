@@ -19,18 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderer.formats.base import (
-    MAPPING_OPTION,
-    Format,
-    FormatError,
-    LimitError,
-    int_option,
-    mapping_option,
-    shortest_float,
-)
+from renderer.formats.base import Format, LimitError, shortest_float
 from renderer.formats.bundle import zip_files
+from renderer.formats.cost import BASE_BYTES, Cost
 from renderer.formats.image import _encode_png8
-from renderer.ramp.model import MAX_WIDTH, MIN_WIDTH, Ramp, sample
+from renderer.formats.options import MAPPING, Option, OptionError, resolve, specs
+from renderer.ramp.model import Ramp, sample
 
 MAX_RAMPS = 64
 MAX_ROW_HEIGHT = 64
@@ -40,7 +34,7 @@ MAX_HEIGHT = 4096
 
 @dataclass(frozen=True)
 class Atlas:
-    texels: np.ndarray  # (H, W, 4) float32, sRGB-encoded
+    levels: np.ndarray  # (H, W, 4) uint8, sRGB-encoded: what atlas.png holds
     names: list[str]
     v: list[float]  # row centre of each ramp, from the top row
     rows: list[tuple[int, int]]  # each ramp's table rows, first and last
@@ -50,38 +44,29 @@ class Atlas:
 
 
 def _names(ramps: list[Ramp]) -> list[str]:
-    """The ramps' names, made unique (``toon``, ``toon-2``); unnamed ones ``ramp-<i>``."""
-    seen: dict[str, int] = {}
+    """The ramps' names, made unique (``toon``, ``toon-2``; a ``toon-2`` already taken by
+    another ramp moves the second ``toon`` on to ``toon-3``); unnamed ones ``ramp-<i>``."""
+    wanted = [ramp.name or f"ramp-{i + 1}" for i, ramp in enumerate(ramps)]
+    used: set[str] = set()
     out = []
-    for i, ramp in enumerate(ramps):
-        name = ramp.name or f"ramp-{i + 1}"
-        if name in seen:
-            seen[name] += 1
-            name = f"{name}-{seen[name]}"
-        seen.setdefault(name, 1)
-        out.append(name)
+    for i, name in enumerate(wanted):
+        unique, k = name, 1
+        # a later ramp's own name is kept for it: "a", "a", "a-2" gives a, a-3, a-2
+        while unique in used or (unique != name and unique in wanted[i + 1 :]):
+            k += 1
+            unique = f"{name}-{k}"
+        used.add(unique)
+        out.append(unique)
     return out
 
 
-def build(
-    ramps: list[Ramp],
-    width: object = None,
-    row_height: object = 1,
-    padding: object = 1,
-    mapping: object = "clamped",
-) -> Atlas:
+def build(ramps: list[Ramp], width: int | None, row_height: int, padding: int, mapping: str) -> Atlas:
+    """The atlas of ``ramps`` for resolved options (``ATLAS_OPTIONS``)."""
     if not ramps:
-        raise FormatError("give at least one ramp", "ramps")
+        raise OptionError("give at least one ramp", "ramps")
     if len(ramps) > MAX_RAMPS:
         raise LimitError(f"{len(ramps)} ramps is over the limit of {MAX_RAMPS}", "ramps")
-    w = (
-        int_option({"width": width}, "width", max(r.width for r in ramps), MIN_WIDTH, MAX_WIDTH)
-        if width is not None
-        else max(r.width for r in ramps)
-    )
-    row_height = int_option({"row_height": row_height}, "row_height", 1, 1, MAX_ROW_HEIGHT)
-    padding = int_option({"padding": padding}, "padding", 1, 0, MAX_PADDING)
-    mapping = mapping_option(mapping)
+    w = width if width is not None else max(r.width for r in ramps)
     band = row_height + 2 * padding
     height = band * len(ramps)
     if height > MAX_HEIGHT:
@@ -89,14 +74,17 @@ def build(
             f"{len(ramps)} ramps of {band} rows is {height} rows, over the limit of {MAX_HEIGHT}",
             "row_height",
         )
-    texels = np.empty((height, w, 4), dtype=np.float32)
+    # uint8 from the start: the float32 texels and their float64 copy of a 4096² atlas were
+    # 0.8 GB before the PNG's 64 MiB
+    levels = np.empty((height, w, 4), dtype=np.uint8)
     v, rows = [], []
     for k, ramp in enumerate(ramps):
-        texels[k * band : (k + 1) * band] = sample(ramp, w, mapping)[None]
+        table = np.clip(sample(ramp, w, mapping).astype(np.float64), 0, 1)
+        levels[k * band : (k + 1) * band] = np.round(table * 255).astype(np.uint8)[None]
         first = k * band + padding
         rows.append((first, first + row_height - 1))
         v.append((first + row_height / 2) / height)
-    return Atlas(texels, _names(ramps), v, rows, row_height, padding, mapping)
+    return Atlas(levels, _names(ramps), v, rows, row_height, padding, mapping)
 
 
 def _identifier(name: str) -> str:
@@ -105,7 +93,7 @@ def _identifier(name: str) -> str:
 
 
 def index(atlas: Atlas) -> dict:
-    h, w = atlas.texels.shape[:2]
+    h, w = atlas.levels.shape[:2]
     return {
         "width": w,
         "height": h,
@@ -122,7 +110,7 @@ def index(atlas: Atlas) -> dict:
 
 
 def glsl(atlas: Atlas) -> str:
-    h, w = atlas.texels.shape[:2]
+    h, w = atlas.levels.shape[:2]
     n = len(atlas.names)
     u = "max(N·L, 0)" if atlas.mapping == "clamped" else "0.5·N·L + 0.5"
     ids, used = [], set()
@@ -156,17 +144,16 @@ def glsl(atlas: Atlas) -> str:
 
 
 def png(atlas: Atlas) -> bytes:
-    rgba = np.round(np.clip(atlas.texels.astype(np.float64), 0, 1) * 255).astype(np.uint8)
-    return _encode_png8(rgba, {"Software": "shade-table", "Title": "shade-table atlas"})
+    return _encode_png8(atlas.levels, {"Software": "shade-table", "Title": "shade-table atlas"})
 
 
 def write_atlas(ramps: list[Ramp], **options) -> bytes:
-    unknown = sorted(set(options) - set(_OPTIONS))
-    if unknown:
-        raise FormatError(
-            f"an atlas takes no option {unknown[0]!r}; it takes {', '.join(_OPTIONS)}", unknown[0]
-        )
-    atlas = build(ramps, **options)
+    """The atlas zip of ``ramps``; ``options`` as a client sent them (checked here against
+    ``ATLAS_OPTIONS``) or resolved already."""
+    return zip_atlas(build(ramps, **resolve("atlas", ATLAS_OPTIONS, options)))
+
+
+def zip_atlas(atlas: Atlas) -> bytes:
     return zip_files(
         {
             "atlas.png": png(atlas),
@@ -176,14 +163,37 @@ def write_atlas(ramps: list[Ramp], **options) -> bytes:
     )
 
 
-_OPTIONS = {
-    "width": "texels across (default: the widest ramp's width)",
-    "row_height": f"rows per ramp, 1..{MAX_ROW_HEIGHT} (default 1)",
-    "padding": f"copies of each ramp's row above and below it, 0..{MAX_PADDING} (default 1): "
-    "bilinear reads between ramps never mix two ramps",
-    "mapping": MAPPING_OPTION,
-}
+def atlas_cost(values: dict, width: int, ramps: int = 1) -> Cost:
+    """The RGBA8 atlas, Pillow's copy and a worst-case PNG; one ramp's float64 table at a
+    time; a few operations a texel."""
+    w = values.get("width") or width
+    texels = w * ramps * (values["row_height"] + 2 * values["padding"])
+    return Cost(BASE_BYTES + 3 * 4 * texels + 64 * w, 4 * texels, "row_height")
 
+
+#: the atlas options beside ``width`` (which here means the atlas's, default the widest ramp's)
+ATLAS_OPTIONS = specs(
+    Option(
+        "row_height",
+        "int",
+        "rows per ramp",
+        default=1,
+        lo=1,
+        hi=MAX_ROW_HEIGHT,
+        cost="bytes and work grow with width × ramps × (row_height + 2 padding)",
+    ),
+    Option(
+        "padding",
+        "int",
+        "copies of each ramp's row above and below it, so bilinear reads between ramps never "
+        "mix two ramps",
+        default=1,
+        lo=0,
+        hi=MAX_PADDING,
+        cost="bytes and work grow with width × ramps × (row_height + 2 padding)",
+    ),
+    MAPPING,
+)
 FORMATS = {
     "atlas": Format(
         name="atlas",
@@ -192,8 +202,9 @@ FORMATS = {
         description="several ramps in one texture (POST /api/ramps/atlas; here an atlas of "
         "one): atlas.png with a padded band per ramp, atlas.json (name → v of the "
         "row centre) and atlas.glsl (a lookup)",
-        write=lambda ramp, **options: write_atlas([ramp], **options),
+        write=lambda ramp, **values: zip_atlas(build([ramp], None, **values)),
         lossy="8 bits per channel; all ramps at one width",
-        options={k: v for k, v in _OPTIONS.items() if k != "width"},
+        options=ATLAS_OPTIONS,
+        cost=atlas_cost,
     ),
 }

@@ -1,4 +1,4 @@
-"""What every format module shares: the ``Format`` record, option parsing, text decoding,
+"""What every format module shares: the ``Format`` record, text decoding,
 number formatting and turning a sampled table back into a ramp.
 
 Readers turn every damaged input into ``FormatError`` (naming the line or field) or, for input
@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from renderer.errors import FormatError, LimitError, RampError, whole_number
+from renderer.errors import FormatError, LimitError, RampError
+from renderer.formats.cost import Cost, text_cost
+from renderer.formats.options import WIDTH, Option
 from renderer.ramp.color import linear_to_srgb, srgb_to_linear
 from renderer.ramp.model import (
-    ENCODINGS,
-    MAPPINGS,
     MAX_STOPS,
     MAX_WIDTH,
     MIN_WIDTH,
@@ -39,9 +39,11 @@ Reader = Callable[[bytes], Ramp]
 class Format:
     """One ramp file format.
 
-    ``write(ramp, **options) -> bytes``; ``read(data) -> Ramp`` or ``None`` for write-only
-    formats. ``options`` maps each accepted writer option to a one-line description; ``lossy``
-    says what a file in this format does not keep (empty when it keeps the table exactly).
+    ``write(ramp, **values) -> bytes`` takes the options ``options`` declares, already checked
+    and typed (``options.resolve``); ``read(data) -> Ramp`` or ``None`` for write-only
+    formats. ``lossy`` says what a file in this format does not keep (empty when it keeps the
+    table exactly). ``cost(values, width, ramps)`` is what writing it takes (``cost.Cost``),
+    known before it starts.
     """
 
     name: str
@@ -51,7 +53,8 @@ class Format:
     write: Writer
     read: Reader | None = None
     lossy: str = ""
-    options: Mapping[str, str] = field(default_factory=dict)
+    options: Mapping[str, Option] = field(default_factory=dict)
+    cost: Callable[..., Cost] = field(default=text_cost(16), compare=False)
     # The file name's ending when it depends on the options (a bundle's ".godot.zip").
     extension_for: Callable[[Mapping], str] | None = None
 
@@ -59,73 +62,57 @@ class Format:
     def readable(self) -> bool:
         return self.read is not None
 
-    def file_extension(self, options: Mapping) -> str:
-        return self.extension_for(options) if self.extension_for else self.extension
+    def file_extension(self, values: Mapping) -> str:
+        """The file name's ending for resolved option ``values``."""
+        return self.extension_for(values) if self.extension_for else self.extension
+
+    def extensions(self) -> list[str]:
+        """Every ending a file of this format may have (a bundle's one per target)."""
+        if self.extension_for is None:
+            return [self.extension]
+        choices = next((o.choices for o in self.options.values() if o.required), ())
+        return [self.extension_for({o.name: c for o in self.options.values()}) for c in choices]
 
     def describe(self) -> dict:
-        """A JSON-ready summary (for ``GET /api/formats`` and the CLI)."""
+        """A JSON-ready summary (for ``GET /api/formats`` and the CLI): every option typed."""
         return {
             "name": self.name,
             "extension": self.extension,
+            "extensions": self.extensions(),
             "media_type": self.media_type,
             "description": self.description,
             "readable": self.readable,
             "lossy": self.lossy,
-            "options": dict(self.options),
+            "options": [spec.describe() for spec in (WIDTH, *self.options.values())],
         }
+
+
+#: what no file name keeps: C0 controls (NUL included), DEL, C1 controls, and the
+#: bidirectional marks, embeddings, overrides and isolates (U+202E shows "gpj.exe" as
+#: "exe.jpg")
+CONTROL_CHARS = re.compile(r"[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
+def strip_controls(text: str) -> str:
+    """``text`` without ``CONTROL_CHARS`` (for zip member names and download names)."""
+    return CONTROL_CHARS.sub("", text)
 
 
 def file_stem(name: str, fallback: str = "ramp") -> str:
     """A file-name-safe stem from a ramp name: 'Lander two-tone' -> 'lander-two-tone'."""
-    text = unicodedata.normalize("NFKC", name or "").strip()
-    text = re.sub(r"[\\/:*?\"<>|\x00-\x1f\x7f]+", "", text)
+    text = strip_controls(unicodedata.normalize("NFKC", name or "")).strip()
+    text = re.sub(r"[\\/:*?\"<>|]+", "", text)
     text = re.sub(r"\s+", "-", text).strip(".-").lower()
     return text[:100] or fallback
 
 
-# --- writer options ------------------------------------------------------------------------
-
-# ASCII digits only ("²".isdigit() is true, but int() refuses it), and under Python's
-# 4300-digit limit for int(str).
-_INTEGER = re.compile(r"\s*[+-]?[0-9]{1,4000}\s*")
+# --- texels ------------------------------------------------------------------------------
 
 
-def int_option(options: Mapping, key: str, default: int, lo: int, hi: int) -> int:
-    """An integer option; strings of digits (query parameters) are accepted."""
-    value = options.get(key, default)
-    if isinstance(value, str) and _INTEGER.fullmatch(value):
-        value = int(value)
-    return whole_number(value, key, lo, hi, FormatError)
-
-
-def choice_option(options: Mapping, key: str, default: str, choices: tuple) -> str:
-    value = options.get(key, default)
-    if isinstance(value, int) and not isinstance(value, bool):
-        value = str(value)
-    if value not in choices:
-        raise FormatError(f"must be one of {', '.join(map(str, choices))}, got {value!r:.40}", key)
-    return value
-
-
-MAPPING_OPTION = (
-    "clamped (u = max(N·L, 0), default) or half_lambert (for consumers that "
-    "index with u = 0.5·N·L + 0.5: three.js, Unity Toon): the table resampled so "
-    "it shades as the clamped one does"
-)
-ENCODING_OPTION = "srgb (default) or linear: linear-light colour channels"
-
-
-def mapping_option(value: object) -> str:
-    """The ``mapping`` writer option (docs/DESIGN.md §2), validated; ``FormatError`` otherwise."""
-    return choice_option({"mapping": value}, "mapping", "clamped", MAPPINGS)
-
-
-def texels(ramp: Ramp, mapping: object = "clamped", encoding: object = "srgb") -> np.ndarray:
-    """The (W, 4) float32 table a texel writer writes, for the ``mapping`` and ``encoding``
-    options (strings from a query string, or already parsed). Every writer that writes texels
-    goes through here, so the options mean the same in each."""
-    mapping = mapping_option(mapping)
-    encoding = choice_option({"encoding": encoding}, "encoding", "srgb", ENCODINGS)
+def texels(ramp: Ramp, mapping: str = "clamped", encoding: str = "srgb") -> np.ndarray:
+    """The (W, 4) float32 table a texel writer writes, for the (resolved) ``mapping`` and
+    ``encoding`` options. Every writer that writes texels goes through here, so the options
+    mean the same in each."""
     return sample(ramp, mapping=mapping, encoding=encoding)
 
 

@@ -12,19 +12,15 @@ import re
 import zipfile
 
 from renderer.formats import blender, code, godot, image, raw
-from renderer.formats.base import Format, FormatError, choice_option, file_stem
+from renderer.formats.base import Format, file_stem, strip_controls
+from renderer.formats.cost import text_cost
+from renderer.formats.options import Option, specs
 from renderer.ramp.model import Ramp
 
 TARGETS = ("godot", "unity", "three", "blender", "gl")
 UNITY_MIN_WIDTH = 256  # the ramp width Unity toon shaders' sample ramps have (256×4)
 UNITY_HEIGHT = 4
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # fixed, so one ramp always gives the same bytes
-
-
-def target_option(options) -> str:
-    if options.get("target") is None:
-        raise FormatError(f"give the target engine: {', '.join(TARGETS)}", "target")
-    return choice_option(options, "target", "godot", TARGETS)
 
 
 def _digest(ramp: Ramp, salt: str) -> str:
@@ -36,7 +32,8 @@ def zip_files(files: dict[str, bytes]) -> bytes:
     out = io.BytesIO()
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
         for name, data in files.items():
-            info = zipfile.ZipInfo(name, _ZIP_TIME)
+            # no NUL or bidirectional override in a member's name, whatever the ramp is called
+            info = zipfile.ZipInfo(strip_controls(name), _ZIP_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             z.writestr(info, data)
@@ -384,15 +381,15 @@ _BUILDERS = {"godot": _godot, "unity": _unity, "three": _three, "blender": _blen
 
 def bundle_files(ramp: Ramp, target: str) -> dict[str, bytes]:
     """The bundle's files by name, before zipping."""
-    return _BUILDERS[target_option({"target": target})](ramp, file_stem(ramp.name))
+    return _BUILDERS[target](ramp, file_stem(ramp.name))
 
 
-def write_bundle(ramp: Ramp, target: object = None) -> bytes:
-    return zip_files(bundle_files(ramp, target_option({"target": target})))
+def write_bundle(ramp: Ramp, target: str) -> bytes:
+    return zip_files(bundle_files(ramp, target))
 
 
-def _extension(options) -> str:
-    return f".{target_option(options)}.zip"
+def _extension(values) -> str:
+    return f".{values['target']}.zip"
 
 
 FORMATS = {
@@ -405,7 +402,11 @@ FORMATS = {
         write=write_bundle,
         lossy="as the formats inside it: godot png + tres, unity 8-bit half-Lambert png, "
         "three red-channel png, blender ColorRamp, gl float32",
-        options={"target": f"the engine: {', '.join(TARGETS)} (required)"},
+        options=specs(
+            Option("target", "choice", "the engine", choices=TARGETS, required=True)
+        ),
+        # a Unity bundle's strip is at least 256 texels wide and 4 rows
+        cost=text_cost(64 * UNITY_HEIGHT),
         extension_for=_extension,
     ),
 }

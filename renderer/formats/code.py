@@ -12,36 +12,63 @@ import re
 import numpy as np
 
 from renderer.formats.base import (
-    ENCODING_OPTION,
-    MAPPING_OPTION,
     Format,
-    FormatError,
     constant_runs,
     grey,
     map_position,
-    mapping_option,
     shortest_float,
     shortest_level,
     texels,
 )
+from renderer.formats.options import ENCODING, MAPPING, Option, OptionError, specs
 from renderer.ramp.color import format_hex
 from renderer.ramp.model import Ramp, evaluate
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 _CSS_SPACE = {"srgb": "", "linear": " in srgb-linear", "oklab": " in oklab"}
+# A selector as the file writes it before its "{": type, class, id, attribute and pseudo-class
+# selectors with combinators and lists. Nothing that ends the rule or the stylesheet ("{", "}",
+# ";", "<" of "</style>"), starts an at-rule ("@import") or a comment, escapes ("\\") or
+# loads anything ("url(").
+_SELECTOR_CHARS = re.compile(r"[A-Za-z0-9_\-.#:*>+~,\[\]=\"'()|^$ ]{1,200}")
+_SELECTOR_START = re.compile(r"[A-Za-z_*.#\[:]")
+_PAIRS = {"]": "[", ")": "("}
 
 
-def _symbol(symbol: str) -> str:
+def _symbol(symbol: object) -> str:
     if not isinstance(symbol, str) or not _IDENTIFIER.fullmatch(symbol):
-        raise FormatError("must be a C identifier of at most 64 characters", "symbol")
+        raise OptionError("must be a C identifier of at most 64 characters", "symbol")
     return symbol
 
 
-def _table(ramp: Ramp, options: dict):
-    encoding = options.get("encoding", "srgb")
-    mapping = options.get("mapping", "clamped")
-    table = texels(ramp, mapping, encoding)  # validates both
-    return table, str(encoding), str(mapping)
+def _selector(selector: object) -> str:
+    """A CSS selector the rule can safely start with, or ``OptionError`` naming ``selector``."""
+    text = str(selector).strip()
+    why = ""
+    if not _SELECTOR_CHARS.fullmatch(text) or not _SELECTOR_START.match(text):
+        why = "letters, digits and . # : * > + ~ , [ ] = ( ) quotes only, starting a selector"
+    elif re.search(r"url\s*\(|expression\s*\(", text, re.IGNORECASE):
+        why = "no url() or expression()"
+    elif not _balanced(text):
+        why = "brackets, parentheses and quotes must be closed"
+    if why:
+        raise OptionError(f"must be a CSS selector ({why}), got {text!r:.40}", "selector")
+    return text
+
+
+def _balanced(text: str) -> bool:
+    stack: list[str] = []
+    quote = ""
+    for c in text:
+        if quote:
+            quote = "" if c == quote else quote
+        elif c in "\"'":
+            quote = c
+        elif c in "[(":
+            stack.append(c)
+        elif c in _PAIRS and (not stack or stack.pop() != _PAIRS[c]):
+            return False
+    return not stack and not quote
 
 
 def _header(ramp: Ramp, encoding: str, mapping: str, open_: str, close: str, line: str) -> str:
@@ -77,9 +104,6 @@ def write_css(ramp: Ramp, selector: str = ".shade-table-ramp", mapping: str = "c
     ramps (no CSS equivalent) are written as their texels, one stop at each texel centre.
     ``mapping=half_lambert`` moves every position p to (1 + p) / 2 and fills [0, ½] with the
     colour at u = 0 (the texel writers' resampling, without a texel grid)."""
-    if not isinstance(selector, str) or not selector.strip() or any(c in selector for c in "{}"):
-        raise FormatError("must be a CSS selector", "selector")
-    mapping = mapping_option(mapping)
     parts = []
     if ramp.interpolation == "constant":
         for k, (start, end, color) in enumerate(constant_runs(ramp)):
@@ -110,15 +134,16 @@ def write_css(ramp: Ramp, selector: str = ".shade-table-ramp", mapping: str = "c
     u = "" if mapping == "clamped" else " (half-Lambert: u = 0.5·N·L + 0.5)"
     return (
         f'/* shade-table: "{name}", {ramp.interpolation} ramp; u = 0 at the left{u}. */\n'
-        f"{selector.strip()} {{\n"
+        f"{selector} {{\n"
         f"  --shade-table-ramp: linear-gradient(to right{space},\n    {body});\n"
         f"  background-image: var(--shade-table-ramp);\n}}\n"
     ).encode()
 
 
-def write_glsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
-    symbol = _symbol(symbol)
-    table, encoding, mapping = _table(ramp, options)
+def write_glsl(
+    ramp: Ramp, symbol: str = "shade_table", encoding: str = "srgb", mapping: str = "clamped"
+) -> bytes:
+    table = texels(ramp, mapping, encoding)
     big = symbol.upper()
     rows = _rows(table, "vec4(", ")")
     return (
@@ -131,9 +156,10 @@ def write_glsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     ).encode("utf-8")
 
 
-def write_hlsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
-    symbol = _symbol(symbol)
-    table, encoding, mapping = _table(ramp, options)
+def write_hlsl(
+    ramp: Ramp, symbol: str = "shade_table", encoding: str = "srgb", mapping: str = "clamped"
+) -> bytes:
+    table = texels(ramp, mapping, encoding)
     big = symbol.upper()
     rows = _rows(table, "float4(", ")")
     return (
@@ -146,11 +172,12 @@ def write_hlsl(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     ).encode("utf-8")
 
 
-def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
+def write_h(
+    ramp: Ramp, symbol: str = "shade_table", encoding: str = "srgb", mapping: str = "clamped"
+) -> bytes:
     """A C99 header: ``<symbol>[W]``, the grey levels as in Lander's article and .shd files
     (same numbers as the shd writer), ``<symbol>_rgba[W][4]``, and lookups."""
-    symbol = _symbol(symbol)
-    table, encoding, mapping = _table(ramp, options)
+    table = texels(ramp, mapping, encoding)
     big = symbol.upper()
     w = len(table)
     levels = grey(table)
@@ -176,11 +203,17 @@ def write_h(ramp: Ramp, symbol: str = "shade_table", **options) -> bytes:
     ).encode("utf-8")
 
 
-_CODE_OPTIONS = {
-    "symbol": "identifier for the table and lookup function (default shade_table)",
-    "encoding": ENCODING_OPTION,
-    "mapping": MAPPING_OPTION,
-}
+_CODE_OPTIONS = specs(
+    Option(
+        "symbol",
+        "string",
+        "identifier for the table and lookup function: a C identifier of at most 64 characters",
+        default="shade_table",
+        check=_symbol,
+    ),
+    ENCODING,
+    MAPPING,
+)
 
 FORMATS = {
     "css": Format(
@@ -190,10 +223,17 @@ FORMATS = {
         description="a CSS linear-gradient (hard stops for constant ramps) in a custom property",
         write=write_css,
         lossy="no texel width; smooth and cubic ramps become one stop per texel",
-        options={
-            "selector": "the rule's selector (default .shade-table-ramp)",
-            "mapping": MAPPING_OPTION,
-        },
+        options=specs(
+            Option(
+                "selector",
+                "string",
+                "the rule's CSS selector (type, class, id, attribute and pseudo-class "
+                "selectors, combinators and lists)",
+                default=".shade-table-ramp",
+                check=_selector,
+            ),
+            MAPPING,
+        ),
     ),
     "glsl": Format(
         name="glsl",

@@ -14,7 +14,6 @@ from PIL import Image, ImageFile, PngImagePlugin
 
 from renderer.errors import RampError
 from renderer.formats.base import (
-    MAPPING_OPTION,
     MAX_IMAGE_BYTES,
     MAX_IMAGE_HEIGHT,
     Format,
@@ -22,14 +21,26 @@ from renderer.formats.base import (
     LimitError,
     as_format_error,
     grey,
-    int_option,
     ramp_from_table,
     texels,
 )
+from renderer.formats.cost import BASE_BYTES, Cost
+from renderer.formats.options import MAPPING, Option, specs
 from renderer.ramp.model import MAX_WIDTH, MIN_WIDTH, Ramp, sample
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-_STRIP_OPTIONS = {"height": "rows, 1..4096 (all the same)", "mapping": MAPPING_OPTION}
+_STRIP_OPTIONS = specs(
+    Option(
+        "height",
+        "int",
+        "rows, all the same",
+        default=1,
+        lo=1,
+        hi=MAX_IMAGE_HEIGHT,
+        cost="bytes and work grow with width × height",
+    ),
+    MAPPING,
+)
 _SRGB_PERCEPTUAL = b"\x00"
 
 THREE_LOADING_CODE = """\
@@ -63,9 +74,19 @@ def _encode_png8(rgba: np.ndarray, text: dict[str, str]) -> bytes:
     return out.getvalue()
 
 
+def strip_cost(bytes_per_texel: int):
+    """A W×height strip: the pixels (Pillow's image and its copy for encoding, or the
+    16-bit writer's rows) and a worst-case encoded file."""
+
+    def cost(values: dict, width: int, ramps: int = 1) -> Cost:
+        pixels = width * values.get("height", 1)
+        return Cost(BASE_BYTES + 3 * bytes_per_texel * pixels, 4 * pixels, "height")
+
+    return cost
+
+
 def write_png(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     """(W, H) 8-bit sRGB RGBA strip of the ramp's table."""
-    height = int_option({"height": height}, "height", 1, 1, MAX_IMAGE_HEIGHT)
     rgba = _strip(texels(ramp, mapping), height, 255, np.uint8)
     return _encode_png8(
         rgba,
@@ -77,18 +98,21 @@ def write_png(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
 
 def write_png16(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     """(W, H) 16-bit-per-channel sRGB RGBA strip (Pillow can't write 16-bit RGBA, so the PNG
-    is assembled here: IHDR, sRGB, IDAT with filter 0 rows, IEND)."""
-    height = int_option({"height": height}, "height", 1, 1, MAX_IMAGE_HEIGHT)
-    rgba = _strip(texels(ramp, mapping), height, 65535, ">u2")
-    h, w = rgba.shape[:2]
-    raw = b"".join(b"\x00" + row.tobytes() for row in rgba)
+    is assembled here: IHDR, sRGB, IDAT with filter 0 rows, IEND). The rows are all the same,
+    so one is made and fed to the compressor ``height`` times: a 4096² strip held whole was
+    128 MiB, and its joined copy as much again."""
+    table = texels(ramp, mapping)
+    row = b"\x00" + _strip(table, 1, 65535, ">u2").tobytes()
+    w, h = len(table), height
+    z = zlib.compressobj(9)
+    idat = b"".join([*(z.compress(row) for _ in range(h)), z.flush()])
     return b"".join(
         [
             _PNG_SIGNATURE,
             _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, 6, 0, 0, 0)),
             _chunk(b"sRGB", _SRGB_PERCEPTUAL),
             _chunk(b"tEXt", b"Software\x00shade-table"),
-            _chunk(b"IDAT", zlib.compress(raw, 9)),
+            _chunk(b"IDAT", idat),
             _chunk(b"IEND", b""),
         ]
     )
@@ -200,6 +224,7 @@ FORMATS = {
         lossy="8 bits per channel; import recovers stops from runs (constant) or texel "
         "centres (linear)",
         options=_STRIP_OPTIONS,
+        cost=strip_cost(4),
     ),
     "png16": Format(
         name="png16",
@@ -209,6 +234,7 @@ FORMATS = {
         write=write_png16,
         lossy="16 bits per channel",
         options=_STRIP_OPTIONS,
+        cost=strip_cost(8),
     ),
     "three": Format(
         name="three",

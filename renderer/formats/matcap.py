@@ -13,11 +13,16 @@ from collections.abc import Iterable
 import numpy as np
 
 from renderer.errors import FormatError
-from renderer.formats.base import Format, choice_option, int_option, parse_float
+from renderer.formats.base import Format, parse_float
+from renderer.formats.cost import BASE_BYTES, Cost
 from renderer.formats.image import _encode_png8
-from renderer.ramp.model import MAPPINGS, Ramp, sample
+from renderer.formats.options import MAPPING, Option, OptionError, specs
+from renderer.ramp.model import Ramp, sample
 
 MIN_SIZE, MAX_SIZE, DEFAULT_SIZE = 16, 4096, 256
+#: rows of the sphere worked out at once: float64 normals for 64 rows of 4096 are 6 MiB, where
+#: the whole 4096² map at once was 1 GB
+_BAND = 64
 
 
 def parse_light(value: object) -> np.ndarray:
@@ -37,11 +42,12 @@ def parse_light(value: object) -> np.ndarray:
     return v / length
 
 
-def normals(size: int) -> tuple[np.ndarray, np.ndarray]:
-    """(size, size, 3) view-space unit normals at the pixel centres, top row first, and the
-    mask of the pixels inside the disk."""
+def normals(size: int, top: int = 0, bottom: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, size, 3) view-space unit normals at the pixel centres of rows ``top`` to
+    ``bottom`` (default: all of them), top row first, and the mask of the pixels inside the
+    disk."""
     c = (np.arange(size) + 0.5) / size * 2.0 - 1.0
-    x, y = np.meshgrid(c, -c)
+    x, y = np.meshgrid(c, -c[top:bottom])
     rr = x * x + y * y
     inside = rr <= 1.0
     scale = np.where(inside, 1.0, 1.0 / np.sqrt(np.maximum(rr, 1e-12)))
@@ -52,21 +58,45 @@ def normals(size: int) -> tuple[np.ndarray, np.ndarray]:
 
 def matcap(table: np.ndarray, size: int, light, mapping: str = "clamped") -> np.ndarray:
     """(size, size, 4) texels of ``table`` (W, 4): texel floor(u W) at each pixel's normal."""
-    n, _ = normals(size)
+    table = np.asarray(table)
+    out = np.empty((size, size, table.shape[1]), dtype=table.dtype)
+    for top in range(0, size, _BAND):
+        out[top : top + _BAND] = _band(table, size, light, mapping, top)
+    return out
+
+
+def _band(table: np.ndarray, size: int, light, mapping: str, top: int) -> np.ndarray:
+    n, _ = normals(size, top, min(top + _BAND, size))
     ndl = n @ np.asarray(light, dtype=np.float64)
     u = 0.5 * ndl + 0.5 if mapping == "half_lambert" else np.maximum(ndl, 0.0)
     w = len(table)
-    return np.asarray(table)[np.clip(np.floor(u * w).astype(int), 0, w - 1)]
+    return table[np.clip(np.floor(u * w).astype(int), 0, w - 1)]
+
+
+def _light(value: object) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(c) for c in parse_light(value))
+    except FormatError as exc:
+        raise OptionError(exc.message, "light") from None
+    return (x, y, z)
 
 
 def write_matcap(
-    ramp: Ramp, size: object = DEFAULT_SIZE, light: object = "1,0,0", mapping: object = "clamped"
+    ramp: Ramp,
+    size: int = DEFAULT_SIZE,
+    light: tuple[float, float, float] = (1.0, 0.0, 0.0),
+    mapping: str = "clamped",
 ) -> bytes:
-    size = int_option({"size": size}, "size", DEFAULT_SIZE, MIN_SIZE, MAX_SIZE)
-    mapping = choice_option({"mapping": mapping}, "mapping", "clamped", MAPPINGS)
-    image = matcap(sample(ramp), size, parse_light(light), mapping)
-    rgba = np.round(np.clip(image, 0.0, 1.0) * 255).astype(np.uint8)
+    levels = np.round(np.clip(sample(ramp).astype(np.float64), 0.0, 1.0) * 255).astype(np.uint8)
+    rgba = matcap(levels, size, light, mapping)
     return _encode_png8(rgba, {"Software": "shade-table", "Title": ramp.name or "matcap"})
+
+
+def matcap_cost(values: dict, width: int, ramps: int = 1) -> Cost:
+    """The RGBA8 map, Pillow's copy of it and a worst-case PNG; a band's float64 arrays;
+    about 16 operations a pixel (normal, N·L, index, encode)."""
+    pixels = values["size"] ** 2
+    return Cost(BASE_BYTES + 3 * 4 * pixels + 80 * _BAND * values["size"], 16 * pixels, "size")
 
 
 FORMATS = {
@@ -78,11 +108,25 @@ FORMATS = {
         "MeshMatcapMaterial and Blender matcaps (uv = n.xy · 0.5 + 0.5)",
         write=write_matcap,
         lossy="a picture of the ramp on a sphere: the light is fixed in view space",
-        options={
-            "size": f"pixels a side, {MIN_SIZE}..{MAX_SIZE} (default {DEFAULT_SIZE})",
-            "light": "the view-space direction towards the light, x,y,z (default 1,0,0)",
-            "mapping": "how N·L indexes the table: clamped max(N·L, 0) (default) or "
-            "half_lambert 0.5·N·L + 0.5",
-        },
+        options=specs(
+            Option(
+                "size",
+                "int",
+                "pixels a side",
+                default=DEFAULT_SIZE,
+                lo=MIN_SIZE,
+                hi=MAX_SIZE,
+                cost="bytes and work grow with size²",
+            ),
+            Option(
+                "light",
+                "string",
+                "the view-space direction towards the light, x,y,z",
+                default="1,0,0",
+                check=_light,
+            ),
+            MAPPING,
+        ),
+        cost=matcap_cost,
     ),
 }

@@ -10,31 +10,25 @@ import io
 
 import numpy as np
 
-from renderer.formats.base import (
-    ENCODING_OPTION,
-    MAPPING_OPTION,
-    Format,
-    choice_option,
-    texels,
-)
+from renderer.formats.base import Format, texels
+from renderer.formats.options import ENCODING, MAPPING, Option, specs
 from renderer.ramp.model import Ramp
 
 
-def _texels(ramp: Ramp, channels, encoding, mapping) -> np.ndarray:
-    channels = int(choice_option({"channels": channels}, "channels", "4", ("3", "4")))
+def _texels(ramp: Ramp, channels: str, encoding: str, mapping: str) -> np.ndarray:
     table = texels(ramp, mapping, encoding)
-    return np.ascontiguousarray(table[:, :channels], dtype="<f4")
+    return np.ascontiguousarray(table[:, : int(channels)], dtype="<f4")
 
 
 def write_bin(
-    ramp: Ramp, channels: int | str = 4, encoding: str = "srgb", mapping: str = "clamped"
+    ramp: Ramp, channels: str = "4", encoding: str = "srgb", mapping: str = "clamped"
 ) -> bytes:
     """W × channels little-endian float32, texel by texel, no header."""
     return _texels(ramp, channels, encoding, mapping).tobytes()
 
 
 def write_npy(
-    ramp: Ramp, channels: int | str = 4, encoding: str = "srgb", mapping: str = "clamped"
+    ramp: Ramp, channels: str = "4", encoding: str = "srgb", mapping: str = "clamped"
 ) -> bytes:
     """``np.load`` gives a (W, channels) float32 array."""
     out = io.BytesIO()
@@ -42,11 +36,11 @@ def write_npy(
     return out.getvalue()
 
 
-_OPTIONS = {
-    "channels": "3 (RGB) or 4 (RGBA, default)",
-    "encoding": ENCODING_OPTION,
-    "mapping": MAPPING_OPTION,
-}
+_OPTIONS = specs(
+    Option("channels", "choice", "3 (RGB) or 4 (RGBA)", default="4", choices=("4", "3")),
+    ENCODING,
+    MAPPING,
+)
 
 FORMATS = {
     "bin": Format(

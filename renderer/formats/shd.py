@@ -17,11 +17,9 @@ import numpy as np
 
 from renderer.errors import LimitError
 from renderer.formats.base import (
-    MAPPING_OPTION,
     Format,
     FormatError,
     check_unit,
-    choice_option,
     decode_text,
     grey,
     parse_float,
@@ -29,6 +27,7 @@ from renderer.formats.base import (
     shortest_level,
     texels,
 )
+from renderer.formats.options import MAPPING, Option, specs
 from renderer.ramp.model import MAX_WIDTH, Ramp
 
 
@@ -38,8 +37,6 @@ def write_shd(
     """``channel``: ``luma`` or ``red`` for a coloured ramp (a grey one is written as is);
     ``alpha``: ``auto`` (a second column only when some texel is not opaque), ``always``,
     ``never``; ``mapping``: see ``base.texels``."""
-    channel = choice_option({"channel": channel}, "channel", "luma", ("luma", "red"))
-    alpha = choice_option({"alpha": alpha}, "alpha", "auto", ("auto", "always", "never"))
     table = texels(ramp, mapping)
     levels = grey(table, channel)
     alphas = table[:, 3]
@@ -88,10 +85,22 @@ FORMATS = {
         read=read_shd,
         lossy="grey and alpha only: a coloured ramp is written as its luminance (or red "
         "channel); 8-bit levels are written at 8-bit precision",
-        options={
-            "channel": "luma | red: the grey of a coloured ramp",
-            "alpha": "auto | always | never: the second (alpha) column",
-            "mapping": MAPPING_OPTION,
-        },
+        options=specs(
+            Option(
+                "channel",
+                "choice",
+                "the grey of a coloured ramp: its luminance or its red channel",
+                default="luma",
+                choices=("luma", "red"),
+            ),
+            Option(
+                "alpha",
+                "choice",
+                "the second (alpha) column: only when some texel is not opaque, always or never",
+                default="auto",
+                choices=("auto", "always", "never"),
+            ),
+            MAPPING,
+        ),
     ),
 }

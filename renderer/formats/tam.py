@@ -14,9 +14,11 @@ import json
 
 import numpy as np
 
-from renderer.formats.base import Format, FormatError, file_stem, grey, int_option
+from renderer.formats.base import Format, file_stem, grey
 from renderer.formats.bundle import zip_files
+from renderer.formats.cost import BASE_BYTES, Cost
 from renderer.formats.image import _encode_png8
+from renderer.formats.options import Option, specs
 from renderer.ramp.model import Ramp, sample
 from renderer.render import tam
 from renderer.render.params import HatchingStyle
@@ -26,35 +28,24 @@ _DEFAULTS = {
     name: HatchingStyle.model_fields[name].default
     for name in ("tones", "seed", "stroke_width", "spacing", "cross_from")
 }
+_MAP_OPTIONS = ("tones", "size", "stroke_width", "spacing", "cross_from", "seed")
 
 
-def _float_option(value: object, key: str, lo: float, hi: float) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise FormatError(f"{key} must be a number, got {value!r:.40}", key) from None
-    if not lo <= number <= hi:
-        raise FormatError(f"{key} must be within {lo:g}..{hi:g}, got {number:g}", key)
-    return number
+def tonal_art_map(values: dict) -> tam.TonalArtMap:
+    return tam.generate(*(values[k] for k in _MAP_OPTIONS))
 
 
-def _cross_from(value: object) -> int | None:
-    if value is None or (isinstance(value, str) and value.lower() in ("none", "null", "never")):
-        return None
-    return int_option({"cross_from": value}, "cross_from", 4, 1, tam.MAX_TONES)
-
-
-def tonal_art_map(options: dict) -> tam.TonalArtMap:
-    return tam.generate(
-        int_option(options, "tones", _DEFAULTS["tones"], tam.MIN_TONES, tam.MAX_TONES),
-        int_option(options, "size", tam.DEFAULT_SIZE, MIN_SIZE, MAX_SIZE),
-        _float_option(
-            options.get("stroke_width", _DEFAULTS["stroke_width"]), "stroke_width", 0.5, 16
-        ),
-        _float_option(options.get("spacing", _DEFAULTS["spacing"]), "spacing", 1, 64),
-        _cross_from(options.get("cross_from", _DEFAULTS["cross_from"])),
-        int_option(options, "seed", _DEFAULTS["seed"], 0, 2**31 - 1),
-    )
+def tam_cost(values: dict, width: int, ramps: int = 1) -> Cost:
+    """``tam.generate`` stamps each stroke (about 8 a row of strokes, size / spacing rows in
+    each direction) over the whole size² map, and measures the tone after each: work grows
+    with size³ / spacing. It holds two float64 ink maps and their sum (five size² float64
+    arrays at once), the float32 tones; the atlas, its RGBA copy and the PNG take 12 bytes a
+    texel of each tone."""
+    size = values["size"]
+    rows = max(1, round(size / values["spacing"]))
+    texels = size * size
+    work = 8 * rows * texels
+    return Cost(BASE_BYTES + 40 * texels + 16 * values["tones"] * texels, work, "size")
 
 
 def atlas_levels(m: tam.TonalArtMap) -> np.ndarray:
@@ -88,8 +79,8 @@ float tam_hatch(float ink, vec2 uv) {{
 """
 
 
-def write_tam(ramp: Ramp, **options) -> bytes:
-    m = tonal_art_map(options)
+def write_tam(ramp: Ramp, **values) -> bytes:
+    m = tonal_art_map(values)
     stem = file_stem(ramp.name)
     n, size = len(m.tones), m.size
     ink = 1.0 - grey(sample(ramp))
@@ -101,12 +92,7 @@ def write_tam(ramp: Ramp, **options) -> bytes:
         "tones": n,
         "layout": "tones side by side, lightest first: tone t (1-based) at x = (t - 1) * size",
         "value": "grey = 1 - ink, 8-bit, linear data (no sRGB decode)",
-        "options": {
-            "seed": int(options.get("seed", _DEFAULTS["seed"])),
-            "stroke_width": float(options.get("stroke_width", _DEFAULTS["stroke_width"])),
-            "spacing": float(options.get("spacing", _DEFAULTS["spacing"])),
-            "cross_from": _cross_from(options.get("cross_from", _DEFAULTS["cross_from"])),
-        },
+        "options": {k: values[k] for k in ("seed", "stroke_width", "spacing", "cross_from")},
         "order": [
             {"tone": t + 1, "x": t * size, "coverage": float(c)} for t, c in enumerate(m.coverage)
         ],
@@ -140,17 +126,55 @@ FORMATS = {
         "GLSL lookup",
         write=write_tam,
         lossy="not the ramp's colours: its texels as ink amounts (1 − grey) and 8-bit tones",
-        options={
-            "tones": f"hatch textures, {tam.MIN_TONES}..{tam.MAX_TONES} (default "
-            f"{_DEFAULTS['tones']})",
-            "seed": f"the strokes' random seed (default {_DEFAULTS['seed']})",
-            "size": f"texels a side of each tone, {MIN_SIZE}..{MAX_SIZE} (default "
-            f"{tam.DEFAULT_SIZE})",
-            "stroke_width": f"texels, 0.5..16 (default {_DEFAULTS['stroke_width']})",
-            "spacing": f"between stroke centres in the darkest tone, 1..64 (default "
-            f"{_DEFAULTS['spacing']})",
-            "cross_from": f"the tone from which strokes cross, or none (default "
-            f"{_DEFAULTS['cross_from']})",
-        },
+        options=specs(
+            Option(
+                "tones",
+                "int",
+                "hatch textures",
+                default=_DEFAULTS["tones"],
+                lo=tam.MIN_TONES,
+                hi=tam.MAX_TONES,
+                cost="bytes grow with tones × size²",
+            ),
+            Option(
+                "seed", "int", "the strokes' random seed", default=_DEFAULTS["seed"], lo=0, hi=2**31 - 1
+            ),
+            Option(
+                "size",
+                "int",
+                "texels a side of each tone",
+                default=tam.DEFAULT_SIZE,
+                lo=MIN_SIZE,
+                hi=MAX_SIZE,
+                cost="bytes grow with size², work with size³ / spacing",
+            ),
+            Option(
+                "stroke_width",
+                "float",
+                "stroke width, texels",
+                default=float(_DEFAULTS["stroke_width"]),
+                lo=0.5,
+                hi=16,
+            ),
+            Option(
+                "spacing",
+                "float",
+                "between stroke centres in the darkest tone, texels",
+                default=float(_DEFAULTS["spacing"]),
+                lo=1,
+                hi=64,
+                cost="work grows with size³ / spacing",
+            ),
+            Option(
+                "cross_from",
+                "int",
+                "the tone from which strokes cross, or none",
+                default=_DEFAULTS["cross_from"],
+                lo=1,
+                hi=tam.MAX_TONES,
+                nullable=True,
+            ),
+        ),
+        cost=tam_cost,
     ),
 }

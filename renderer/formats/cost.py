@@ -1,0 +1,63 @@
+"""What an export will cost, known from the request alone, and the budget it must fit.
+
+Each format's ``cost(values, width, ramps)`` (``values``: its resolved options) gives the
+export's peak memory in the writer (``bytes``: the output and every array it holds at once)
+and its ``work`` in texel operations (one texel written or updated once), both upper bounds,
+and the option that drives them (``field``, for the refusal). ``check`` refuses an export over
+``ExportLimits`` with a ``LimitError`` naming the setting, before any work starts; the server
+reads the limits from its settings (``SHADE_TABLE_MAX_EXPORT_...``).
+"""
+
+from dataclasses import dataclass
+
+from renderer.errors import LimitError
+
+MiB = 1024 * 1024
+#: what every writer holds whatever the options: the ramp, its table, a zip's directory
+BASE_BYTES = MiB
+
+
+@dataclass(frozen=True)
+class ExportLimits:
+    """Per-export budgets. The defaults let every format through at its largest image (a
+    4096² matcap, png16 or atlas: 64-128 MiB of pixels) and refuse what took tens of seconds
+    (a 1024² tonal art map at spacing 1: ~8.6e9 texel operations, 26-54 s of CPU)."""
+
+    max_export_bytes: int = 384 * MiB  # peak memory of one export's writer
+    max_export_work: int = 1_000_000_000  # texel operations of one export (about 10 s here)
+    export_timeout_s: float = 30.0  # one export from start to its file, then it is stopped
+    export_workers: int = 2  # processes writing exports at once
+
+
+@dataclass(frozen=True)
+class Cost:
+    bytes: int
+    work: int
+    field: str = "width"  # the option that drives the cost most
+
+
+def text_cost(bytes_per_texel: int, work_per_texel: int = 4):
+    """The cost of a format whose file grows with the table only (code, text, small zips)."""
+
+    def cost(values: dict, width: int, ramps: int = 1) -> Cost:
+        return Cost(BASE_BYTES + 4 * bytes_per_texel * width * ramps, work_per_texel * width * ramps)
+
+    return cost
+
+
+def check(fmt: str, cost: Cost, limits: ExportLimits) -> None:
+    """``LimitError`` naming the setting (and, as its field, the option to lower) when the
+    export is over a budget."""
+    if cost.bytes > limits.max_export_bytes:
+        raise LimitError(
+            f"this {fmt} export needs about {cost.bytes / MiB:,.0f} MiB, over this server's "
+            f"limit of {limits.max_export_bytes / MiB:,.0f} MiB (max_export_bytes); lower "
+            f"{cost.field}",
+            cost.field,
+        )
+    if cost.work > limits.max_export_work:
+        raise LimitError(
+            f"this {fmt} export is about {cost.work:.2g} texel operations, over this server's "
+            f"limit of {limits.max_export_work:.2g} (max_export_work); lower {cost.field}",
+            cost.field,
+        )
