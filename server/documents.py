@@ -7,7 +7,10 @@ from urllib.parse import quote
 
 from renderer import formats
 from renderer.errors import UnsupportedFormatError
-from renderer.formats.base import file_stem  # noqa: F401  (one file-name rule, re-exported)
+from renderer.formats.base import (
+    file_stem,  # noqa: F401  (one file-name rule, re-exported)
+    strip_controls,
+)
 from renderer.ramp.model import Ramp, sample
 from server.errors import field_prefix
 
@@ -48,7 +51,9 @@ def media_type_of(fmt) -> str:
 
 
 def content_disposition(filename: str, kind: str = "attachment") -> str:
-    """RFC 6266: an ASCII ``filename`` for old clients and ``filename*`` for the real one."""
+    """RFC 6266: an ASCII ``filename`` for old clients and ``filename*`` for the real one,
+    neither with a NUL, a control character or a bidirectional override in it."""
+    filename = strip_controls(filename)
     ascii_name = unicodedata.normalize("NFKD", filename).encode("ascii", "ignore").decode()
     ascii_name = re.sub(r"[^A-Za-z0-9._-]+", "_", ascii_name).strip("_") or "download"
     header = f'{kind}; filename="{ascii_name}"'

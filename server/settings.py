@@ -15,6 +15,7 @@ import platformdirs
 from pydantic import Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from renderer.formats.cost import ExportLimits
 from renderer.mesh import MeshLimits
 from renderer.render.cost import RenderLimits
 from renderer.render.params import MAX_SIZE
@@ -131,6 +132,24 @@ class Settings(BaseSettings):
         ge=0,
         description="bytes of loaded meshes kept in memory (the newest is kept whatever its size)",
     )
+    max_export_bytes: int = Field(
+        ExportLimits.max_export_bytes,
+        ge=1,
+        description="peak memory of one export's writer, estimated from its options",
+    )
+    max_export_work: int = Field(
+        ExportLimits.max_export_work,
+        ge=1,
+        description="texel operations of one export, estimated from its options: its time budget",
+    )
+    export_timeout_s: float = Field(
+        ExportLimits.export_timeout_s,
+        gt=0,
+        description="one export, waiting included; past it the process writing it is stopped",
+    )
+    export_workers: int = Field(
+        ExportLimits.export_workers, ge=1, le=64, description="processes writing exports at once"
+    )
     retry_after_s: int = Field(2, ge=1)
     renderer: bool = Field(True, description="start the GL render worker")
     cors_origins: list[str] = Field(default_factory=list)
@@ -185,6 +204,14 @@ class Settings(BaseSettings):
             self.max_frame_samples,
             self.max_request_pixels,
             self.max_request_samples,
+        )
+
+    def export_limits(self) -> ExportLimits:
+        return ExportLimits(
+            max_export_bytes=self.max_export_bytes,
+            max_export_work=self.max_export_work,
+            export_timeout_s=self.export_timeout_s,
+            export_workers=self.export_workers,
         )
 
     @property

@@ -6,7 +6,7 @@
 
 Every writer takes ``width`` (resample the ramp to that many texels first) and the options its
 ``Format.options`` declares (``options.Option`` specs); values may be strings, as from a query
-string. ``resolve`` checks them (the one place options are checked) and ``cost`` says what the
+string. ``resolve`` checks them (the one place options are checked) and ``estimate`` says what the
 export will take, before any work. Readers turn damaged input into ``FormatError`` naming the
 line or field, and input over a limit into ``LimitError``.
 """
@@ -14,7 +14,7 @@ line or field, and input over a limit into ``LimitError``.
 from dataclasses import replace
 from pathlib import PurePath, PureWindowsPath
 
-from renderer.errors import FormatError, UnsupportedFormatError
+from renderer.errors import UnsupportedFormatError
 from renderer.formats import (
     atlas,
     blender,
@@ -37,13 +37,14 @@ from renderer.ramp.model import Ramp
 __all__ = [
     "FORMATS",
     "Format",
-    "cost",
-    "resolve",
+    "estimate",
+    "export",
     "format_for_path",
     "name_from_path",
     "names",
     "read",
     "readable",
+    "resolve",
     "write",
 ]
 
@@ -97,7 +98,7 @@ def resolve(name: str, options: dict) -> dict:
     return _options.resolve(fmt.name, fmt.options, options)
 
 
-def cost(name: str, values: dict, width: int, ramps: int = 1) -> Cost:
+def estimate(name: str, values: dict, width: int, ramps: int = 1) -> Cost:
     """What writing ``ramps`` ramps of ``width`` texels in format ``name`` with resolved
     ``values`` takes (``cost.Cost``), from the request alone."""
     return get(name).cost(values, values.get("width") or width, ramps)
@@ -115,6 +116,17 @@ def write_resolved(ramp: Ramp, name: str, values: dict) -> bytes:
     if width is not None:
         ramp = ramp.with_width(width)
     return get(name).write(ramp, **values)
+
+
+def export(docs: list[dict], name: str, values: dict) -> bytes:
+    """What an export job does where it runs (the server's export process): ramp documents
+    in format ``name`` with resolved ``values``; several ramps only for ``atlas``, whose
+    ``width`` is the atlas's."""
+    ramps = [Ramp.from_dict(doc) for doc in docs]
+    if name == "atlas":
+        return atlas.zip_atlas(atlas.build(ramps, **values))
+    (ramp,) = ramps
+    return write_resolved(ramp, name, values)
 
 
 def read(data: bytes, name: str | None = None, *, filename: object = None) -> Ramp:

@@ -60,7 +60,9 @@ def _names(ramps: list[Ramp]) -> list[str]:
     return out
 
 
-def build(ramps: list[Ramp], width: int | None, row_height: int, padding: int, mapping: str) -> Atlas:
+def build(
+    ramps: list[Ramp], width: int | None, row_height: int, padding: int, mapping: str
+) -> Atlas:
     """The atlas of ``ramps`` for resolved options (``ATLAS_OPTIONS``)."""
     if not ramps:
         raise OptionError("give at least one ramp", "ramps")

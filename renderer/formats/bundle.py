@@ -402,9 +402,7 @@ FORMATS = {
         write=write_bundle,
         lossy="as the formats inside it: godot png + tres, unity 8-bit half-Lambert png, "
         "three red-channel png, blender ColorRamp, gl float32",
-        options=specs(
-            Option("target", "choice", "the engine", choices=TARGETS, required=True)
-        ),
+        options=specs(Option("target", "choice", "the engine", choices=TARGETS, required=True)),
         # a Unity bundle's strip is at least 256 texels wide and 4 rows
         cost=text_cost(64 * UNITY_HEIGHT),
         extension_for=_extension,

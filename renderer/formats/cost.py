@@ -40,7 +40,9 @@ def text_cost(bytes_per_texel: int, work_per_texel: int = 4):
     """The cost of a format whose file grows with the table only (code, text, small zips)."""
 
     def cost(values: dict, width: int, ramps: int = 1) -> Cost:
-        return Cost(BASE_BYTES + 4 * bytes_per_texel * width * ramps, work_per_texel * width * ramps)
+        return Cost(
+            BASE_BYTES + 4 * bytes_per_texel * width * ramps, work_per_texel * width * ramps
+        )
 
     return cost
 

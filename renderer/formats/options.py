@@ -64,7 +64,9 @@ class Option:
         """A sent value as the writer's type; ``OptionError`` naming this option otherwise."""
         if isinstance(value, str):
             value = value.strip()
-        if self.nullable and (value is None or (isinstance(value, str) and value.lower() in NONE_WORDS)):
+        if self.nullable and (
+            value is None or (isinstance(value, str) and value.lower() in NONE_WORDS)
+        ):
             return None
         parsed = _PARSERS[self.kind](self, value)
         return self.check(parsed) if self.check else parsed
@@ -105,7 +107,7 @@ class Option:
         default = self.default_text or ("required" if self.required else f"default {self.default}")
         return f"{self.name}={self.range_text()} ({default}): {self.description}"
 
-    def _refuse(self, value: object) -> FormatError:
+    def _refuse(self, value: object) -> OptionError | OptionLimitError:
         """The refusal of ``value``. A number over the top of the range is a ``LimitError``
         (413), as every limit is (``errors.whole_number``): a deployment could raise it."""
         shown = repr(value) if not isinstance(value, str) else f"{value!r:.40}"
@@ -121,12 +123,14 @@ def _number(value: float | None, kind: str) -> float | int | None:
 
 
 def _parse_int(spec: Option, value: object) -> int:
-    if isinstance(value, str) and _INTEGER.fullmatch(value):
-        value = int(value)
-    elif isinstance(value, float) and value.is_integer():
+    if (isinstance(value, str) and _INTEGER.fullmatch(value)) or (
+        isinstance(value, float) and value.is_integer()
+    ):
         value = int(value)
     if isinstance(value, bool) or not isinstance(value, int):
-        raise OptionError(f"must be a whole number, {spec.range_text()}, got {value!r:.40}", spec.name)
+        raise OptionError(
+            f"must be a whole number, {spec.range_text()}, got {value!r:.40}", spec.name
+        )
     if not spec.lo <= value <= spec.hi:  # type: ignore[operator]
         raise spec._refuse(value)
     return value
@@ -217,8 +221,7 @@ def resolve(name: str, options: Mapping[str, Option], given: Mapping[str, object
     for key in given:
         if key not in accepted:
             raise OptionError(
-                f"format {name} takes no option {str(key)!r:.40}; it takes "
-                f"{', '.join(accepted)}",
+                f"format {name} takes no option {str(key)!r:.40}; it takes {', '.join(accepted)}",
                 str(key)[:64],
             )
     out: dict = {}

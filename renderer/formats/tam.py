@@ -137,7 +137,12 @@ FORMATS = {
                 cost="bytes grow with tones × size²",
             ),
             Option(
-                "seed", "int", "the strokes' random seed", default=_DEFAULTS["seed"], lo=0, hi=2**31 - 1
+                "seed",
+                "int",
+                "the strokes' random seed",
+                default=_DEFAULTS["seed"],
+                lo=0,
+                hi=2**31 - 1,
             ),
             Option(
                 "size",

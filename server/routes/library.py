@@ -13,11 +13,11 @@ from fastapi import APIRouter, Path, Query, Request, status
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 
-from server.deps import EditToken, IfMatch, RampStoreDep, WriteAccess
+from server.deps import EditToken, IfMatch, RampStoreDep, SettingsDep, WriteAccess
 from server.documents import format_for_extension, parse_ramp
 from server.errors import HttpError
 from server.jsonbody import JSONRoute
-from server.routes.ramps import export_options, ramp_file
+from server.routes.ramps import export_file, export_options
 from server.schemas import CreatedRamp, RampDocument, RampPage, SavedRampOut
 from server.storage import SavedRamp
 
@@ -133,13 +133,15 @@ def delete_ramp(ramp_id: RampId, store: RampStoreDep, token: EditToken = None) -
 @router.get(
     "/{ramp_id}/texture.{ext}",
     response_class=Response,
-    summary="A saved ramp as a file, by URL: texture.png, texture.tres, texture.shd, ...",
+    summary="A saved ramp as a file, by URL: texture.png, texture.tres, texture.shd, ... "
+    "(any format's name or ending; its options in the query string, as for export)",
     responses={200: {"content": {"application/octet-stream": {}}}},
 )
 async def ramp_texture(
-    ramp_id: RampId, ext: str, store: RampStoreDep, request: Request
+    ramp_id: RampId, ext: str, store: RampStoreDep, request: Request, settings: SettingsDep
 ) -> Response:
-    saved = await run_in_threadpool(store.get, ramp_id)
     fmt = format_for_extension(ext, "ext")
+    options = export_options(request)
+    saved = await run_in_threadpool(store.get, ramp_id)
     ramp = parse_ramp(saved.doc)
-    return await run_in_threadpool(ramp_file, ramp, fmt, export_options(request, fmt))
+    return await run_in_threadpool(export_file, settings, [ramp], fmt, options)

@@ -10,31 +10,53 @@ from pydantic import BaseModel, ConfigDict, Field
 from renderer import formats
 from renderer.errors import FormatError, NotFoundError, UnsupportedFormatError
 from renderer.formats import atlas
+from renderer.formats.cost import check as check_cost
 from renderer.ramp import presets
+from renderer.ramp.model import Ramp
+from server.deps import SettingsDep
 from server.documents import content_disposition, file_stem, media_type_of, sampled
+from server.exporting import runner
 from server.jsonbody import JSONRoute
 from server.schemas import RampDocument, SampledTable, SampleRequest
+from server.settings import Settings
 
 router = APIRouter(prefix="/api/ramps", tags=["ramps"], route_class=JSONRoute)
 presets_router = APIRouter(prefix="/api/presets", tags=["ramps"])
 formats_router = APIRouter(prefix="/api/formats", tags=["ramps"])
 
 
-def export_options(request: Request, fmt: str) -> dict:
-    """The format's writer options from the query string (``?encoding=linear&height=4``);
-    the writer parses and checks them (errors name the option)."""
-    accepted = {"width", *formats.get(fmt).options}
-    return {k: v for k, v in request.query_params.items() if k in accepted}
+def export_options(request: Request, skip: tuple[str, ...] = ()) -> dict:
+    """The writer options in the query string (``?encoding=linear&height=4``), every one of
+    them: ``resolve`` refuses one the format doesn't take. ``skip``: the route's own
+    parameters (``format``)."""
+    return {k: v for k, v in request.query_params.items() if k not in skip}
 
 
-def ramp_file(ramp, fmt: str, options: dict, kind: str = "attachment") -> Response:
-    data = formats.write(ramp, fmt, **options)
+def export_file(
+    settings: Settings,
+    ramps: list[Ramp],
+    fmt: str,
+    options: dict,
+    filename: str | None = None,
+    kind: str = "attachment",
+) -> Response:
+    """The one export path (files by POST, texture URLs, atlases): the options checked
+    against the format's specs, its cost against this server's budget (413 naming the
+    setting, before any work), then the file written in an export process under the
+    deadline. Runs in a threadpool thread: it waits for the process."""
     format_ = formats.get(fmt)
-    filename = f"{file_stem(ramp.name)}{format_.file_extension(options)}"
+    values = formats.resolve(format_.name, options)
+    limits = settings.export_limits()
+    width = max(r.width for r in ramps)
+    check_cost(format_.name, formats.estimate(format_.name, values, width, len(ramps)), limits)
+    data = runner(limits.export_workers).run(
+        [r.to_dict() for r in ramps], format_.name, values, limits.export_timeout_s
+    )
+    name = filename or f"{file_stem(ramps[0].name)}{format_.file_extension(values)}"
     return Response(
         data,
         media_type=media_type_of(format_),
-        headers={"Content-Disposition": content_disposition(filename, kind)},
+        headers={"Content-Disposition": content_disposition(name, kind)},
     )
 
 
@@ -57,23 +79,25 @@ def sample_ramp(body: SampleRequest) -> dict:
 def export_ramp(
     body: RampDocument,
     request: Request,
+    settings: SettingsDep,
     format: Annotated[
         str,
         Query(
-            description="json, png, png16, bin, npy, shd, ggr, tres, css, "
-            "glsl, hlsl, h, three, matcap, blender, bundle (with "
-            "target=godot|unity|three|blender|gl), tam (the hatching style's tonal "
-            "art map); GET /api/formats lists "
-            "them and their options, which go in the query string too",
+            description=f"{', '.join(formats.FORMATS)}; GET /api/formats lists them and "
+            "their options (typed, with ranges and defaults), which go in the query string "
+            "too: an option the format doesn't take is refused",
             examples=["png"],
         ),
     ] = "json",
 ) -> Response:
-    return ramp_file(body.to_ramp(), format, export_options(request, format))
+    return export_file(settings, [body.to_ramp()], format, export_options(request, ("format",)))
+
+
+_ROW_HEIGHT, _PADDING = atlas.ATLAS_OPTIONS["row_height"], atlas.ATLAS_OPTIONS["padding"]
 
 
 class AtlasRequest(BaseModel):
-    """Several ramps for one atlas texture, and its layout."""
+    """Several ramps for one atlas texture, and its layout (the atlas format's options)."""
 
     model_config = ConfigDict(extra="forbid")
     ramps: list[RampDocument] = Field(
@@ -82,15 +106,22 @@ class AtlasRequest(BaseModel):
         description="the ramps, one band each, top to bottom",
     )
     width: int | None = Field(
-        None, ge=2, le=4096, description="texels across; default: the widest ramp's width"
+        None,
+        ge=formats.options.WIDTH.lo,
+        le=formats.options.WIDTH.hi,
+        description="texels across; default: the widest ramp's width",
     )
-    row_height: int = Field(1, ge=1, le=atlas.MAX_ROW_HEIGHT, description="rows per ramp")
+    row_height: int = Field(
+        int(_ROW_HEIGHT.default),  # type: ignore[call-overload]
+        ge=_ROW_HEIGHT.lo,
+        le=_ROW_HEIGHT.hi,
+        description=_ROW_HEIGHT.description,
+    )
     padding: int = Field(
-        1,
-        ge=0,
-        le=atlas.MAX_PADDING,
-        description="copies of each ramp's row above and below it, so "
-        "bilinear reads never mix two ramps",
+        int(_PADDING.default),  # type: ignore[call-overload]
+        ge=_PADDING.lo,
+        le=_PADDING.hi,
+        description=_PADDING.description,
     )
     mapping: Literal["clamped", "half_lambert"] = "clamped"
 
@@ -101,19 +132,10 @@ class AtlasRequest(BaseModel):
     response_class=Response,
     responses={200: {"description": "a zip", "content": {"application/zip": {}}}},
 )
-def ramp_atlas(body: AtlasRequest) -> Response:
-    data = atlas.write_atlas(
-        [doc.to_ramp() for doc in body.ramps],
-        width=body.width,
-        row_height=body.row_height,
-        padding=body.padding,
-        mapping=body.mapping,
-    )
-    return Response(
-        data,
-        media_type="application/zip",
-        headers={"Content-Disposition": content_disposition("atlas.zip")},
-    )
+def ramp_atlas(body: AtlasRequest, settings: SettingsDep) -> Response:
+    options = body.model_dump(exclude={"ramps"}, exclude_none=True)
+    ramps = [doc.to_ramp() for doc in body.ramps]
+    return export_file(settings, ramps, "atlas", options, filename="atlas.zip")
 
 
 @router.post("/import", summary="A ramp file (json, png, shd, ggr, tres) -> a ramp document")
@@ -133,7 +155,11 @@ async def import_ramp(
     return ramp.to_dict()
 
 
-@formats_router.get("", summary="Ramp file formats, their writer options and what they lose")
+@formats_router.get(
+    "",
+    summary="Ramp file formats, their writer options (typed: type, range or choices, "
+    "default, what drives the cost) and what they lose",
+)
 def list_formats() -> dict:
     return {"formats": [f.describe() for _, f in sorted(formats.FORMATS.items())]}
 
