@@ -167,10 +167,10 @@ def zip_atlas(atlas: Atlas) -> bytes:
 
 def atlas_cost(values: dict, width: int, ramps: int = 1) -> Cost:
     """The RGBA8 atlas, Pillow's copy and a worst-case PNG; one ramp's float64 table at a
-    time; a few operations a texel."""
+    time; the PNG's zlib, about 6 operations a byte."""
     w = values.get("width") or width
     texels = w * ramps * (values["row_height"] + 2 * values["padding"])
-    return Cost(BASE_BYTES + 3 * 4 * texels + 64 * w, 4 * texels, "row_height")
+    return Cost(BASE_BYTES + 3 * 4 * texels + 64 * w, 24 * texels, "row_height")
 
 
 #: the atlas options beside ``width`` (which here means the atlas's, default the widest ramp's)

@@ -2,7 +2,8 @@
 
 Each format's ``cost(values, width, ramps)`` (``values``: its resolved options) gives the
 export's peak memory in the writer (``bytes``: the output and every array it holds at once)
-and its ``work`` in texel operations (one texel written or updated once), both upper bounds,
+and its ``work`` in array operations on texels (one texel of one array written once, about
+3 ns on the machine the defaults were measured on), both upper bounds,
 and the option that drives them (``field``, for the refusal). ``check`` refuses an export over
 ``ExportLimits`` with a ``LimitError`` naming the setting, before any work starts; the server
 reads the limits from its settings (``SHADE_TABLE_MAX_EXPORT_...``).
@@ -21,10 +22,11 @@ BASE_BYTES = MiB
 class ExportLimits:
     """Per-export budgets. The defaults let every format through at its largest image (a
     4096² matcap, png16 or atlas: 64-128 MiB of pixels) and refuse what took tens of seconds
-    (a 1024² tonal art map at spacing 1: ~8.6e9 texel operations, 26-54 s of CPU)."""
+    (a 1024² tonal art map at spacing 1: ~6.9e10 operations, 26-54 s of CPU)."""
 
     max_export_bytes: int = 384 * MiB  # peak memory of one export's writer
-    max_export_work: int = 1_000_000_000  # texel operations of one export (about 10 s here)
+    #: array operations on texels of one export (about 3 ns each here: 2.5e9 is some 8 s)
+    max_export_work: int = 2_500_000_000
     export_timeout_s: float = 30.0  # one export from start to its file, then it is stopped
     export_workers: int = 2  # processes writing exports at once
 

@@ -74,13 +74,16 @@ def _encode_png8(rgba: np.ndarray, text: dict[str, str]) -> bytes:
     return out.getvalue()
 
 
-def strip_cost(bytes_per_texel: int):
-    """A W×height strip: the pixels (Pillow's image and its copy for encoding, or the
-    16-bit writer's rows) and a worst-case encoded file."""
+def strip_cost(bytes_per_texel: int, copies: int):
+    """A W×height strip: ``copies`` of its pixels held at once (png: the array, Pillow's
+    image and the encoded file; png16: the compressed pieces and the file, as large as the
+    pixels at worst)."""
 
     def cost(values: dict, width: int, ramps: int = 1) -> Cost:
-        pixels = width * values.get("height", 1)
-        return Cost(BASE_BYTES + 3 * bytes_per_texel * pixels, 4 * pixels, "height")
+        pixels = width * values["height"]
+        # zlib at level 9 dominates: about 6 operations a byte of pixels
+        work = 6 * bytes_per_texel * pixels
+        return Cost(BASE_BYTES + copies * bytes_per_texel * pixels, work, "height")
 
     return cost
 
@@ -105,14 +108,21 @@ def write_png16(ramp: Ramp, height: int = 1, mapping: str = "clamped") -> bytes:
     row = b"\x00" + _strip(table, 1, 65535, ">u2").tobytes()
     w, h = len(table), height
     z = zlib.compressobj(9)
-    idat = b"".join([*(z.compress(row) for _ in range(h)), z.flush()])
+    idat = [piece for _ in range(h) if (piece := z.compress(row))]
+    idat.append(z.flush())
+    crc = zlib.crc32(b"IDAT")
+    for piece in idat:
+        crc = zlib.crc32(piece, crc)
+    # the IDAT chunk's pieces go into the file as they are: one copy of the data, not three
     return b"".join(
         [
             _PNG_SIGNATURE,
             _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, 6, 0, 0, 0)),
             _chunk(b"sRGB", _SRGB_PERCEPTUAL),
             _chunk(b"tEXt", b"Software\x00shade-table"),
-            _chunk(b"IDAT", idat),
+            struct.pack(">I", sum(map(len, idat))) + b"IDAT",
+            *idat,
+            struct.pack(">I", crc & 0xFFFFFFFF),
             _chunk(b"IEND", b""),
         ]
     )
@@ -224,7 +234,7 @@ FORMATS = {
         lossy="8 bits per channel; import recovers stops from runs (constant) or texel "
         "centres (linear)",
         options=_STRIP_OPTIONS,
-        cost=strip_cost(4),
+        cost=strip_cost(4, 3),
     ),
     "png16": Format(
         name="png16",
@@ -234,7 +244,7 @@ FORMATS = {
         write=write_png16,
         lossy="16 bits per channel",
         options=_STRIP_OPTIONS,
-        cost=strip_cost(8),
+        cost=strip_cost(8, 2),
     ),
     "three": Format(
         name="three",

@@ -94,9 +94,10 @@ def write_matcap(
 
 def matcap_cost(values: dict, width: int, ramps: int = 1) -> Cost:
     """The RGBA8 map, Pillow's copy of it and a worst-case PNG; a band's float64 arrays;
-    about 16 operations a pixel (normal, N·L, index, encode)."""
+    about 64 operations a pixel (the normal, N·L and the index in float64, the PNG's zlib;
+    measured: 4096², 1.1e9, takes 3 s)."""
     pixels = values["size"] ** 2
-    return Cost(BASE_BYTES + 3 * 4 * pixels + 80 * _BAND * values["size"], 16 * pixels, "size")
+    return Cost(BASE_BYTES + 3 * 4 * pixels + 80 * _BAND * values["size"], 64 * pixels, "size")
 
 
 FORMATS = {

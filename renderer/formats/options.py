@@ -230,6 +230,6 @@ def resolve(name: str, options: Mapping[str, Option], given: Mapping[str, object
             out[key] = spec.parse(given[key])
         elif spec.required:
             raise OptionError(f"format {name} needs {key}: {spec.range_text()}", key)
-        else:
-            out[key] = spec.default
+        else:  # parsed like a sent value, so a default written as text ("1,0,0") is typed too
+            out[key] = None if spec.default is None else spec.parse(spec.default)
     return out

@@ -36,15 +36,17 @@ def tonal_art_map(values: dict) -> tam.TonalArtMap:
 
 
 def tam_cost(values: dict, width: int, ramps: int = 1) -> Cost:
-    """``tam.generate`` stamps each stroke (about 8 a row of strokes, size / spacing rows in
-    each direction) over the whole size² map, and measures the tone after each: work grows
-    with size³ / spacing. It holds two float64 ink maps and their sum (five size² float64
+    """``tam.generate`` stamps each stroke (at most 8 a row of strokes, counting both
+    directions; size / spacing rows) over the whole size² map and measures the tone after
+    each, about 8 array operations a texel (the stroke's outer product, the maximum, the
+    tone's temporaries, the mean): work grows with size³ / spacing (measured: 512² at spacing
+    4, 2.1e9, takes 5.8 s). It holds two float64 ink maps and their sum (five size² float64
     arrays at once), the float32 tones; the atlas, its RGBA copy and the PNG take 12 bytes a
     texel of each tone."""
     size = values["size"]
     rows = max(1, round(size / values["spacing"]))
     texels = size * size
-    work = 8 * rows * texels
+    work = 8 * 8 * rows * texels
     return Cost(BASE_BYTES + 40 * texels + 16 * values["tones"] * texels, work, "size")
 
 
