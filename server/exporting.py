@@ -24,6 +24,7 @@ from multiprocessing.connection import Connection
 from renderer.errors import BusyError, ShadeTableError
 
 log = logging.getLogger("shade_table.server")
+STARTUP_TIMEOUT_S = 60.0
 
 
 class ExportTimeoutError(BusyError):
@@ -38,6 +39,7 @@ def _serve(conn: Connection, parent_pid: int) -> None:
     from renderer.proc import background_worker
 
     background_worker(parent_pid)
+    conn.send(("ready",))  # imported: jobs from now on run at once
     while True:
         try:
             docs, name, values = conn.recv()
@@ -62,6 +64,13 @@ class _Process:
         self.process.start()
         child.close()
 
+    def ready(self) -> None:
+        """Wait for the process's imports (a second or two), which no export's deadline
+        counts."""
+        if not self.conn.poll(STARTUP_TIMEOUT_S) or self.conn.recv() != ("ready",):
+            self.kill()
+            raise RuntimeError("the export process did not start")
+
     def kill(self) -> None:
         self.process.kill()
         self.process.join(5)
@@ -85,7 +94,9 @@ class ExportRunner:
             self._slots.release()
 
     def _run(self, docs, name, values, deadline: float, timeout: float) -> bytes:
+        started = time.monotonic()
         worker = self._take()
+        deadline += time.monotonic() - started  # a process started for it: not its time
         try:
             worker.conn.send((docs, name, values))
             if not worker.conn.poll(max(0.0, deadline - time.monotonic())):
@@ -115,7 +126,24 @@ class ExportRunner:
                 if worker.process.is_alive():
                     return worker
                 worker.kill()
-        return _Process()
+        worker = _Process()
+        worker.ready()
+        return worker
+
+    def warm(self, processes: int) -> None:
+        """Start ``processes`` in the background, so the first exports find them ready."""
+
+        def start() -> None:
+            for _ in range(processes):
+                try:
+                    worker = _Process()
+                    worker.ready()
+                except Exception:
+                    log.exception("an export process did not start")
+                    return
+                self._give(worker)
+
+        threading.Thread(target=start, name="shade-table-export-start", daemon=True).start()
 
     def _give(self, worker: _Process) -> None:
         with self._lock:
@@ -147,5 +175,6 @@ def runner(processes: int) -> ExportRunner:
     with _runner_lock:
         if _runner is None:
             _runner = ExportRunner(processes)
+            _runner.warm(processes)
             atexit.register(_runner.close)
         return _runner
