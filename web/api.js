@@ -136,8 +136,9 @@ export const api = {
 
 /** The absolute URL of a saved ramp as a file in ``ext`` (a format name or extension:
  * png, png16, tres, shd, ...): GET /api/ramps/{id}/texture.{ext}, for pipelines. */
-export function textureUrl(id, ext = "png") {
-  return apiUrl(`api/ramps/${encodeURIComponent(id)}/texture.${encodeURIComponent(ext)}`);
+export function textureUrl(id, ext = "png", query = "") {
+  const url = apiUrl(`api/ramps/${encodeURIComponent(id)}/texture.${encodeURIComponent(ext)}`);
+  return query ? `${url}?${query}` : url;
 }
 
 /** The editor's link to a saved ramp (``/?ramp=<id>``), for sending to someone. */

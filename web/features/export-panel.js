@@ -1,30 +1,27 @@
-// The export panel: a format from /api/formats with its writer options (the lookup defaulting
-// to the preview's), what the format keeps and loses, a file name per format, and "copy as
-// curl" for the export and for the preview's render; separate as the only code that writes
-// ramp files.
+// The export panel: every format the server declares (GET /api/formats, through
+// formats.js), each option's control built from its spec (a select for choices, a number field
+// with its range, a checkbox, a text field), the lookup defaulting to the preview's, what the
+// format keeps and loses, a file name per format, and "copy as curl" for the export and for
+// the preview's render; separate as the only code that writes ramp files.
 
-import { api, apiUrl, listOf } from "../api.js";
+import { api, apiUrl } from "../api.js";
 import { renderRequest } from "../render-request.js";
 import { toDocument } from "../ramp-math.js";
 import { $ } from "./dom.js";
 import { downloadBlob, slug } from "./download.js";
+import { defaultText, loadFormats, rangeText } from "./formats.js";
 import { showFieldError, toast } from "./notify.js";
 
-// How each known writer option is asked for; any other option is a text field.
-const CHOICES = {
-  mapping: [["clamped", "max(N·L, 0)"], ["half_lambert", "half-Lambert"]],
-  encoding: [["srgb", "sRGB"], ["linear", "linear"]],
-  channels: [["4", "4 · RGBA"], ["3", "3 · RGB"]],
-  channel: [["luma", "luma"], ["red", "red"]],
-  alpha: [["auto", "auto"], ["always", "always"], ["never", "never"]],
-};
-const NUMBERS = { height: [1, 4096], width: [2, 4096] };
+// A nullable whole number with at most this many values is a select ("none" among them).
+const SMALL_RANGE = 16;
 
 /** ``extension``: the format's own (GET /api/formats), unique to it, so two exports never
  * overwrite each other. */
 export function fileName(rampName, format, extension) {
   return `${slug(rampName)}${extension ?? `.${format}`}`;
 }
+
+const range = (lo, hi) => Array.from({ length: hi - lo + 1 }, (_, i) => String(lo + i));
 
 const shellQuote = (s) => `'${String(s).replace(/'/g, `'\\''`)}'`;
 
@@ -53,32 +50,61 @@ export function install(store) {
 
   async function load() {
     try {
-      formats = Object.fromEntries(listOf(await api.formats(), "formats").map((f) => [f.name, f]));
+      const list = await loadFormats();
+      formats = Object.fromEntries(list.map((f) => [f.name, f]));
+      const chosen = el.format.value || "json";
+      el.format.replaceChildren(...list.map((f) => {
+        const opt = new Option(`${f.name} · ${f.extension}`, f.name);
+        opt.title = f.description;
+        return opt;
+      }));
+      el.format.value = formats[chosen] ? chosen : list[0]?.name;
     } catch (err) {
       el.about.textContent = `Formats unavailable: ${err.message}`;
     }
   }
 
-  function field(name, help) {
-    const label = document.createElement("label");
-    label.textContent = name;
-    label.title = help;
+  /** One option's control, from its spec; ``value`` "" means the option's default. */
+  function control(o) {
     let input;
-    if (CHOICES[name]) {
+    if (o.type === "choice" || (o.type === "int" && o.nullable && o.max - o.min < SMALL_RANGE)) {
       input = document.createElement("select");
-      for (const [v, text] of CHOICES[name]) input.append(new Option(text, v));
+      const values = o.type === "choice" ? o.choices : ["none", ...range(o.min, o.max)];
+      for (const v of values) input.append(new Option(v, v));
+      input.value = o.default === null ? (o.required ? values[0] : "none") : String(o.default);
+    } else if (o.type === "bool") {
+      input = document.createElement("input");
+      input.type = "checkbox";
+      input.checked = !!o.default;
     } else {
       input = document.createElement("input");
-      if (NUMBERS[name]) {
+      if (o.type === "int" || o.type === "float") {
         input.type = "number";
-        [input.min, input.max] = NUMBERS[name];
-        input.step = "1";
+        input.min = o.min;
+        input.max = o.max;
+        input.step = o.type === "int" ? "1" : "any";
+      } else {
+        input.maxLength = 200;
+        input.spellcheck = false;
       }
-      input.placeholder = "default";
+      input.placeholder = defaultText(o);
     }
-    input.name = name;
-    input.id = `export-opt-${name}`;
-    label.append(input);
+    input.name = o.name;
+    input.id = `export-opt-${o.name}`;
+    input.dataset.default = o.default === null ? "" : String(o.default);
+    input.dataset.required = o.required ? "true" : "";
+    return input;
+  }
+
+  function field(o) {
+    const label = document.createElement("label");
+    label.title = o.description + (o.cost ? ` (${o.cost})` : "");
+    const name = document.createElement("span");
+    name.textContent = o.name;
+    const hint = document.createElement("small");
+    hint.className = "muted";
+    hint.textContent = `${rangeText(o)} · ${o.default_text || o.required ? defaultText(o) : `default ${defaultText(o)}`}`;
+    label.append(name, control(o), hint);
     return label;
   }
 
@@ -90,20 +116,32 @@ export function install(store) {
     el.about.textContent = f?.description ?? "";
     el.loss.textContent = f ? (f.lossy ? `Loses: ${f.lossy}` : "Keeps the table exactly (floats, every texel).") : "";
     el.loss.classList.toggle("lossless", !!f && !f.lossy);
-    const names = f ? ["width", ...Object.keys(f.options).filter((n) => n !== "width")] : [];
-    el.options.replaceChildren(...names.map((n) => field(n, f.options[n] ?? "texels in the table")));
-    const set = (n, v) => el.options.querySelector(`[name="${n}"]`) && (el.options.querySelector(`[name="${n}"]`).value = v);
+    el.options.replaceChildren(...(f?.options ?? []).map(field));
+    const set = (n, v) => {
+      const input = el.options.querySelector(`[name="${n}"]`);
+      if (input) input.value = v;
+    };
     set("width", String(ramp.width));
     set("mapping", view.mapping);
-    el.filename.textContent = fileName(ramp.name, el.format.value, f?.extension);
+    el.filename.textContent = fileName(ramp.name, el.format.value, extensionOf(f));
   }
 
-  /** The query string's options: what was given, width only where it differs from the ramp's. */
+  /** The file's ending: the format's, or the one its choices give (a bundle's ".godot.zip"). */
+  function extensionOf(f) {
+    if (!f || f.extensions.length < 2) return f?.extension;
+    const needed = f.options.find((o) => o.required && o.type === "choice");
+    const chosen = needed && el.options.querySelector(`[name="${needed.name}"]`)?.value;
+    return f.extensions[needed?.choices.indexOf(chosen)] ?? f.extension;
+  }
+
+  /** The query string's options: what differs from each option's default (a required one
+   * always), width only where it differs from the ramp's. */
   function options() {
     const out = { format: el.format.value };
     for (const input of el.options.querySelectorAll("[name]")) {
-      const v = input.value.trim();
-      if (!v || (input.name === "width" && Number(v) === store.get().ramp.width)) continue;
+      const v = input.type === "checkbox" ? String(input.checked) : input.value.trim();
+      if (!input.dataset.required && (!v || v === input.dataset.default)) continue;
+      if (input.name === "width" && Number(v) === store.get().ramp.width) continue;
       out[input.name] = v;
     }
     return out;
@@ -118,7 +156,7 @@ export function install(store) {
     el.error.textContent = "";
     try {
       const { blob } = await api.exportPath(exportPath(), doc);
-      downloadBlob(blob, fileName(doc.name, el.format.value, f?.extension));
+      downloadBlob(blob, fileName(doc.name, el.format.value, extensionOf(f)));
     } catch (err) {
       el.error.textContent = err.field ? `${err.field}: ${err.message}` : err.message;
       showFieldError(err);
@@ -143,6 +181,9 @@ export function install(store) {
     el.dialog.showModal();
   });
   el.format.addEventListener("change", showFormat);
+  el.options.addEventListener("change", () => {
+    el.filename.textContent = fileName(store.get().ramp.name, el.format.value, extensionOf(formats[el.format.value]));
+  });
   el.dialog.querySelector("form").addEventListener("submit", (e) => {
     e.preventDefault();
     download();
@@ -151,7 +192,7 @@ export function install(store) {
   el.curlExport.addEventListener("click", () => {
     const { ramp } = store.get();
     const f = formats[el.format.value];
-    copy(curlCommand(apiUrl(exportPath()), toDocument(ramp), fileName(ramp.name, el.format.value, f?.extension)), "the export");
+    copy(curlCommand(apiUrl(exportPath()), toDocument(ramp), fileName(ramp.name, el.format.value, extensionOf(f))), "the export");
   });
   el.curlRender.addEventListener("click", () => {
     const { ramp, view } = store.get();

@@ -34,7 +34,8 @@ export function gradientCss(doc) {
 }
 
 /** One saved ramp: open it, copy its texture URL, and (when ``editable``, i.e. this browser
- * holds its token) delete it. ``formats``: the export menu's options, offered for the URL. */
+ * holds its token) delete it. ``formats``: the texture-URL menu's entries (formats.js
+ * ``textureChoices``: every format the server declares), offered for the URL. */
 export function libraryRow(item, { current, editable, formats, onOpen, onDeleteArmed, onDelete }) {
   const li = document.createElement("li");
   li.dataset.id = item.id;
@@ -63,19 +64,23 @@ export function libraryRow(item, { current, editable, formats, onOpen, onDeleteA
   li.querySelector(".meta").textContent = editable ? "✎" : "";
   li.querySelector(".open").addEventListener("click", () => onOpen(item));
 
-  // Copy texture URL: the row button copies the .png URL and shows the field, where any of
-  // the export menu's formats can be picked (e.g. .tres for Godot) and copied.
+  // Copy texture URL: the row button copies the .png URL and shows the field, where any
+  // format can be picked (e.g. .tres for Godot, a bundle for Unity) and copied.
   const link = li.querySelector(".link");
   const share = li.querySelector(".share");
   const fmt = share.querySelector(".fmt");
   const url = share.querySelector(".url");
+  const byValue = new Map(formats.map((o) => [o.value, o]));
   for (const o of formats) {
     const opt = new Option(`.${o.value}`, o.value);
-    opt.title = o.textContent;
+    opt.title = o.label;
     fmt.append(opt);
   }
   fmt.value = "png";
-  const sync = () => (url.value = textureUrl(item.id, fmt.value));
+  const sync = () => {
+    const o = byValue.get(fmt.value) ?? { ext: "png", query: "" };
+    url.value = textureUrl(item.id, o.ext, o.query);
+  };
   sync();
   const page = share.querySelector(".share-link");
   page.value = shareUrl(item.id);

@@ -6,10 +6,14 @@ import { ApiError, api, listOf } from "../api.js";
 import { toDocument } from "../ramp-math.js";
 import { debounce } from "../schedule.js";
 import { $ } from "./dom.js";
+import { loadFormats, textureChoices } from "./formats.js";
 import { escapeHtml, libraryRow } from "./library-row.js";
 import { showFieldError, toast } from "./notify.js";
 import { DEFAULT_RAMP, loadTokens, saveTokens } from "./persistence.js";
 import { applyDocument } from "./ramp-panel.js";
+
+/** The texture-URL menu when the formats can't be fetched: the default texture. */
+const PNG_ONLY = [{ value: "png", ext: "png", query: "", label: "png" }];
 
 /** What "unsaved" compares: the ramp's document, as the library stores it. */
 export const documentKey = (ramp) => JSON.stringify(toDocument(ramp));
@@ -25,7 +29,6 @@ export function install(store, { persist }) {
     library: $("#library"),
     saveStatus: $("#save-status"),
     libraryError: $("#library-error"),
-    exportFormat: $("#export-format"),
     search: $("#library-search"),
     saveCopy: $("#save-copy"),
     newRamp: $("#new"),
@@ -73,11 +76,12 @@ export function install(store, { persist }) {
       return;
     }
     const current = store.get().libraryId;
+    const formats = await loadFormats().then(textureChoices, () => PNG_ONLY);
     for (const item of items) {
       el.library.append(libraryRow(item, {
         current: item.id === current,
         editable: !!tokens[item.id],
-        formats: el.exportFormat.options,
+        formats,
         onOpen: openSaved,
         onDeleteArmed: () => (el.libraryError.textContent = ""),
         onDelete: deleteSaved,
