@@ -52,25 +52,44 @@ def _write_output(data: bytes, out: str) -> None:
 
 
 def _options(pairs: list[str]) -> dict:
-    """``-O height=8 -O encoding=linear`` -> {"height": 8, "encoding": "linear"}."""
+    """``-O height=8 -O encoding=linear`` -> {"height": "8", "encoding": "linear"}: text, as
+    a query string sends it; the format's specs type and check it (``formats.resolve``)."""
     options = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise ShadeTableError(f"expected KEY=VALUE, got {pair!r}", "-O")
-        options[key] = int(value) if value.isdigit() else value
+        options[key] = value
     return options
+
+
+def formats_help(width: int = 100) -> str:
+    """``export --help``'s list of formats and their options, from the registry."""
+    import textwrap
+
+    from renderer import formats
+
+    lines = ["formats (-f) and their options (-O KEY=VALUE; every format also takes -w/--width):"]
+    for name, fmt in formats.FORMATS.items():
+        lines += textwrap.wrap(
+            fmt.description, width, initial_indent=f"  {name:<8} ", subsequent_indent=" " * 11
+        )
+        for spec in fmt.options.values():
+            lines += textwrap.wrap(
+                spec.help_text(), width, initial_indent=" " * 11, subsequent_indent=" " * 15
+            )
+    return "\n".join(lines)
 
 
 def cmd_export(args) -> int:
     from renderer import formats
 
     options = _options(args.option)
+    if args.width is not None:
+        options["width"] = args.width
     if args.format == "atlas":
         from renderer.formats import atlas
 
-        if args.width:
-            options["width"] = args.width
         ramps = [load_ramp(spec) for spec in args.ramp]
         _write_output(atlas.write_atlas(ramps, **options), args.output)
         return 0
@@ -79,8 +98,6 @@ def cmd_export(args) -> int:
             f"give one ramp for -f {args.format} (several only for -f atlas)", "RAMP"
         )
     ramp = load_ramp(args.ramp[0])
-    if args.width:
-        ramp = ramp.with_width(args.width)
     if args.target is not None:
         options["target"] = args.target
     _write_output(formats.write(ramp, args.format, **options), args.output)
@@ -92,9 +109,10 @@ def cmd_convert(args) -> int:
 
     target = formats.format_for_path(args.output) if args.target is None else args.target
     ramp = formats.read(_read_bytes(Path(args.input)), args.source, filename=args.input)
-    if args.width:
-        ramp = ramp.with_width(args.width)
-    _write_output(formats.write(ramp, target, **_options(args.option)), args.output)
+    options = _options(args.option)
+    if args.width is not None:
+        options["width"] = args.width
+    _write_output(formats.write(ramp, target, **options), args.output)
     return 0
 
 
@@ -193,14 +211,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="server processes, one GL context each")
     p.set_defaults(func=cmd_serve)
 
-    p = sub.add_parser("export", help="write a ramp (file or preset name) in a format")
+    p = sub.add_parser(
+        "export",
+        help="write a ramp (file or preset name) in a format",
+        description="Write a ramp (a file or a preset name) in a format.",
+        epilog=formats_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument(
         "ramp",
         metavar="RAMP",
         nargs="+",
         help="ramp file (.json, .shd, .ggr, ...) or preset; several for -f atlas",
     )
-    p.add_argument("-f", "--format", required=True, help="output format, e.g. png, shd, tres")
+    p.add_argument(
+        "-f", "--format", required=True, help="output format: one of those listed below"
+    )
     p.add_argument("-o", "--output", required=True, help="output file, or - for stdout")
     p.add_argument("-w", "--width", type=int, help="resample to this many texels")
     p.add_argument(
@@ -209,15 +235,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="format option, e.g. height=8 or encoding=linear",
+        help="format option, e.g. height=8 or encoding=linear (listed below)",
     )
     p.add_argument(
         "--target",
-        help="-f bundle: the engine (godot, unity, three, blender, gl); the same as -O target=...",
+        help="-f bundle: the engine; the same as -O target=...",
     )
     p.set_defaults(func=cmd_export)
 
-    p = sub.add_parser("convert", help="convert a ramp file; formats from the extensions")
+    p = sub.add_parser(
+        "convert",
+        help="convert a ramp file; formats from the extensions",
+        description="Convert a ramp file; the formats come from the file names' endings "
+        "(or --from / --to). The formats and their options: shade-table export --help.",
+    )
     p.add_argument("input", metavar="IN")
     p.add_argument("output", metavar="OUT", help="output file, or - with --to")
     p.add_argument("--from", dest="source", help="input format, overriding the extension")

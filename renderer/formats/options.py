@@ -105,7 +105,13 @@ class Option:
     def help_text(self) -> str:
         """One line for ``shade-table export --help``."""
         default = self.default_text or ("required" if self.required else f"default {self.default}")
-        return f"{self.name}={self.range_text()} ({default}): {self.description}"
+        if self.kind in ("int", "float"):
+            values = f"{self.lo:g}..{self.hi:g}" + ("|none" if self.nullable else "")
+        elif self.kind == "choice":
+            values = "|".join(self.choices)
+        else:
+            values = self.kind.upper() if self.kind == "string" else "true|false"
+        return f"{self.name}={values} ({default}): {self.description}"
 
     def _refuse(self, value: object) -> OptionError | OptionLimitError:
         """The refusal of ``value``. A number over the top of the range is a ``LimitError``
