@@ -224,9 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         help="ramp file (.json, .shd, .ggr, ...) or preset; several for -f atlas",
     )
-    p.add_argument(
-        "-f", "--format", required=True, help="output format: one of those listed below"
-    )
+    p.add_argument("-f", "--format", required=True, help="output format: one of those listed below")
     p.add_argument("-o", "--output", required=True, help="output file, or - for stdout")
     p.add_argument("-w", "--width", type=int, help="resample to this many texels")
     p.add_argument(
