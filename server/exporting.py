@@ -10,10 +10,11 @@ next export.
 
 ``ExportRunner.run`` blocks its caller (a thread of the request's threadpool, never the event
 loop) until the file comes back. The processes are spawned (no copy of the server's threads
-or sockets), run at a lower CPU priority than the server and die with it.
+or sockets), run at a lower CPU priority than the server and exit within a second of it.
 """
 
 import atexit
+import contextlib
 import logging
 import multiprocessing
 import os
@@ -36,9 +37,10 @@ class ExportTimeoutError(BusyError):
 def _serve(conn: Connection, parent_pid: int) -> None:
     """An export process: jobs in, files (or the error, as class, message and field) out."""
     from renderer import formats
-    from renderer.proc import background_worker
 
-    background_worker(parent_pid)
+    with contextlib.suppress(OSError):
+        os.nice(10)  # renders and requests first
+    threading.Thread(target=_exit_when_orphaned, args=(parent_pid,), daemon=True).start()
     conn.send(("ready",))  # imported: jobs from now on run at once
     while True:
         try:
@@ -52,6 +54,15 @@ def _serve(conn: Connection, parent_pid: int) -> None:
         except Exception as exc:  # a bug: the server logs it and answers 500
             reply = ("crash", f"{type(exc).__name__}: {exc}")
         conn.send(reply)
+
+
+def _exit_when_orphaned(parent_pid: int) -> None:
+    """Gone within a second of the server, even mid-export. (Not PR_SET_PDEATHSIG: that fires
+    when the *thread* that started the process ends, and these are started from request
+    threads, which the threadpool retires when idle.)"""
+    while os.getppid() == parent_pid:
+        time.sleep(1.0)
+    os._exit(0)
 
 
 class _Process:

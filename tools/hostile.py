@@ -144,6 +144,69 @@ ATTACKS = [
 ]
 
 
+# --- exports (issue 19): each costed from its options before any work, written under a deadline
+RAMP = {
+    "name": "toon",
+    "stops": [{"position": 0, "color": "#333344"}, {"position": 0.5, "color": "#ffffff"}],
+    "interpolation": "constant",
+}
+
+
+def _export(query: str, body: object = RAMP, path: str = "api/ramps/export"):
+    return _post(f"{path}?{query}" if query else path, body)
+
+
+def _warm_exports(c):
+    """One export, then time for the export processes to start: the peaks below measure them."""
+    r = c.post("api/ramps/export?format=png", json=RAMP)
+    time.sleep(4)
+    return r
+
+
+def _saved_texture(query: str):
+    def send(c):
+        created = c.post("api/ramps", json=RAMP)
+        if created.status_code != 201:  # the row shows what refused the ramp
+            return created
+        return c.get(f"api/ramps/{created.json()['id']}/texture.tam?{query}")
+
+    return send
+
+
+EXPORT_ATTACKS = [
+    Attack("export png (starts the export processes)", _warm_exports, {200}, refusal=False),
+    Attack(
+        "atlas of 64 ramps, width 4096, row_height 62",
+        _export("", {"ramps": [RAMP] * 64, "width": 4096, "row_height": 62}, "api/ramps/atlas"),
+        {200, 413},
+        refusal=False,
+    ),
+    Attack(
+        "matcap export size 4096", _export("format=matcap&size=4096"), {200, 413}, refusal=False
+    ),
+    Attack(
+        "png16 4096 × 4096",
+        _export("format=png16&width=4096&height=4096"),
+        {200, 413},
+        refusal=False,
+    ),
+    Attack(
+        "tam size 1024, spacing 1, tones 9",
+        _export("format=tam&size=1024&spacing=1&tones=9"),
+        {413},
+    ),
+    Attack(
+        "GET texture.tam size 1024, spacing 1", _saved_texture("size=1024&spacing=1&tones=9"), {413}
+    ),
+    Attack("export png with an unknown option foo", _export("format=png&foo=1"), {422}),
+    Attack(
+        "css selector that closes the style element, opens a script",
+        _export("format=css&selector=%3C/style%3E%3Cscript%3E"),
+        {422},
+    ),
+]
+
+
 def corpus_attacks() -> list[Attack]:
     """Every file of the corpus's bad/ folder: refused with a 4xx."""
     bad = CORPUS / "bad"
@@ -224,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         # The default limits, but a 64 MiB upload cap as shipped (the test fixture lowers it).
         server = LiveServer(Path(tmp), max_upload_bytes=64 * 1024 * 1024).start()
         try:
-            rows = run(server, ATTACKS + corpus_attacks())
+            rows = run(server, ATTACKS + EXPORT_ATTACKS + corpus_attacks())
             alive = server.alive()
         finally:
             server.stop()

@@ -61,7 +61,7 @@ def check(fmt: str, cost: Cost, limits: ExportLimits) -> None:
         )
     if cost.work > limits.max_export_work:
         raise LimitError(
-            f"this {fmt} export is about {cost.work:.2g} texel operations, over this server's "
+            f"this {fmt} export is about {cost.work:.2g} operations on texels, over this server's "
             f"limit of {limits.max_export_work:.2g} (max_export_work); lower {cost.field}",
             cost.field,
         )
