@@ -56,7 +56,7 @@ def test_an_unknown_option_is_422_naming_it(client):
     r = client.post("api/ramps/export?format=png&foo=1", json=TWO_TONE)
     assert r.status_code == 422
     error = r.json()["error"]
-    assert error["field"] == "foo" and error["code"] == "invalid_option"
+    assert error["field"] == "foo" and error["code"] == "invalid_file"
     assert "takes no option 'foo'" in error["message"] and "height" in error["message"]
 
 

@@ -21,7 +21,7 @@ Kind = Literal["int", "float", "choice", "bool", "string"]
 
 # ASCII digits only ("²".isdigit() is true, but int() refuses it), and few enough of them that
 # no int(str) ever meets Python's 4300-digit limit.
-_INTEGER = re.compile(r"[+-]?[0-9]{1,18}")
+_INTEGER = re.compile(r"[+-]?[0-9]{1,4000}")
 _NUMBER = re.compile(r"[+-]?([0-9]{1,18}(\.[0-9]{0,18})?|\.[0-9]{1,18})([eE][+-]?[0-9]{1,3})?")
 _TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
 #: the words a nullable option takes for "none" (the tam's ``cross_from``)
@@ -30,9 +30,8 @@ MAX_STRING = 200
 
 
 class OptionError(FormatError):
-    """A writer option that is not one of the format's, or a value outside its spec."""
-
-    code = "invalid_option"
+    """A writer option that is not one of the format's, or a value outside its spec (the
+    code stays FormatError's ``invalid_file``, as clients have seen it for bad options)."""
 
 
 class OptionLimitError(LimitError):
@@ -117,6 +116,8 @@ class Option:
         """The refusal of ``value``. A number over the top of the range is a ``LimitError``
         (413), as every limit is (``errors.whole_number``): a deployment could raise it."""
         shown = repr(value) if not isinstance(value, str) else f"{value!r:.40}"
+        if isinstance(value, int) and len(shown) > 12:  # a 4000-digit number, not all of it
+            shown = f"{shown[:12]}… ({len(shown)} digits)"
         message = f"must be {self.range_text()}, got {shown}"
         over = self.hi is not None and isinstance(value, int | float) and value > self.hi
         return (OptionLimitError if over else OptionError)(message, self.name)

@@ -138,7 +138,7 @@ def ramp_atlas(body: AtlasRequest, settings: SettingsDep) -> Response:
     return export_file(settings, ramps, "atlas", options, filename="atlas.zip")
 
 
-@router.post("/import", summary="A ramp file (json, png, shd, ggr, tres) -> a ramp document")
+@router.post("/import", summary=f"A ramp file ({', '.join(formats.readable())}) -> a ramp document")
 async def import_ramp(
     file: Annotated[UploadFile, File(description="the ramp file")],
     format: Annotated[str | None, Query(description="default: from the file's extension")] = None,
