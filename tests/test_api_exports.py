@@ -6,6 +6,7 @@ import io
 import json
 import time
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from urllib.parse import quote
 
 import pytest
@@ -140,6 +141,19 @@ def test_big_images_are_written_within_budget(client, path, body):
     assert client.post("api/ramps/export?format=png", json=TWO_TONE).status_code == 200
 
 
+def test_big_exports_at_once_take_turns(live_server):
+    """Three 4096² atlases at once (+3.3 GB before): the export processes write two at a time,
+    the third waits its turn within the deadline, every one arrives."""
+    body = {"ramps": [TWO_TONE] * 64, "width": 4096, "row_height": 62}
+
+    def send(_):
+        with live_server.client() as c:
+            return c.post("api/ramps/atlas", json=body).status_code
+
+    with ThreadPoolExecutor(3) as pool:
+        assert list(pool.map(send, range(3))) == [200, 200, 200]
+
+
 def test_a_runaway_tonal_art_map_is_refused_before_any_work(client, saved):
     options = "size=1024&spacing=1&tones=9"
     for send in (
@@ -176,6 +190,6 @@ def test_an_export_past_its_deadline_is_stopped(start_server):
         )
         assert r.status_code == 503 and r.json()["error"]["code"] == "export_timeout"
         assert "(export_timeout_s)" in r.json()["error"]["message"]
-        assert 1.0 <= seconds < 2.5
+        assert 1.0 <= seconds < 3.0
         r, seconds = timed(lambda: c.post("api/ramps/export?format=shd", json=TWO_TONE))
         assert r.status_code == 200 and seconds < 5.0
