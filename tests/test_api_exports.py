@@ -13,6 +13,7 @@ import pytest
 
 from renderer import formats
 from renderer.formats.options import WIDTH
+from tests.procmem import PeakGrowth, tree
 
 TWO_TONE = {
     "name": "Lander two-tone",
@@ -135,10 +136,27 @@ def timed(send):
     ],
     ids=["atlas-64x4096x62", "matcap-4096", "png16-4096x4096"],
 )
-def test_big_images_are_written_within_budget(client, path, body):
-    r = client.post(path, json=body)
+def test_big_images_are_written_within_budget(live_server, client, path, body):
+    """200, and no process of the server (its export processes included) grows 600 MB."""
+    export_processes_started(live_server, client)
+    with PeakGrowth(live_server.proc.pid) as grew:
+        r = client.post(path, json=body)
     assert r.status_code == 200, r.text
+    assert grew.kib / 1024 < 600
     assert client.post("api/ramps/export?format=png", json=TWO_TONE).status_code == 200
+
+
+def export_processes_started(server, client) -> None:
+    """After an export, until the server's process tree stops growing: the export processes
+    it starts are then in it, for PeakGrowth to measure."""
+    client.post("api/ramps/export?format=png", json=TWO_TONE)
+    count, deadline = 0, time.monotonic() + 20
+    while time.monotonic() < deadline:
+        time.sleep(1.0)
+        now = len(tree(server.proc.pid))
+        if now == count:
+            return
+        count = now
 
 
 def test_big_exports_at_once_take_turns(live_server):
