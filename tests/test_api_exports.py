@@ -52,6 +52,7 @@ def test_formats_are_served_typed(client):
         assert [o["name"] for o in options] == ["width", *fmt.options]
         assert all(o["type"] in KINDS and o["description"] for o in options)
         assert served[name]["extensions"] == fmt.extensions()
+        assert served[name]["cost"]  # what its memory and work grow with, in words
 
 
 def test_an_unknown_option_is_422_naming_it(client):

@@ -84,6 +84,8 @@ class Format:
             "readable": self.readable,
             "lossy": self.lossy,
             "options": [spec.describe() for spec in (WIDTH, *self.options.values())],
+            # what an export's memory and work grow with, in words (the cost function's own)
+            "cost": " ".join((self.cost.__doc__ or "").split()),
         }
 
 

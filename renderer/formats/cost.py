@@ -42,6 +42,8 @@ def text_cost(bytes_per_texel: int, work_per_texel: int = 4):
     """The cost of a format whose file grows with the table only (code, text, small zips)."""
 
     def cost(values: dict, width: int, ramps: int = 1) -> Cost:
+        """A file that grows with the table's width only: a few bytes and operations a
+        texel."""
         return Cost(
             BASE_BYTES + 4 * bytes_per_texel * width * ramps, work_per_texel * width * ramps
         )

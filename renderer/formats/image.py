@@ -80,8 +80,9 @@ def strip_cost(bytes_per_texel: int, copies: int):
     pixels at worst)."""
 
     def cost(values: dict, width: int, ramps: int = 1) -> Cost:
+        """A width × height strip: memory a few copies of its pixels, work about 6
+        operations a byte of them (zlib at level 9 dominates)."""
         pixels = width * values["height"]
-        # zlib at level 9 dominates: about 6 operations a byte of pixels
         work = 6 * bytes_per_texel * pixels
         return Cost(BASE_BYTES + copies * bytes_per_texel * pixels, work, "height")
 
