@@ -20,6 +20,7 @@ import platformdirs
 from pydantic import Field, create_model, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from renderer.formats.cost import ExportLimits
 from renderer.limits import Limit, declared, limit
 from renderer.mesh import MeshLimits
 from renderer.render.cost import RenderLimits
@@ -64,6 +65,7 @@ LIMITS: tuple[Limit, ...] = (
     declared(MeshLimits, "upload (renderer.mesh)")
     + declared(RenderLimits, "render cost (renderer.render.cost)")
     + declared(ServiceLimits, "API (server.routes)")
+    + declared(ExportLimits, "export cost (renderer.formats.cost)")
 )
 
 
@@ -135,6 +137,7 @@ class Settings(_LimitSettings):
         ge=0,
         description="bytes of loaded meshes kept in memory (the newest is kept whatever its size)",
     )
+    export_workers: int = Field(2, ge=1, le=64, description="processes writing exports at once")
     retry_after_s: int = Field(2, ge=1)
     renderer: bool = Field(True, description="start the GL render worker")
     cors_origins: list[str] = Field(default_factory=list)
@@ -193,6 +196,9 @@ class Settings(_LimitSettings):
 
     def render_limits(self) -> RenderLimits:
         return self.limits_for(RenderLimits)
+
+    def export_limits(self) -> ExportLimits:
+        return self.limits_for(ExportLimits)
 
     @property
     def resolved_database_url(self) -> str:
