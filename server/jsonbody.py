@@ -1,20 +1,55 @@
-"""JSON request bodies that hold only Unicode text.
+"""JSON request bodies: Unicode text only, counts checked before items, big ones off the loop.
 
 ``json.loads`` accepts ``"\\ud800"`` (and, in bytes, CESU-8 surrogates) and hands back a str that
 no UTF-8 encoder will write: the database, the error response and the PNG text chunk would all
 fail on it later, as a 500. Routes made with :class:`JSONRoute` refuse such a body up front as
 malformed JSON (400), the way FastAPI reports any other body ``json.loads`` refuses.
+
+A route's body model is parsed and validated here, before FastAPI's handler runs, so that what
+grows with the request stays off the event loop: first every count the model declares
+(``max_length`` of a list or a dict) and the route's own count checks (a sheet's cells,
+registered with :func:`precheck`) are read from the raw JSON, where ``len`` costs nothing and
+pydantic would validate each item before counting them; then, for a body over
+``INLINE_BYTES``, the parsing and the validation run on the thread pool. FastAPI is handed the
+validated model, which it takes as it is (an instance is not validated again).
 """
 
+import email.message
 import json
 import re
+from collections.abc import Callable
+from typing import Any
 
 from fastapi import Request, Response
+from fastapi.concurrency import run_in_threadpool
+from fastapi.exceptions import RequestValidationError
+from fastapi.params import Form
 from fastapi.routing import APIRoute
+from pydantic import BaseModel, ValidationError
+
+from renderer.render import params
 
 # A surrogate escape, a raw surrogate (CESU-8), or a NUL (a UTF-16/32 body): only then is the
 # parsed document walked.
 _SURROGATE_HINT = re.compile(rb"\\u[dD][89a-fA-F]|\xed[\xa0-\xbf]|\x00")
+
+#: bodies up to this size are parsed and validated on the loop (the thread-pool hop costs more
+#: than they do); bigger ones on the thread pool. The body limit (max_body_bytes) bounds both.
+INLINE_BYTES = 64 * 1024
+
+#: a route's count checks on the raw document: (document, settings) -> None, or raise
+Precheck = Callable[[Any, Any], None]
+_PRECHECKS: dict[type[BaseModel], Precheck] = {}
+
+
+def precheck(model: type[BaseModel]) -> Callable[[Precheck], Precheck]:
+    """Register ``fn(doc, settings)`` to run on ``model``'s raw JSON before it is validated."""
+
+    def register(fn: Precheck) -> Precheck:
+        _PRECHECKS[model] = fn
+        return fn
+
+    return register
 
 
 def loads(body: bytes) -> object:
@@ -32,6 +67,82 @@ def loads(body: bytes) -> object:
     return doc
 
 
+def _max_length(info: Any) -> int | None:
+    return next((m.max_length for m in info.metadata if hasattr(m, "max_length")), None)
+
+
+def check_counts(model: type[BaseModel], doc: object, loc: tuple = ()) -> None:
+    """Every list or dict of ``doc`` that ``model`` caps (``max_length``), and those of its
+    sub-models, counted before a single item is validated; over: the error validation would
+    give, from the same table (params.describe)."""
+    if not isinstance(doc, dict):
+        return
+    for name, info in model.model_fields.items():
+        raw = doc.get(info.alias or name)
+        if not isinstance(raw, (list, dict)):
+            continue
+        limit = _max_length(info)
+        if limit is not None and len(raw) > limit:
+            raise params.describe(
+                {
+                    "type": "too_long",
+                    "loc": (*loc, name),
+                    "input": raw,
+                    "ctx": {"max_length": limit},
+                }
+            )
+        inner, _ = params.unwrap(info.annotation)
+        if params.is_model(inner):
+            check_counts(inner, raw, (*loc, name))
+
+
+def _json_invalid(e: json.JSONDecodeError) -> RequestValidationError:
+    """FastAPI's own error for a body json.loads refuses (errors.py words it)."""
+    return RequestValidationError(
+        [
+            {
+                "type": "json_invalid",
+                "loc": ("body", e.pos),
+                "msg": "JSON decode error",
+                "input": {},
+                "ctx": {"error": e.msg},
+            }
+        ]
+    )
+
+
+def parse(model: type[BaseModel], body: bytes, settings: Any) -> BaseModel:
+    """``body`` -> a validated ``model``: counts first, then the items."""
+    try:
+        doc = loads(body)
+    except json.JSONDecodeError as e:
+        raise _json_invalid(e) from None
+    except (UnicodeDecodeError, RecursionError):  # as FastAPI: not JSON it can read
+        raise _json_invalid(json.JSONDecodeError("not UTF-8 JSON", "", 0)) from None
+    check_counts(model, doc)
+    if (check := _PRECHECKS.get(model)) is not None:
+        check(doc, settings)
+    try:
+        return model.model_validate(doc)
+    except ValidationError as e:
+        errors = e.errors(include_url=False)
+        raise RequestValidationError(
+            [{**err, "loc": ("body", *err["loc"])} for err in errors]
+        ) from None
+
+
+def _is_json(content_type: str | None) -> bool:
+    """FastAPI's test: no Content-Type, or application/json or application/*+json."""
+    if not content_type:
+        return True
+    message = email.message.Message()
+    message["content-type"] = content_type
+    subtype = message.get_content_subtype()
+    return message.get_content_maintype() == "application" and (
+        subtype == "json" or subtype.endswith("+json")
+    )
+
+
 class JSONRequest(Request):
     async def json(self) -> object:
         if not hasattr(self, "_json"):
@@ -40,12 +151,34 @@ class JSONRequest(Request):
 
 
 class JSONRoute(APIRoute):
-    """An APIRoute whose handler parses the body with :func:`loads`."""
+    """An APIRoute whose JSON body is parsed with :func:`loads` and validated by :func:`parse`
+    (off the loop when it is big) before FastAPI's handler runs."""
+
+    def body_model(self) -> type[BaseModel] | None:
+        """The model of the route's one JSON body, or None (no body, a form, several)."""
+        bodies = self.dependant.body_params
+        if len(bodies) != 1 or self.body_field is None:
+            return None
+        field = bodies[0]
+        if getattr(field.field_info, "embed", False) or isinstance(field.field_info, Form):
+            return None
+        model = field.field_info.annotation
+        return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
     def get_route_handler(self):
         handler = super().get_route_handler()
+        model = self.body_model()
 
         async def route_handler(request: Request) -> Response:
-            return await handler(JSONRequest(request.scope, request.receive))
+            request = JSONRequest(request.scope, request.receive)
+            if model is not None and _is_json(request.headers.get("content-type")):
+                body = await request.body()
+                if body:
+                    settings = request.app.state.settings
+                    if len(body) > INLINE_BYTES:
+                        request._json = await run_in_threadpool(parse, model, body, settings)
+                    else:
+                        request._json = parse(model, body, settings)
+            return await handler(request)
 
         return route_handler

@@ -22,6 +22,7 @@ MAX_SHEET_PIXELS = 8192 * 8192
 
 LABEL_HEIGHT = 20
 GAP = 4
+MAX_LABEL_COLUMN = 240  # the row labels' column, pixels at most
 
 
 def image_format(
@@ -118,6 +119,20 @@ def _fit(draw: ImageDraw.ImageDraw, text: str, font, width: int) -> str:
     return text + "…"
 
 
+def sheet_size(
+    rows: int,
+    cols: int,
+    cell: tuple[int, int],
+    left: int = MAX_LABEL_COLUMN,
+    top: int = LABEL_HEIGHT,
+) -> tuple[int, int]:
+    """A contact sheet's (width, height) in pixels; by default with the widest label column and
+    the label strip, the most it can be, which is what a request is checked against before any
+    cell is drawn."""
+    w, h = cell
+    return left + cols * w + (cols + 1) * GAP, top + rows * h + (rows + 1) * GAP
+
+
 def contact_sheet(
     cells: Sequence[Sequence[np.ndarray]],
     row_labels: Sequence[str] | None = None,
@@ -138,10 +153,12 @@ def contact_sheet(
     left = 0
     if row_labels:
         probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
-        left = min(max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP, 240)
+        left = min(
+            max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP,
+            MAX_LABEL_COLUMN,
+        )
     top = LABEL_HEIGHT if column_labels else 0
-    width = left + cols * w + (cols + 1) * GAP
-    height = top + rows * h + (rows + 1) * GAP
+    width, height = sheet_size(rows, cols, (w, h), left, top)
     if width * height > MAX_SHEET_PIXELS:
         raise LimitError(f"the sheet would be {width}×{height} pixels, over the limit", "ramps")
     sheet = Image.new("RGBA", (width, height), tuple(background))

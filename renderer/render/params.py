@@ -34,6 +34,7 @@ from pydantic import (
 
 from renderer.errors import LimitError, ShadeTableError, UnsupportedFormatError
 from renderer.ramp.color import format_hex, parse_hex, srgb_to_linear
+from renderer.render import wording
 
 MAX_SIZE = 4096
 MAX_LINE_WIDTH = 64.0
@@ -83,7 +84,7 @@ def _canonical_hex(value: object) -> str:
     try:
         return format_hex(parse_hex(value))
     except ShadeTableError as e:
-        raise ValueError(e.message) from None
+        raise _Breach(e.message, None) from None
 
 
 # Strict: pydantic's lax mode would read true as 1 and "3" as 3; a render parameter is never
@@ -215,9 +216,9 @@ class Light(_Coloured, _Model):
     @classmethod
     def _not_zero(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
         if not all(math.isfinite(c) and abs(c) <= 1e6 for c in v):
-            raise ValueError("each component must be a finite number within ±1e6")
+            raise _Breach("each component must be a finite number within ±1e6", None)
         if math.hypot(*v) < 1e-9:
-            raise ValueError("must not be the zero vector")
+            raise _Breach("must not be the zero vector", None)
         return v
 
 
@@ -713,6 +714,8 @@ class RampDocument(BaseModel):
     def _checked_as_a_ramp(cls, data: Any, handler: Any) -> Any:
         from renderer.ramp.model import Ramp
 
+        if isinstance(data, cls):  # validated when it was made (server/jsonbody.py hands it on)
+            return handler(data)
         # A subclass's own fields (how to sample, say) are not part of the document.
         own = set(cls.model_fields) - set(RampDocument.model_fields)
         doc = {k: v for k, v in data.items() if k not in own} if isinstance(data, dict) else data
@@ -898,63 +901,37 @@ def _is_branch_tag(part: str) -> bool:
 def describe(error: Mapping) -> ShadeTableError:
     """One pydantic error (``ValidationError.errors()`` item) -> a ShadeTableError in words.
 
-    An integer over its maximum is a LimitError (413): a limit, not a typo."""
+    The words are ``wording.WORDS``' (one row for each pydantic error type); here the error's
+    class is chosen: a number or a count over its maximum is a LimitError (413), a limit, not
+    a typo; an unknown image ``format`` an UnsupportedFormatError; a problem a validator of
+    ours reported (``_Breach``) keeps its own words, class and field."""
     kind = error.get("type", "")
     loc = tuple(error.get("loc", ()))
     field = field_path(loc)
     ctx = error.get("ctx") or {}
     value = error.get("input")
-    shown = _shown(value)
-    if kind == "extra_forbidden":
-        return ParamsError(f"unknown field {str(loc[-1])!r}", field)
-    if kind == "missing":
-        return ParamsError("missing", field)
     if kind in ("value_error", "assertion_error"):
         exc = ctx.get("error")
         if isinstance(exc, _Breach):
             inner = f"{field}.{exc.field}" if field and exc.field else (exc.field or field)
             return exc.error(exc.message, inner)
-        msg = str(exc) if exc is not None else error.get("msg", "")
-        return ParamsError(msg.removeprefix("Value error, "), field)
-    if kind == "literal_error":
-        error_class = UnsupportedFormatError if loc[-1:] == ("format",) else ParamsError
-        return error_class(f"must be one of {ctx.get('expected', '')}, got {shown}", field)
-    if (
-        kind in ("less_than_equal", "less_than")
-        and isinstance(ctx.get("le", ctx.get("lt")), int)
-        and not isinstance(value, bool)
-    ):
-        return LimitError(f"must be at most {ctx.get('le', ctx.get('lt'))}, got {shown}", field)
-    bounds = {
-        "greater_than_equal": "at least {ge}",
-        "greater_than": "more than {gt}",
-        "less_than_equal": "at most {le}",
-        "less_than": "less than {lt}",
-    }
-    if kind in bounds:
-        return ParamsError(f"must be {bounds[kind].format(**ctx)}, got {shown}", field)
-    if kind == "finite_number":
-        return ParamsError(f"must be a finite number, got {shown}", field)
-    if kind in ("int_from_float", "int_parsing", "int_type"):
-        return ParamsError(f"must be a whole number, got {shown}", field)
-    if kind in ("float_type", "float_parsing"):
-        return ParamsError(f"must be a number, got {shown}", field)
-    if kind in ("model_type", "model_attributes_type", "dict_type"):
-        return ParamsError(f"must be an object, got {shown}", field)
-    if kind in ("tuple_type", "list_type"):
-        return ParamsError(f"must be a list, got {shown}", field)
-    if kind == "too_short" and field is not None and isinstance(value, list):
-        return ParamsError(f"must have at least {ctx.get('min_length')} item(s)", field)
-    if kind == "too_long" and isinstance(value, list):
-        return ParamsError(
-            f"must have at most {ctx.get('max_length')} item(s), got {len(value)}", field
-        )
-    if kind in ("string_type", "bool_type"):
-        what = "text" if kind == "string_type" else "true or false"
-        return ParamsError(f"must be {what}, got {shown}", field)
-    if kind == "string_too_long":
-        return LimitError(f"must be at most {ctx.get('max_length')} characters", field)
-    return ParamsError(str(error.get("msg", "invalid value")), field)
+    if kind == "union_tag_invalid" or kind == "union_tag_not_found":
+        key = str(ctx.get("discriminator", "")).strip("'\"")
+        field = f"{field}.{key}" if field and key else field
+    message = wording.words(
+        kind,
+        ctx,
+        got=_shown(value),
+        count=len(value) if isinstance(value, (list, dict, str, tuple)) else "",
+        name=str(loc[-1]) if loc else "",
+    )
+    if kind == "literal_error" and loc[-1:] == ("format",):
+        return UnsupportedFormatError(message, field)
+    limit = ctx.get("le", ctx.get("lt"))
+    over_int = kind in ("less_than_equal", "less_than") and isinstance(limit, int)
+    if (over_int and not isinstance(value, bool)) or kind in ("too_long", "string_too_long"):
+        return LimitError(message, field)
+    return ParamsError(message, field)
 
 
 def _shown(value: object) -> str:

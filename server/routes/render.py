@@ -33,8 +33,9 @@ from renderer.render.params import (
 )
 from server.deps import MeshServiceDep, RampStoreDep, RendererDep, SettingsDep
 from server.documents import parse_ramp, sampled
-from server.jsonbody import JSONRoute
+from server.jsonbody import JSONRoute, precheck
 from server.schemas import RENDER_EXAMPLE, SHEET_EXAMPLE, TURNTABLE_EXAMPLE
+from server.settings import Settings
 
 router = APIRouter(prefix="/api/render", tags=["render"], route_class=JSONRoute)
 
@@ -187,6 +188,71 @@ async def _render_context(
 Context = Annotated[RenderContext, Depends(_render_context)]
 
 
+def _count(value: object) -> int | None:
+    return len(value) if isinstance(value, list) else None
+
+
+@precheck(SheetRequest)
+def sheet_counts(doc: Any, settings: Settings) -> None:
+    """ramps × views against max_sheet_cells, from the raw JSON: before each view and each
+    ramp is validated (20,000 views took 4 s of the event loop to be refused)."""
+    if not isinstance(doc, dict):
+        return
+    ramps = _count(doc.get("ramps"))
+    views = 1 if doc.get("views") is None else _count(doc.get("views"))
+    if ramps is None or views is None:
+        return  # not lists: validation says so
+    cells = ramps * views
+    if cells > settings.max_sheet_cells:
+        raise LimitError(
+            f"{ramps} ramps × {views} views is {cells} cells, over this server's limit of "
+            f"{settings.max_sheet_cells} (max_sheet_cells)",
+            "ramps",
+        )
+
+
+@precheck(TurntableRequest)
+def turntable_counts(doc: Any, settings: Settings) -> None:
+    """frames against max_frames, before the request is validated."""
+    frames = doc.get("frames") if isinstance(doc, dict) else None
+    if isinstance(frames, int) and not isinstance(frames, bool) and frames > settings.max_frames:
+        raise LimitError(
+            f"{frames} frames is over this server's limit of {settings.max_frames} (max_frames)",
+            "frames",
+        )
+
+
+def check_sheet(body: SheetRequest, settings: Settings) -> None:
+    """The whole sheet before its first cell: the counts, every cell's cost together, and the
+    composed sheet's size (labels and gaps included) against max_request_pixels and the largest
+    sheet compose makes."""
+    views = len(body.views) if body.views else 1
+    sheet_counts({"ramps": body.ramps, "views": body.views}, settings)
+    cells = len(body.ramps) * views
+    params = body.params()
+    cost.check(params, settings.render_limits(), cells, "sheet")
+    labels = body.labels
+    width, height = compose.sheet_size(
+        len(body.ramps),
+        views,
+        params.drawn_size,
+        compose.MAX_LABEL_COLUMN if labels else 0,
+        compose.LABEL_HEIGHT if labels else 0,
+    )
+    pixels = width * height
+    for limit, name in (
+        (settings.max_request_pixels, "max_request_pixels"),
+        (compose.MAX_SHEET_PIXELS, "the largest sheet compose makes"),
+    ):
+        if pixels > limit:
+            raise LimitError(
+                f"this sheet would be {width}×{height} = {pixels:,} pixels with its labels and "
+                f"gaps, over the limit of {limit:,} ({name}); fewer ramps or views, or a "
+                "smaller size",
+                "size",
+            )
+
+
 class RenderDefaults(BaseModel):
     request: RenderParams = Field(description="every render field's default")
     parts_on: dict[str, dict] = Field(
@@ -270,16 +336,10 @@ async def render_sheet(
     ],
     ctx: Context,
 ) -> Response:
+    # Counted from the raw JSON before validation (sheet_counts); the whole sheet's cost and
+    # size before its first cell is drawn.
+    check_sheet(body, ctx.settings)
     views = body.cell_params()
-    cells = len(body.ramps) * len(views)
-    if cells > ctx.settings.max_sheet_cells:
-        raise LimitError(
-            f"{len(body.ramps)} ramps × {len(views)} views is {cells} cells, over "
-            f"the limit of {ctx.settings.max_sheet_cells}",
-            "ramps",
-        )
-    for params in views:
-        ctx.check(params, cells, "sheet")
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
     _, results = await ctx.render(body.mesh, [(ramp, params) for ramp in ramps for params in views])
     images = [result.image for result in results]
@@ -311,12 +371,9 @@ async def render_turntable(
     ],
     ctx: Context,
 ) -> Response:
-    if body.frames > ctx.settings.max_frames:
-        raise LimitError(
-            f"{body.frames} frames is over the limit of {ctx.settings.max_frames}", "frames"
-        )
+    turntable_counts({"frames": body.frames}, ctx.settings)
+    ctx.check(body.params(), body.frames, "turntable")
     frames = body.frame_params()
-    ctx.check(frames[0], len(frames), "turntable")
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
     _, results = await ctx.render(body.mesh, [(ramp, p) for p in frames])
     t1 = time.perf_counter()
