@@ -148,6 +148,10 @@ _NOT_AN_OBJECT = {"missing", "model_attributes_type", "model_type", "dict_type"}
 _PLACES = {("body",), ("query",), ("path",), ("header",), ("cookie",), ("form",)}
 
 
+def _is_form(request: Request) -> bool:
+    return request.headers.get("content-type", "").lower().startswith("multipart/form-data")
+
+
 # Starlette types every handler as taking Exception; each is installed for one class only.
 async def _shade_table_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, ShadeTableError)
@@ -178,6 +182,13 @@ async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
         return error_response(422, "invalid_request", msg)
     # The same words (and the same 413 for a number over its limit) as the CLI gets.
     error = params.describe({**first, "loc": loc[1:] if tuple(loc[:1]) in _PLACES else loc})
+    if _is_form(request) and first.get("type") == "value_error" and error.field:
+        # FastAPI's UploadFile check: the part came without a file name, so as text
+        error = params.ParamsError(
+            "must be a file: send it as a form part with a file name "
+            '(Content-Disposition: form-data; name="file"; filename="...")',
+            error.field,
+        )
     if len(errors) > 1:
         error.message += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
     return await _shade_table_error(request, error)

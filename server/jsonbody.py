@@ -26,8 +26,11 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.params import Form
 from fastapi.routing import APIRoute
 from pydantic import BaseModel, ValidationError
+from starlette.datastructures import FormData
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from renderer.render import params
+from server.errors import HttpError
 
 # A surrogate escape, a raw surrogate (CESU-8), or a NUL (a UTF-16/32 body): only then is the
 # parsed document walked.
@@ -143,11 +146,45 @@ def _is_json(content_type: str | None) -> bool:
     )
 
 
+#: a multipart upload is one part, ``file``: a form past these is refused as it streams in,
+#: before the next part is read (Starlette's defaults, 1,000 of each, let 100,000 fields be
+#: parsed and spooled first)
+FORM_LIMITS = {"max_fields": 8, "max_files": 1, "max_part_size": 64 * 1024}
+
+#: the form parser's refusal (python-multipart via Starlette) -> ours, by its opening words
+_FORM_WORDS = (
+    ("Too many fields", "the form has more than {max_fields} fields; send the file alone"),
+    ("Too many files", "the form has more than {max_files} file; send one, as the part 'file'"),
+    ("Field exceeded", "a form field is over {max_part_size} bytes; send the file with a name"),
+    ("The Content-Disposition", "every part of the form needs a Content-Disposition name"),
+)
+
+
 class JSONRequest(Request):
+    """The request this project's routes see: JSON read with :func:`loads`, forms capped."""
+
     async def json(self) -> object:
         if not hasattr(self, "_json"):
             self._json = loads(await self.body())
         return self._json
+
+    async def _capped_form(self, limits: dict[str, int]) -> FormData:
+        try:
+            return await super().form(**limits)
+        except StarletteHTTPException as e:
+            if e.status_code != 400:
+                raise
+            detail = str(e.detail)
+            template = next(
+                (words for start, words in _FORM_WORDS if detail.startswith(start)),
+                "the body is not a multipart form this server can read",
+            )
+            raise HttpError(400, template.format(**limits), "file") from None
+
+    def form(self, **limits: Any) -> Any:
+        """Starlette's form, with FORM_LIMITS as the most any route allows."""
+        capped = {k: min(limits.get(k, cap), cap) for k, cap in FORM_LIMITS.items()}
+        return self._capped_form(capped)
 
 
 class JSONRoute(APIRoute):

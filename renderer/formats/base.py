@@ -75,10 +75,15 @@ class Format:
         }
 
 
+#: characters that change how text reads, not what it says: C0 controls and DEL, and the
+#: bidirectional marks, embeddings, overrides and isolates (U+202E shows "gnp.exe" as "exe.png")
+CONTROL_CHARACTERS = re.compile("[\x00-\x1f\x7f\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
 def file_stem(name: str, fallback: str = "ramp") -> str:
     """A file-name-safe stem from a ramp name: 'Lander two-tone' -> 'lander-two-tone'."""
-    text = unicodedata.normalize("NFKC", name or "").strip()
-    text = re.sub(r"[\\/:*?\"<>|\x00-\x1f\x7f]+", "", text)
+    text = CONTROL_CHARACTERS.sub("", unicodedata.normalize("NFKC", name or "")).strip()
+    text = re.sub(r"[\\/:*?\"<>|]+", "", text)
     text = re.sub(r"\s+", "-", text).strip(".-").lower()
     return text[:100] or fallback
 

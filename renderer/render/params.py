@@ -884,7 +884,7 @@ def field_path(loc: tuple[str | int, ...]) -> str | None:
     for part in parts:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif not _is_branch_tag(part):
+        elif part and not _is_branch_tag(part):  # "": a dict key that is the problem
             out += f".{part}" if out else part
     return out or None
 
@@ -925,6 +925,10 @@ def describe(error: Mapping) -> ShadeTableError:
         count=len(value) if isinstance(value, (list, dict, str, tuple)) else "",
         name=str(loc[-1]) if loc else "",
     )
+    if kind in ("too_long", "too_short") and ctx.get("field_type") == "Tuple":
+        # a fixed shape ([width, height]), not a count with a cap
+        n = ctx.get("max_length", ctx.get("min_length"))
+        return ParamsError(f"must be a list of {n} items, got {_shown(value)}", field)
     if kind == "literal_error" and loc[-1:] == ("format",):
         return UnsupportedFormatError(message, field)
     limit = ctx.get("le", ctx.get("lt"))

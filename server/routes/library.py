@@ -13,6 +13,8 @@ from fastapi import APIRouter, Path, Query, Request, status
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import Response
 
+from renderer.formats.base import CONTROL_CHARACTERS
+from renderer.render.params import ParamsError
 from server.deps import EditToken, IfMatch, RampStoreDep, WriteAccess
 from server.documents import format_for_extension, parse_ramp
 from server.errors import HttpError
@@ -82,6 +84,13 @@ def list_ramps(
     limit: Annotated[int, Query(ge=1, le=200)] = 50,
     offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
 ) -> dict:
+    if q is not None and CONTROL_CHARACTERS.search(q):
+        # SQLite's LIKE stops at a NUL: "%\x00%" matched every ramp
+        raise ParamsError(
+            "must not hold control characters (NUL, ...) or bidirectional formatting "
+            "(U+200E/F, U+202A–U+202E, U+2066–U+2069)",
+            "q",
+        )
     items, total = store.list(q, limit, offset)
     return {
         "items": [_out(request, s) for s in items],

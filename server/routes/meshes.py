@@ -7,9 +7,15 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
 from server.deps import KeyBeforeBodyRoute, MeshServiceDep, WriteAccess
+from server.jsonbody import JSONRoute
 from server.schemas import MeshList, MeshOut
 
-router = APIRouter(prefix="/api/meshes", tags=["meshes"], route_class=KeyBeforeBodyRoute)
+
+class UploadRoute(KeyBeforeBodyRoute, JSONRoute):
+    """The API key before the body; the form read capped (jsonbody.FORM_LIMITS)."""
+
+
+router = APIRouter(prefix="/api/meshes", tags=["meshes"], route_class=UploadRoute)
 
 MeshId = Annotated[str, Path(description="a built-in name or an upload's id", max_length=64)]
 UPLOAD_DOC = (
