@@ -20,8 +20,8 @@ import re
 from collections.abc import Callable
 from typing import Any
 
+from anyio import CapacityLimiter, to_thread
 from fastapi import Request, Response
-from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from fastapi.params import Form
 from fastapi.routing import APIRoute
@@ -39,6 +39,20 @@ _SURROGATE_HINT = re.compile(rb"\\u[dD][89a-fA-F]|\xed[\xa0-\xbf]|\x00")
 #: bodies up to this size are parsed and validated on the loop (the thread-pool hop costs more
 #: than they do); bigger ones on the thread pool. The body limit (max_body_bytes) bounds both.
 INLINE_BYTES = 64 * 1024
+
+#: big bodies parsed at once: each holds the GIL for most of its work, and thirty threads at it
+#: left the event loop one turn in thirty (30 textured renders with 1.9 MB images: /api/health
+#: 1.9 s); the rest wait their turn off the loop
+BIG_BODIES_AT_ONCE = 2
+
+
+def _big_bodies(request: Request) -> CapacityLimiter:
+    """The app's limiter, made on first use (in its event loop, as anyio needs)."""
+    state = request.app.state
+    if getattr(state, "big_bodies", None) is None:
+        state.big_bodies = CapacityLimiter(BIG_BODIES_AT_ONCE)
+    return state.big_bodies
+
 
 #: a route's count checks on the raw document: (document, settings) -> None, or raise
 Precheck = Callable[[Any, Any], None]
@@ -213,7 +227,9 @@ class JSONRoute(APIRoute):
                 if body:
                     settings = request.app.state.settings
                     if len(body) > INLINE_BYTES:
-                        request._json = await run_in_threadpool(parse, model, body, settings)
+                        request._json = await to_thread.run_sync(
+                            parse, model, body, settings, limiter=_big_bodies(request)
+                        )
                     else:
                         request._json = parse(model, body, settings)
             return await handler(request)
