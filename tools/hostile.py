@@ -144,6 +144,74 @@ ATTACKS = [
 ]
 
 
+# --- the request path: counts before items, costs before work (issue 19) ---------------------
+
+
+def _raw(method, path, body=b"", content_type="application/json"):
+    return lambda c: c.request(method, path, content=body, headers={"content-type": content_type})
+
+
+_FIELD = b'--B\r\nContent-Disposition: form-data; name="f%d"\r\n\r\nx\r\n'
+_FIELDS = b"".join(_FIELD % i for i in range(100_000)) + b"--B--\r\n"
+ATTACKS += [
+    Attack(
+        "sheet of 20,000 views (240 KB)",
+        _post(
+            "api/render/sheet", {"mesh": "cube", "ramps": ["gooch"], "views": [{"yaw": 1}] * 20_000}
+        ),
+        {413},
+    ),
+    Attack(
+        "sheet of 350,000 views (1.4 MB)",
+        _post("api/render/sheet", {"mesh": "cube", "ramps": ["gooch"], "views": [{}] * 350_000}),
+        {413},
+    ),
+    Attack(
+        "sheet 8 ramps × 8 views at 1024² (over with labels)",
+        _post(
+            "api/render/sheet",
+            {
+                "mesh": "cube",
+                "size": [1024, 1024],
+                "ramps": ["gooch"] * 8,
+                "views": [{"yaw": 10 * i} for i in range(8)],
+            },
+        ),
+        {413},
+    ),
+    Attack(
+        "turntable 121 frames",
+        _post("api/render/turntable", {"mesh": "cube", "frames": 121}),
+        {413},
+    ),
+    Attack(
+        "material_ramps of 50,000 entries",
+        _post(
+            "api/render",
+            {"mesh": "cube", "material_ramps": {str(i): "gooch" for i in range(50_000)}},
+        ),
+        {413},
+    ),
+    Attack(
+        "100,000 multipart fields to /api/ramps/import",
+        _raw("POST", "api/ramps/import", _FIELDS, "multipart/form-data; boundary=B"),
+        {400},
+    ),
+    Attack(
+        "100,000 multipart fields to /api/meshes",
+        _raw("POST", "api/meshes", _FIELDS, "multipart/form-data; boundary=B"),
+        {400},
+    ),
+    Attack(
+        "import with an empty file name",
+        lambda c: c.post("api/ramps/import", files={"file": ("", b"{}")}),
+        {422},
+    ),
+    Attack("search q=%00", lambda c: c.get("api/ramps?q=%00"), {422}),
+    Attack("search q=U+202E", lambda c: c.get("api/ramps?q=%E2%80%AE"), {422}),
+]
+
+
 def corpus_attacks() -> list[Attack]:
     """Every file of the corpus's bad/ folder: refused with a 4xx."""
     bad = CORPUS / "bad"
