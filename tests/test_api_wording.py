@@ -121,8 +121,8 @@ def test_every_render_field_refused_in_our_words(client, route, model, base):
 @pytest.mark.parametrize(
     "route,body,field",
     [
-        ("api/render", {"mesh": "cube", "style": {"kind": "toon"}}, "style.kind"),
-        ("api/render", {"mesh": "cube", "style": {}}, "style.kind"),
+        ("api/render", {"mesh": "cube", "style": {"kind": "toon"}}, "style"),
+        ("api/render", {"mesh": "cube", "style": {}}, "style"),
         ("api/render", {"mesh": "", "size": 8}, "mesh"),
         (
             "api/render",

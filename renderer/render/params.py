@@ -915,9 +915,6 @@ def describe(error: Mapping) -> ShadeTableError:
         if isinstance(exc, _Breach):
             inner = f"{field}.{exc.field}" if field and exc.field else (exc.field or field)
             return exc.error(exc.message, inner)
-    if kind == "union_tag_invalid" or kind == "union_tag_not_found":
-        key = str(ctx.get("discriminator", "")).strip("'\"")
-        field = f"{field}.{key}" if field and key else field
     message = wording.words(
         kind,
         ctx,

@@ -38,13 +38,17 @@ def _at_least_chars(ctx: Mapping[str, Any]) -> str:
     return "must not be empty" if n == 1 else f"must be at least {n} characters"
 
 
+def _key(ctx: Mapping[str, Any]) -> str:
+    return str(ctx.get("discriminator", "kind")).strip("'\"")
+
+
 def _tag(ctx: Mapping[str, Any]) -> str:
-    return f"must be one of {ctx.get('expected_tags', '')}, got {ctx.get('tag', '')!r}"
+    tags = ctx.get("expected_tags", "")
+    return f"its {_key(ctx)!r} must be one of {tags}, got {ctx.get('tag', '')!r}"
 
 
 def _no_tag(ctx: Mapping[str, Any]) -> str:
-    key = str(ctx.get("discriminator", "kind")).strip("'\"")
-    return f"needs {key!r}, which says what kind it is"
+    return f"needs {_key(ctx)!r}, which says what kind it is"
 
 
 Row = str | Callable[[Mapping[str, Any]], str]
