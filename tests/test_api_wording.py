@@ -9,6 +9,8 @@ import pytest
 from pydantic_core.core_schema import ErrorType
 
 from renderer.render import params, wording
+from server.routes.ramps import AtlasRequest
+from server.schemas import SampleRequest
 
 RAMP = {"stops": [{"position": 0, "color": "#000000"}, {"position": 0.5, "color": "#ffffff"}]}
 JSON = {"Content-Type": "application/json"}
@@ -116,6 +118,73 @@ def test_every_render_field_refused_in_our_words(client, route, model, base):
             err = _check(r, f"{route} {path}={value!r}")
             if r.status_code != 404:
                 assert err["field"], f"{route} {path}={value!r}: {err}"
+
+
+def _bodies_with_items():
+    """Bad values inside the items of a list: a sheet's views, a ramp's stops, atlas ramps."""
+    from renderer.render.params import View
+
+    for name in View.model_fields:
+        for value in BAD_VALUES:
+            yield (
+                "api/render/sheet",
+                {"mesh": "no-such-mesh", "ramps": ["gooch"], "views": [{name: value}]},
+            )
+    stop = {"position": 0, "color": "#000000"}
+    for name in stop:
+        for value in BAD_VALUES:
+            yield "api/ramps/sample", {"stops": [{**stop, name: value}]}
+            yield (
+                "api/render/sheet",
+                {"mesh": "no-such-mesh", "ramps": [{"stops": [{**stop, name: value}]}]},
+            )
+    for value in BAD_VALUES:
+        yield "api/render/sheet", {"mesh": "no-such-mesh", "ramps": [value]}
+        yield "api/render", {"mesh": "no-such-mesh", "material_ramps": {"m": value}}
+        yield "api/ramps/atlas", {"ramps": [value]}
+
+
+def test_every_item_field_refused_in_our_words(client):
+    for route, body in _bodies_with_items():
+        _check(client.post(route, content=json.dumps(body), headers=JSON), f"{route} {body}")
+
+
+@pytest.mark.parametrize(
+    "route,model,base",
+    [
+        ("api/ramps/sample", SampleRequest, dict(RAMP)),
+        ("api/ramps", params.RampDocument, dict(RAMP)),
+        ("api/ramps/export?format=png", params.RampDocument, dict(RAMP)),
+        ("api/ramps/atlas", AtlasRequest, {"ramps": [RAMP]}),
+    ],
+)
+def test_every_ramp_field_refused_in_our_words(client, route, model, base):
+    for path in _leaf_paths(model):
+        for value in BAD_VALUES:
+            body = {**base, **_nested(path, value)}
+            r = client.post(route, content=json.dumps(body), headers=JSON)
+            if r.status_code < 400:  # a value that happens to be fine (a name of "x")
+                continue
+            err = _check(r, f"{route} {path}={value!r}")
+            assert err["field"], f"{route} {path}={value!r}: {err}"
+
+
+@pytest.mark.parametrize(
+    "method,path,headers",
+    [
+        ("GET", "api/ramps/" + "x" * 65, {}),
+        ("GET", "api/meshes/" + "x" * 65, {}),
+        ("GET", "api/ramps/abc/texture.nope", {}),
+        ("PUT", "api/ramps/abc", {"If-Match": "x", "X-Edit-Token": "t"}),
+        ("DELETE", "api/ramps/" + "x" * 65, {}),
+        ("GET", "api/ramps/export", {}),
+        ("POST", "api/ramps/export?format=nope", {}),
+        ("POST", "api/render?format=x", {}),
+    ],
+)
+def test_paths_and_headers_in_our_words(client, method, path, headers):
+    r = client.request(method, path, content=json.dumps(RAMP), headers={**JSON, **headers})
+    _check(r, f"{method} {path}")
 
 
 @pytest.mark.parametrize(

@@ -295,26 +295,29 @@ async def render(
     encode_ms = _ms(t1)
     media_type = compose.IMAGE_FORMATS[body.format]
     if _wants_json(accept):
-        return JSONResponse(
-            {
-                "image": base64.b64encode(data).decode("ascii"),
-                "media_type": media_type,
-                "format": body.format,
-                "size": [int(result.image.shape[1]), int(result.image.shape[0])],
-                "ramp": sampled(ramp),
-                "mesh": {"id": body.mesh, **mesh.stats()},
-                # fewer than the mesh's for a draft drawn from its simplified copy
-                "triangles_drawn": result.info["triangles"],
-                "params": params.to_dict(),
-                # with params.target: the drift from the canonical render (render/targets.py)
-                **({"target": result.info["target"]} if "target" in result.info else {}),
-                "timings": {
-                    **result.timings.as_dict(),
-                    "encode_ms": encode_ms,
-                    "request_ms": _ms(ctx.t0),
+        # base64 and json.dumps of a 4096² image take tens of milliseconds: on the thread pool
+        return await run_in_threadpool(
+            lambda: JSONResponse(
+                {
+                    "image": base64.b64encode(data).decode("ascii"),
+                    "media_type": media_type,
+                    "format": body.format,
+                    "size": [int(result.image.shape[1]), int(result.image.shape[0])],
+                    "ramp": sampled(ramp),
+                    "mesh": {"id": body.mesh, **mesh.stats()},
+                    # fewer than the mesh's for a draft drawn from its simplified copy
+                    "triangles_drawn": result.info["triangles"],
+                    "params": params.to_dict(),
+                    # with params.target: the drift from the canonical render (render/targets.py)
+                    **({"target": result.info["target"]} if "target" in result.info else {}),
+                    "timings": {
+                        **result.timings.as_dict(),
+                        "encode_ms": encode_ms,
+                        "request_ms": _ms(ctx.t0),
+                    },
                 },
-            },
-            headers=ctx.headers([result], encode_ms),
+                headers=ctx.headers([result], encode_ms),
+            )
         )
     return ctx.response(data, media_type, [result], encode_ms)
 
