@@ -10,7 +10,7 @@ bad input never reaches it.
 
 import contextlib
 import logging
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -92,22 +92,6 @@ def error_response(
     headers: dict[str, str] | None = None,
 ) -> JSONResponse:
     return JSONResponse(error_body(code, message, field), status_code=status, headers=headers)
-
-
-def field_path(loc: Sequence[str | int]) -> str | None:
-    """('body', 'ramp', 'stops', 3, 'color') -> 'ramp.stops[3].color'."""
-    parts = list(loc)
-    if parts and parts[0] in ("body", "query", "path", "header", "cookie", "form"):
-        parts = parts[1:]
-    out = ""
-    for p in parts:
-        if isinstance(p, int):
-            out += f"[{p}]"
-        elif str(p).startswith(("function-", "json-or-python")) or "[" in str(p):
-            continue  # pydantic's union/validator branch tags: not a field
-        else:
-            out += f".{p}" if out else str(p)
-    return out or None
 
 
 @contextlib.contextmanager
