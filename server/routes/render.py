@@ -188,6 +188,10 @@ async def _render_context(
 Context = Annotated[RenderContext, Depends(_render_context)]
 
 
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
 def _count(value: object) -> int | None:
     return len(value) if isinstance(value, list) else None
 
@@ -205,7 +209,8 @@ def sheet_counts(doc: Any, settings: Settings) -> None:
     cells = ramps * views
     if cells > settings.max_sheet_cells:
         raise LimitError(
-            f"{ramps} ramps × {views} views is {cells} cells, over this server's limit of "
+            f"{_n(ramps, 'ramp')} × {_n(views, 'view')} is {cells} cells, over this server's "
+            "limit of "
             f"{settings.max_sheet_cells} (max_sheet_cells)",
             "ramps",
         )
