@@ -123,14 +123,23 @@ def sheet_size(
     rows: int,
     cols: int,
     cell: tuple[int, int],
-    left: int = MAX_LABEL_COLUMN,
-    top: int = LABEL_HEIGHT,
-) -> tuple[int, int]:
-    """A contact sheet's (width, height) in pixels; by default with the widest label column and
-    the label strip, the most it can be, which is what a request is checked against before any
-    cell is drawn."""
+    row_labels: Sequence[str] | None = None,
+    column_labels: Sequence[str] | None = None,
+) -> tuple[int, int, int, int]:
+    """A contact sheet's layout: (width, height, label column, label strip) in pixels. Known
+    from the counts and the labels alone, so a request is checked against it before any cell
+    is drawn."""
     w, h = cell
-    return left + cols * w + (cols + 1) * GAP, top + rows * h + (rows + 1) * GAP
+    left = 0
+    if row_labels:
+        font = _font()
+        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
+        left = min(
+            max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP,
+            MAX_LABEL_COLUMN,
+        )
+    top = LABEL_HEIGHT if column_labels else 0
+    return left + cols * w + (cols + 1) * GAP, top + rows * h + (rows + 1) * GAP, left, top
 
 
 def contact_sheet(
@@ -150,15 +159,7 @@ def contact_sheet(
     h, w = cells[0][0].shape[:2]
     rows, cols = len(cells), max(len(r) for r in cells)
     font = _font()
-    left = 0
-    if row_labels:
-        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
-        left = min(
-            max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP,
-            MAX_LABEL_COLUMN,
-        )
-    top = LABEL_HEIGHT if column_labels else 0
-    width, height = sheet_size(rows, cols, (w, h), left, top)
+    width, height, left, top = sheet_size(rows, cols, (w, h), row_labels, column_labels)
     if width * height > MAX_SHEET_PIXELS:
         raise LimitError(f"the sheet would be {width}×{height} pixels, over the limit", "ramps")
     sheet = Image.new("RGBA", (width, height), tuple(background))

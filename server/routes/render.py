@@ -227,22 +227,27 @@ def turntable_counts(doc: Any, settings: Settings) -> None:
         )
 
 
-def check_sheet(body: SheetRequest, settings: Settings) -> None:
-    """The whole sheet before its first cell: the counts, every cell's cost together, and the
-    composed sheet's size (labels and gaps included) against max_request_pixels and the largest
-    sheet compose makes."""
+def check_sheet_cost(body: SheetRequest, settings: Settings) -> None:
+    """The counts and every cell's cost together, before any ramp is looked up."""
     views = len(body.views) if body.views else 1
     sheet_counts({"ramps": body.ramps, "views": body.views}, settings)
-    cells = len(body.ramps) * views
-    params = body.params()
-    cost.check(params, settings.render_limits(), cells, "sheet")
-    labels = body.labels
-    width, height = compose.sheet_size(
-        len(body.ramps),
-        views,
-        params.drawn_size,
-        compose.MAX_LABEL_COLUMN if labels else 0,
-        compose.LABEL_HEIGHT if labels else 0,
+    cost.check(body.params(), settings.render_limits(), len(body.ramps) * views, "sheet")
+
+
+def sheet_labels(body: SheetRequest, ramps: list[Ramp]) -> tuple[list[str], list[str]] | None:
+    if not body.labels:
+        return None
+    rows = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
+    return rows, [v.label() for v in body.views] if body.views else ["default view"]
+
+
+def check_sheet_size(body: SheetRequest, labels, settings: Settings) -> None:
+    """The composed sheet (labels and gaps included) against max_request_pixels and the
+    largest sheet compose makes, before its first cell is drawn."""
+    rows, cols = labels if labels else (None, None)
+    views = len(body.views) if body.views else 1
+    width, height, _, _ = compose.sheet_size(
+        len(body.ramps), views, body.params().drawn_size, rows, cols
     )
     pixels = width * height
     for limit, name in (
@@ -344,18 +349,17 @@ async def render_sheet(
     ],
     ctx: Context,
 ) -> Response:
-    # Counted from the raw JSON before validation (sheet_counts); the whole sheet's cost and
-    # size before its first cell is drawn.
-    check_sheet(body, ctx.settings)
-    views = body.cell_params()
+    # Counted from the raw JSON before validation (sheet_counts); the whole sheet's cost, then
+    # (its labels are the ramps' names) its composed size, before its first cell is drawn.
+    check_sheet_cost(body, ctx.settings)
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
+    labels = sheet_labels(body, ramps)
+    check_sheet_size(body, labels, ctx.settings)
+    views = body.cell_params()
     _, results = await ctx.render(body.mesh, [(ramp, params) for ramp in ramps for params in views])
     images = [result.image for result in results]
     grid = [images[i : i + len(views)] for i in range(0, len(images), len(views))]
-    row_labels = col_labels = None
-    if body.labels:
-        row_labels = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
-        col_labels = [v.label() for v in body.views] if body.views else ["default view"]
+    row_labels, col_labels = labels if labels else (None, None)
     t1 = time.perf_counter()
     image = await run_in_threadpool(compose.contact_sheet, grid, row_labels, col_labels)
     data = await run_in_threadpool(compose.encode, image, body.format)
