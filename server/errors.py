@@ -10,7 +10,7 @@ bad input never reaches it.
 
 import contextlib
 import logging
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -94,22 +94,6 @@ def error_response(
     return JSONResponse(error_body(code, message, field), status_code=status, headers=headers)
 
 
-def field_path(loc: Sequence[str | int]) -> str | None:
-    """('body', 'ramp', 'stops', 3, 'color') -> 'ramp.stops[3].color'."""
-    parts = list(loc)
-    if parts and parts[0] in ("body", "query", "path", "header", "cookie", "form"):
-        parts = parts[1:]
-    out = ""
-    for p in parts:
-        if isinstance(p, int):
-            out += f"[{p}]"
-        elif str(p).startswith(("function-", "json-or-python")) or "[" in str(p):
-            continue  # pydantic's union/validator branch tags: not a field
-        else:
-            out += f".{p}" if out else str(p)
-    return out or None
-
-
 @contextlib.contextmanager
 def field_prefix(prefix: str) -> Iterator[None]:
     """Name errors from a nested document by their place in the request (``ramp.width``)."""
@@ -148,6 +132,10 @@ _NOT_AN_OBJECT = {"missing", "model_attributes_type", "model_type", "dict_type"}
 _PLACES = {("body",), ("query",), ("path",), ("header",), ("cookie",), ("form",)}
 
 
+def _is_form(request: Request) -> bool:
+    return request.headers.get("content-type", "").lower().startswith("multipart/form-data")
+
+
 # Starlette types every handler as taking Exception; each is installed for one class only.
 async def _shade_table_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, ShadeTableError)
@@ -178,6 +166,13 @@ async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
         return error_response(422, "invalid_request", msg)
     # The same words (and the same 413 for a number over its limit) as the CLI gets.
     error = params.describe({**first, "loc": loc[1:] if tuple(loc[:1]) in _PLACES else loc})
+    if _is_form(request) and first.get("type") == "value_error" and error.field:
+        # FastAPI's UploadFile check: the part came without a file name, so as text
+        error = params.ParamsError(
+            "must be a file: send it as a form part with a file name "
+            '(Content-Disposition: form-data; name="file"; filename="...")',
+            error.field,
+        )
     if len(errors) > 1:
         error.message += f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})"
     return await _shade_table_error(request, error)

@@ -22,6 +22,7 @@ MAX_SHEET_PIXELS = 8192 * 8192
 
 LABEL_HEIGHT = 20
 GAP = 4
+MAX_LABEL_COLUMN = 240  # the row labels' column, pixels at most
 
 
 def image_format(
@@ -118,6 +119,29 @@ def _fit(draw: ImageDraw.ImageDraw, text: str, font, width: int) -> str:
     return text + "…"
 
 
+def sheet_size(
+    rows: int,
+    cols: int,
+    cell: tuple[int, int],
+    row_labels: Sequence[str] | None = None,
+    column_labels: Sequence[str] | None = None,
+) -> tuple[int, int, int, int]:
+    """A contact sheet's layout: (width, height, label column, label strip) in pixels. Known
+    from the counts and the labels alone, so a request is checked against it before any cell
+    is drawn."""
+    w, h = cell
+    left = 0
+    if row_labels:
+        font = _font()
+        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
+        left = min(
+            max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP,
+            MAX_LABEL_COLUMN,
+        )
+    top = LABEL_HEIGHT if column_labels else 0
+    return left + cols * w + (cols + 1) * GAP, top + rows * h + (rows + 1) * GAP, left, top
+
+
 def contact_sheet(
     cells: Sequence[Sequence[np.ndarray]],
     row_labels: Sequence[str] | None = None,
@@ -135,13 +159,7 @@ def contact_sheet(
     h, w = cells[0][0].shape[:2]
     rows, cols = len(cells), max(len(r) for r in cells)
     font = _font()
-    left = 0
-    if row_labels:
-        probe = ImageDraw.Draw(Image.new("RGBA", (1, 1)))
-        left = min(max(int(probe.textlength(t, font=font)) for t in row_labels) + 2 * GAP, 240)
-    top = LABEL_HEIGHT if column_labels else 0
-    width = left + cols * w + (cols + 1) * GAP
-    height = top + rows * h + (rows + 1) * GAP
+    width, height, left, top = sheet_size(rows, cols, (w, h), row_labels, column_labels)
     if width * height > MAX_SHEET_PIXELS:
         raise LimitError(f"the sheet would be {width}×{height} pixels, over the limit", "ramps")
     sheet = Image.new("RGBA", (width, height), tuple(background))

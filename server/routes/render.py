@@ -33,8 +33,9 @@ from renderer.render.params import (
 )
 from server.deps import MeshServiceDep, RampStoreDep, RendererDep, SettingsDep
 from server.documents import parse_ramp, sampled
-from server.jsonbody import JSONRoute
+from server.jsonbody import JSONRoute, precheck
 from server.schemas import RENDER_EXAMPLE, SHEET_EXAMPLE, TURNTABLE_EXAMPLE
+from server.settings import Settings
 
 router = APIRouter(prefix="/api/render", tags=["render"], route_class=JSONRoute)
 
@@ -163,6 +164,81 @@ async def _render_context(
 Context = Annotated[RenderContext, Depends(_render_context)]
 
 
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
+def _count(value: object) -> int | None:
+    return len(value) if isinstance(value, list) else None
+
+
+@precheck(SheetRequest)
+def sheet_counts(doc: Any, settings: Settings) -> None:
+    """ramps × views against max_sheet_cells, from the raw JSON: before each view and each
+    ramp is validated (20,000 views took 4 s of the event loop to be refused)."""
+    if not isinstance(doc, dict):
+        return
+    ramps = _count(doc.get("ramps"))
+    views = 1 if doc.get("views") is None else _count(doc.get("views"))
+    if ramps is None or views is None:
+        return  # not lists: validation says so
+    cells = ramps * views
+    if cells > settings.max_sheet_cells:
+        raise LimitError(
+            f"{_n(ramps, 'ramp')} × {_n(views, 'view')} is {cells} cells, over this server's "
+            "limit of "
+            f"{settings.max_sheet_cells} (max_sheet_cells)",
+            "ramps",
+        )
+
+
+@precheck(TurntableRequest)
+def turntable_counts(doc: Any, settings: Settings) -> None:
+    """frames against max_frames, before the request is validated."""
+    frames = doc.get("frames") if isinstance(doc, dict) else None
+    if isinstance(frames, int) and not isinstance(frames, bool) and frames > settings.max_frames:
+        raise LimitError(
+            f"{frames} frames is over this server's limit of {settings.max_frames} (max_frames)",
+            "frames",
+        )
+
+
+def check_sheet_cost(body: SheetRequest, settings: Settings) -> None:
+    """The counts and every cell's cost together, before any ramp is looked up."""
+    views = len(body.views) if body.views else 1
+    sheet_counts({"ramps": body.ramps, "views": body.views}, settings)
+    cost.check(body.params(), settings.render_limits(), len(body.ramps) * views, "sheet")
+
+
+def sheet_labels(body: SheetRequest, ramps: list[Ramp]) -> tuple[list[str], list[str]] | None:
+    if not body.labels:
+        return None
+    rows = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
+    return rows, [v.label() for v in body.views] if body.views else ["default view"]
+
+
+def check_sheet_size(body: SheetRequest, labels, settings: Settings) -> None:
+    """The composed sheet (labels and gaps included) against max_request_pixels and the
+    largest sheet compose makes, before its first cell is drawn."""
+    rows, cols = labels if labels else (None, None)
+    views = len(body.views) if body.views else 1
+    width, height, _, _ = compose.sheet_size(
+        len(body.ramps), views, body.params().drawn_size, rows, cols
+    )
+    pixels = width * height
+    for limit, name in (
+        (settings.max_request_pixels, "max_request_pixels"),
+        (compose.MAX_SHEET_PIXELS, "the largest sheet compose makes"),
+    ):
+        if pixels > limit:
+            raise LimitError(
+                f"this sheet would be {width}×{height} = {pixels:,} pixels with its labels and "
+                f"gaps, over the limit of {limit:,} ({name}); fewer ramps or views, or a "
+                "smaller size",
+                "size",
+            )
+
+
 class RenderDefaults(BaseModel):
     request: RenderParams = Field(description="every render field's default")
     parts_on: dict[str, dict] = Field(
@@ -205,26 +281,29 @@ async def render(
     encode_ms = _ms(t1)
     media_type = compose.IMAGE_FORMATS[body.format]
     if _wants_json(accept):
-        return JSONResponse(
-            {
-                "image": base64.b64encode(data).decode("ascii"),
-                "media_type": media_type,
-                "format": body.format,
-                "size": [int(result.image.shape[1]), int(result.image.shape[0])],
-                "ramp": sampled(ramp),
-                "mesh": {"id": body.mesh, **mesh.stats()},
-                # fewer than the mesh's for a draft drawn from its simplified copy
-                "triangles_drawn": result.info["triangles"],
-                "params": params.to_dict(),
-                # with params.target: the drift from the canonical render (render/targets.py)
-                **({"target": result.info["target"]} if "target" in result.info else {}),
-                "timings": {
-                    **result.timings.as_dict(),
-                    "encode_ms": encode_ms,
-                    "request_ms": _ms(ctx.t0),
+        # base64 and json.dumps of a 4096² image take tens of milliseconds: on the thread pool
+        return await run_in_threadpool(
+            lambda: JSONResponse(
+                {
+                    "image": base64.b64encode(data).decode("ascii"),
+                    "media_type": media_type,
+                    "format": body.format,
+                    "size": [int(result.image.shape[1]), int(result.image.shape[0])],
+                    "ramp": sampled(ramp),
+                    "mesh": {"id": body.mesh, **mesh.stats()},
+                    # fewer than the mesh's for a draft drawn from its simplified copy
+                    "triangles_drawn": result.info["triangles"],
+                    "params": params.to_dict(),
+                    # with params.target: the drift from the canonical render (render/targets.py)
+                    **({"target": result.info["target"]} if "target" in result.info else {}),
+                    "timings": {
+                        **result.timings.as_dict(),
+                        "encode_ms": encode_ms,
+                        "request_ms": _ms(ctx.t0),
+                    },
                 },
-            },
-            headers=ctx.headers([result], encode_ms),
+                headers=ctx.headers([result], encode_ms),
+            )
         )
     return ctx.response(data, media_type, [result], encode_ms)
 
@@ -246,24 +325,17 @@ async def render_sheet(
     ],
     ctx: Context,
 ) -> Response:
-    views = body.cell_params()
-    cells = len(body.ramps) * len(views)
-    if cells > ctx.settings.max_sheet_cells:
-        raise LimitError(
-            f"{len(body.ramps)} ramps × {len(views)} views is {cells} cells, over "
-            f"the limit of {ctx.settings.max_sheet_cells}",
-            "ramps",
-        )
-    for params in views:
-        ctx.check(params, cells, "sheet")
+    # Counted from the raw JSON before validation (sheet_counts); the whole sheet's cost, then
+    # (its labels are the ramps' names) its composed size, before its first cell is drawn.
+    check_sheet_cost(body, ctx.settings)
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
+    labels = sheet_labels(body, ramps)
+    check_sheet_size(body, labels, ctx.settings)
+    views = body.cell_params()
     _, results = await ctx.render(body.mesh, [(ramp, params) for ramp in ramps for params in views])
     images = [result.image for result in results]
     grid = [images[i : i + len(views)] for i in range(0, len(images), len(views))]
-    row_labels = col_labels = None
-    if body.labels:
-        row_labels = [r.name or f"ramp {i + 1}" for i, r in enumerate(ramps)]
-        col_labels = [v.label() for v in body.views] if body.views else ["default view"]
+    row_labels, col_labels = labels if labels else (None, None)
     t1 = time.perf_counter()
     image = await run_in_threadpool(compose.contact_sheet, grid, row_labels, col_labels)
     data = await run_in_threadpool(compose.encode, image, body.format)
@@ -287,12 +359,9 @@ async def render_turntable(
     ],
     ctx: Context,
 ) -> Response:
-    if body.frames > ctx.settings.max_frames:
-        raise LimitError(
-            f"{body.frames} frames is over the limit of {ctx.settings.max_frames}", "frames"
-        )
+    turntable_counts({"frames": body.frames}, ctx.settings)
+    ctx.check(body.params(), body.frames, "turntable")
     frames = body.frame_params()
-    ctx.check(frames[0], len(frames), "turntable")
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
     _, results = await ctx.render(body.mesh, [(ramp, p) for p in frames])
     t1 = time.perf_counter()
