@@ -66,7 +66,14 @@ class Settings(BaseSettings):
     api_key: str | None = Field(None, description="when set, writes need X-API-Key")
     max_upload_bytes: int = Field(64 * MiB, ge=1)
     max_body_bytes: int = Field(4 * MiB, ge=1024, description="JSON request bodies")
-    max_triangles: int = Field(5_000_000, ge=1)
+    max_triangles: int = Field(
+        MeshLimits.max_triangles,
+        ge=1,
+        description=(
+            "triangles of an uploaded mesh, glTF instances included: also what one render "
+            "draws (~700 bytes each in the render process)"
+        ),
+    )
     max_vertices: int = Field(
         MeshLimits.max_vertices,
         ge=1,

@@ -318,6 +318,92 @@ def ramp_png(size: int = 4096) -> tuple[str, bytes]:
     return "ramp.png", png(size, size, "RGBA")
 
 
+def sparse_index_past_count(index: int = 1_000_000_000) -> tuple[str, bytes]:
+    """A 3-element POSITION accessor whose one sparse index is ``index`` (past its count)."""
+    blob, views, acc = _triangle_blob(with_uv=False)
+    at = len(blob)
+    blob += np.array([index], np.uint32).tobytes() + np.array([5, 5, 5], np.float32).tobytes()
+    views += [
+        {"buffer": 0, "byteOffset": at, "byteLength": 4},
+        {"buffer": 0, "byteOffset": at + 4, "byteLength": 12},
+    ]
+    acc[0]["sparse"] = {
+        "count": 1,
+        "indices": {"bufferView": 2, "componentType": UINT},
+        "values": {"bufferView": 3},
+    }
+    doc = _scene(
+        [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        accessors=acc,
+        bufferViews=views,
+    )
+    return "sparse-index.glb", glb(doc, blob)
+
+
+def draco() -> tuple[str, bytes]:
+    """A Draco-compressed primitive (KHR_draco_mesh_compression): accessors without data, the
+    geometry in a compressed buffer view (here just bytes: it is refused by name first)."""
+    blob, views, acc = _triangle_blob(with_uv=False)
+    for a in acc:
+        a.pop("bufferView")
+    ext = {"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}
+    prim = {"attributes": {"POSITION": 0}, "indices": 1, "extensions": ext}
+    doc = _scene(
+        [{"primitives": [prim]}],
+        accessors=acc,
+        bufferViews=views,
+        extensionsUsed=["KHR_draco_mesh_compression"],
+        extensionsRequired=["KHR_draco_mesh_compression"],
+    )
+    return "draco.glb", glb(doc, blob)
+
+
+def instanced_nodes(nodes: int = 1600, triangles: int = 3000) -> tuple[str, bytes]:
+    """~140 KB: one ``triangles``-triangle grid drawn by ``nodes`` nodes side by side (the
+    audit's 238 KB GLB: 1,600 × 3,000 = 4.8M triangles drawn from a 3,000-triangle mesh)."""
+    n = int(np.ceil(np.sqrt(triangles / 2))) + 1
+    grid = np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2)
+    pos = np.column_stack([grid, np.zeros(len(grid))]).astype(np.float32)
+    q = (np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None, :]).ravel()
+    tris = np.concatenate([np.stack([q, q + 1, q + n], 1), np.stack([q + 1, q + n + 1, q + n], 1)])
+    idx = tris[:triangles].astype(np.uint32)
+    views = [
+        {"buffer": 0, "byteLength": pos.nbytes},
+        {"buffer": 0, "byteOffset": pos.nbytes, "byteLength": idx.nbytes},
+    ]
+    acc = [
+        {
+            "bufferView": 0,
+            "componentType": FLOAT,
+            "count": len(pos),
+            "type": "VEC3",
+            "min": pos.min(0).tolist(),
+            "max": pos.max(0).tolist(),
+        },
+        {"bufferView": 1, "componentType": UINT, "count": idx.size, "type": "SCALAR"},
+    ]
+    side = int(np.ceil(np.sqrt(nodes)))
+    doc = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": list(range(nodes))}],
+        "nodes": [
+            {"mesh": 0, "translation": [float(i % side * n), float(i // side * n), 0.0]}
+            for i in range(nodes)
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "accessors": acc,
+        "bufferViews": views,
+    }
+    return "instanced.glb", glb(doc, pos.tobytes() + idx.tobytes())
+
+
+def many_faces_obj(faces: int = 1_250_000) -> tuple[str, bytes]:
+    """~10 MB: ``faces`` triangles over three vertices: more than one render can draw (the
+    audit's 52 MB OBJ of 4.85M faces was accepted and then never rendered in time)."""
+    return "many.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n" + b"f 1 2 3\n" * faces
+
+
 ATTACKS = {
     "dataless-accessor": dataless_accessor,
     "sparse-accessor": sparse_accessor,
@@ -331,6 +417,10 @@ ATTACKS = {
     "polygon-off": polygon_off,
     "polygon-obj": polygon_obj,
     "cyclic-nodes": cyclic_nodes,
+    "sparse-index": sparse_index_past_count,
+    "draco": draco,
+    "instanced-nodes": instanced_nodes,
+    "many-faces-obj": many_faces_obj,
 }
 
 

@@ -54,11 +54,24 @@ REFUSED = {
         LimitError,
         ["material 'm0'", "13,376×13,376", "limit of 67,108,864 pixels"],
     ),
-    "polygon-ply": (413, LimitError, ["20,000 faces", "5,060,000 triangles", "limit of 5,000,000"]),
+    "polygon-ply": (413, LimitError, ["20,000 faces", "5,060,000 triangles", "limit of 1,200,000"]),
     "polygon-ply-ascii": (413, LimitError, ["20,000 faces", "5,060,000 triangles"]),
     "polygon-off": (413, LimitError, ["20,000 faces", "5,060,000 triangles"]),
     "polygon-obj": (413, LimitError, ["20,000 faces", "5,060,000 triangles"]),
     "cyclic-nodes": (422, MeshError, ["node 0 is its own ancestor", "0 → 1 → 2 → 0"]),
+    "sparse-index": (
+        422,
+        MeshError,
+        ["accessor 0: sparse index 0 is 1,000,000,000", "the accessor has 3 elements"],
+    ),
+    "draco": (422, MeshError, ["Draco", "re-export without Draco compression"]),
+    # counted from the node graph before trimesh makes 1,600 copies (it took 11 s and +1.8 GB)
+    "instanced-nodes": (
+        413,
+        LimitError,
+        ["1,600 instances", "4,800,000 triangles", "drawn 1,600 times", "limit of 1,200,000"],
+    ),
+    "many-faces-obj": (413, LimitError, ["1,250,000 triangles", "limit of 1,200,000"]),
 }
 #: attacks that load, cheaply: attack -> what the result must show
 LOADED = {

@@ -9,10 +9,13 @@ refusal names the element (accessor 3, node 2, mesh 0 primitive 1) and says what
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 import struct
 from typing import NoReturn
+
+import numpy as np
 
 from renderer.errors import LimitError, MeshError
 
@@ -38,13 +41,14 @@ _MODES = {
 _NODE_VECTORS = {"matrix": 16, "translation": 3, "rotation": 4, "scale": 3}
 
 
-def gltf_json(data: bytes, ext: str) -> tuple[dict, int | None]:
-    """(the JSON object of a .gltf or .glb, the length of a GLB's BIN chunk or None).
+def gltf_json(data: bytes, ext: str) -> tuple[dict, memoryview | None]:
+    """(the JSON object of a .gltf or .glb, a GLB's BIN chunk (a view of ``data``) or None).
 
     MeshError when there is no JSON object or the GLB's chunks don't fit the file.
     """
     fmt = "GLB" if ext == "glb" else "glTF"
     binary = None
+    chunk = None
     if ext == "glb":
         if data[:4] != b"glTF" or len(data) < 20:
             raise MeshError("GLB: no 'glTF' magic at the start of the file", "file")
@@ -67,6 +71,7 @@ def gltf_json(data: bytes, ext: str) -> tuple[dict, int | None]:
                     "(truncated?)",
                     "file",
                 )
+            chunk = memoryview(data)[rest + 8 : rest + 8 + binary]
     else:
         text = data
     try:
@@ -80,7 +85,7 @@ def gltf_json(data: bytes, ext: str) -> tuple[dict, int | None]:
         raise MeshError(f"{fmt}: the JSON is not valid{where}", "file") from None
     if not isinstance(doc, dict):
         raise MeshError(f"{fmt}: the JSON must be an object with 'meshes', 'nodes'...", "file")
-    return doc, binary
+    return doc, chunk
 
 
 class _Check:
@@ -137,10 +142,12 @@ class _Check:
             self.fail(f"{what} must be {n} finite numbers, got {got}")
 
 
-def check_gltf(doc: dict, fmt: str, limits, binary: int | None = None) -> None:
-    """Every index in range, every count affordable, the node graph a tree. ``binary``: the
-    length of a GLB's BIN chunk, which a buffer without a uri is."""
+def check_gltf(doc: dict, fmt: str, limits, bin_chunk: memoryview | None = None) -> None:
+    """Every index in range, every count affordable (instances included), the node graph a
+    tree, every sparse index inside its accessor. ``bin_chunk``: a GLB's BIN chunk, which a
+    buffer without a uri is."""
     c = _Check(doc, fmt)
+    binary = None if bin_chunk is None else len(bin_chunk)
     sizes = [
         c.integer(b.get("byteLength"), f"buffer {i}: byteLength")
         for i, b in enumerate(c.array("buffers"))
@@ -166,9 +173,13 @@ def check_gltf(doc: dict, fmt: str, limits, binary: int | None = None) -> None:
     elements = [_check_accessor(c, i, a, views) for i, a in enumerate(accessors)]
     _check_budget(c, accessors, elements, limits)
     meshes = c.array("meshes")
-    _check_meshes(c, meshes, accessors, limits)
+    _check_compression(c, meshes)
+    per_mesh = _check_meshes(c, meshes, accessors, limits)
     _check_materials(c)
     _check_nodes(c, meshes)
+    _check_instanced(c, per_mesh, limits)
+    if bin_chunk is not None or any("uri" in b for b in c.array("buffers")):
+        _check_sparse_indices(c, accessors, views, _buffers(c, bin_chunk))
 
 
 def _check_accessor(c: _Check, i: int, a: dict, views: list[dict]) -> int:
@@ -238,9 +249,11 @@ def _check_budget(c: _Check, accessors: list[dict], elements: list[int], limits)
         )
 
 
-def _check_meshes(c: _Check, meshes: list[dict], accessors: list[dict], limits) -> None:
-    triangles = 0
+def _check_meshes(c: _Check, meshes: list[dict], accessors: list[dict], limits) -> list[int]:
+    """-> the triangles of each mesh (all its primitives)."""
+    per_mesh = []
     for m, mesh in enumerate(meshes):
+        triangles = 0
         prims = mesh.get("primitives")
         if not isinstance(prims, list):
             c.fail(f"mesh {m}: 'primitives' must be a list, got {_kind(prims)}")
@@ -293,12 +306,129 @@ def _check_meshes(c: _Check, meshes: list[dict], accessors: list[dict], limits) 
                 triangles += max(count - 2, 0)
             if "material" in prim:
                 c.ref(prim["material"], f"{where}: material", c.array("materials"), "materials")
-    if triangles > limits.max_triangles:
+        per_mesh.append(triangles)
+    if sum(per_mesh) > limits.max_triangles:
         raise LimitError(
-            f"{c.fmt}: the meshes declare {triangles:,} triangles, over the limit of "
+            f"{c.fmt}: the meshes declare {sum(per_mesh):,} triangles, over the limit of "
             f"{limits.max_triangles:,}",
             "file",
         )
+    return per_mesh
+
+
+#: compressed geometry trimesh can't decode: it reads the zero-filled accessors as triangles
+#: of zero area ("all triangles are degenerate"), so the file is refused by name instead
+_COMPRESSION = {
+    "KHR_draco_mesh_compression": "Draco",
+    "EXT_meshopt_compression": "meshopt",
+    "KHR_meshopt_compression": "meshopt",
+}
+
+
+def _check_compression(c: _Check, meshes: list[dict]) -> None:
+    def refuse(ext: str, where: str) -> NoReturn:
+        name = _COMPRESSION[ext]
+        c.fail(
+            f"{where} uses {name} compression ({ext}), which this server does not read: "
+            f"re-export without {name} compression"
+        )
+
+    for key in ("extensionsRequired", "extensionsUsed"):
+        used = c.doc.get(key)
+        if isinstance(used, list):
+            for ext in used:
+                if ext in _COMPRESSION and key == "extensionsRequired":
+                    refuse(ext, "the file")
+    for m, mesh in enumerate(meshes):
+        prims = mesh.get("primitives")
+        for p, prim in enumerate(prims if isinstance(prims, list) else []):
+            exts = prim.get("extensions") if isinstance(prim, dict) else None
+            for ext in exts if isinstance(exts, dict) else ():
+                if ext in _COMPRESSION:
+                    refuse(ext, f"mesh {m} primitive {p}")
+    for i, v in enumerate(c.array("bufferViews")):
+        exts = v.get("extensions")
+        for ext in exts if isinstance(exts, dict) else ():
+            if ext in _COMPRESSION:
+                refuse(ext, f"buffer view {i}")
+
+
+def _check_instanced(c: _Check, per_mesh: list[int], limits) -> None:
+    """Each node that uses a mesh draws all of its triangles again: count them from the node
+    graph before trimesh expands one copy per node (1,600 nodes of one 3,000-triangle mesh:
+    a 238 KB file, 4.8M triangles). trimesh walks the scene's roots and each (parent, child)
+    edge once, so a node's instances are at most its edges in; without scenes it takes each
+    mesh once (already counted)."""
+    nodes, scenes = c.array("nodes"), c.array("scenes")
+    if not scenes:
+        return
+    roots = scenes[c.doc.get("scene", 0)].get("nodes", [])
+    edges_in = [0] * len(nodes)
+    seen: set[tuple[int, int]] = set()
+    todo = [(-1, r) for r in roots]
+    while todo:
+        edge = todo.pop()
+        if edge in seen:
+            continue
+        seen.add(edge)
+        edges_in[edge[1]] += 1
+        todo += [(edge[1], ch) for ch in nodes[edge[1]].get("children", [])]
+    uses = [0] * len(per_mesh)
+    for i, node in enumerate(nodes):
+        if "mesh" in node:
+            uses[node["mesh"]] += edges_in[i]
+    drawn = sum(u * t for u, t in zip(uses, per_mesh, strict=True))
+    if drawn > limits.max_triangles:
+        m = max(range(len(per_mesh)), key=lambda i: uses[i] * per_mesh[i])
+        raise LimitError(
+            f"{c.fmt}: its nodes draw {sum(uses):,} instances of its meshes, "
+            f"{drawn:,} triangles in all (mesh {m}, {per_mesh[m]:,} triangles, drawn "
+            f"{uses[m]:,} times), over the limit of {limits.max_triangles:,}",
+            "file",
+        )
+
+
+def _buffers(c: _Check, bin_chunk: memoryview | None) -> list[memoryview | None]:
+    """Each buffer's bytes where the file holds them (the BIN chunk, a base64 ``data:`` uri);
+    None for a buffer in another file."""
+    out: list[memoryview | None] = []
+    for i, b in enumerate(c.array("buffers")):
+        uri = b.get("uri")
+        if uri is None:
+            out.append(bin_chunk if i == 0 else None)
+        elif uri.startswith("data:") and ";base64," in uri[:200]:
+            try:
+                out.append(memoryview(base64.b64decode(uri.split(",", 1)[1], validate=False)))
+            except ValueError:
+                out.append(None)  # trimesh's own words for it, later
+        else:
+            out.append(None)
+    return out
+
+
+def _check_sparse_indices(
+    c: _Check, accessors: list[dict], views: list[dict], buffers: list[memoryview | None]
+) -> None:
+    """A sparse accessor's indices must fall inside its ``count`` (the spec; trimesh does not
+    look, and a consumer that applies them writes past the array)."""
+    for i, a in enumerate(accessors):
+        if "sparse" not in a:
+            continue
+        s = a["sparse"]
+        p = s["indices"]
+        view = views[p["bufferView"]]
+        data = buffers[view["buffer"]]
+        if data is None or not s["count"]:
+            continue
+        start = view.get("byteOffset", 0) + p.get("byteOffset", 0)
+        dtype = {5121: "<u1", 5123: "<u2", 5125: "<u4"}[p["componentType"]]
+        idx = np.frombuffer(data, dtype=dtype, count=s["count"], offset=start)
+        if idx.size and int(idx.max()) >= a["count"]:
+            j = int(np.argmax(idx >= a["count"]))
+            c.fail(
+                f"accessor {i}: sparse index {j} is {int(idx[j]):,}, but the accessor has "
+                f"{a['count']:,} elements"
+            )
 
 
 def _check_materials(c: _Check) -> None:

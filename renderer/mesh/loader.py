@@ -105,8 +105,8 @@ def load(
             raise MeshError(f"{fmt}: the file is empty", "file")
         check_counts(data, ext, limits)
         if ext in ("gltf", "glb"):
-            doc, binary = gltf_json(data, ext)
-            check_gltf(doc, fmt, limits, binary)
+            doc, bin_chunk = gltf_json(data, ext)
+            check_gltf(doc, fmt, limits, bin_chunk)
         deadline.check()
         with _in_words(data, ext, fmt, shown):
             soup = _binary_stl(data) if ext == "stl" else None
