@@ -5,7 +5,7 @@ process owns the context, and await the future (wrapped, so the event loop never
 pipe) with the per-render timeout. A full queue is the worker's ``QueueFullError`` (503 +
 Retry-After); a render past its time is stopped by the worker and is a 503 ``render_timeout``.
 ``/api/health`` reports the worker's ``stats``, among them its process ``restarts`` and what
-the last start cost (``start_ms``).
+the last start cost (``start_ms``), and the small-frames lane's as ``stats.small_lane``.
 """
 
 import asyncio
@@ -13,7 +13,8 @@ import contextlib
 import logging
 
 from renderer.errors import BusyError
-from renderer.gl.worker import RenderTimeoutError, RenderWorker, WorkerClosedError
+from renderer.gl.lanes import RenderLanes
+from renderer.gl.worker import RenderTimeoutError, WorkerClosedError
 from server.settings import Settings
 
 log = logging.getLogger("shade_table.server")
@@ -40,7 +41,7 @@ class Draining(BusyError):
 class RenderService:
     def __init__(self, settings: Settings):
         self.settings = settings
-        self.worker: RenderWorker | None = None
+        self.worker: RenderLanes | None = None
         self.error: str | None = None
         # Render requests admitted and not yet answered, and whether new ones are refused
         # (server/drain.py); touched only on the event loop.
@@ -66,7 +67,8 @@ class RenderService:
             self.error = "the renderer is turned off (SHADE_TABLE_RENDERER=0)"
             return
         try:
-            self.worker = RenderWorker(
+            # a second render process for small frames (renderer/gl/lanes.py)
+            self.worker = RenderLanes(
                 max_queue=self.settings.max_queue, gpu_cache_bytes=self.settings.gpu_cache_bytes
             )
         except Exception as exc:  # no EGL, no GPU driver...: serve everything but renders

@@ -50,8 +50,8 @@ def server(tmp_path_factory):
 
 
 def _render_process(server_pid: int) -> int:
-    """The server's GL child process."""
-    found = children(server_pid, b"renderer.gl.child")
+    """The server's main GL child process (the small-frames lane has one of its own)."""
+    found = children(server_pid, b"lane=main")
     assert len(found) == 1, f"expected one render process under {server_pid}, found {found}"
     return found[0]
 
@@ -158,8 +158,13 @@ def test_a_render_past_the_timeout_is_stopped_and_the_next_renders(tmp_path_fact
             # a fresh render process, its programs compiled, draws the same picture in time.
             _wait_ready(c)
             assert np.array_equal(_pixels(c.post("api/render", json=SMALL)), before)
-            stats = c.get("api/health").json()["gl"]["stats"]
-            assert stats["timed_out"] == 1 and stats["restarts"] == 1
+            # (the preview was drawn by the small-frames lane: the main one may still be
+            # replacing its process)
+            deadline = time.monotonic() + 30
+            while (stats := c.get("api/health").json()["gl"]["stats"])["restarts"] < 1:
+                assert time.monotonic() < deadline, stats
+                time.sleep(0.1)
+            assert stats["timed_out"] == 1 and stats["restarts"] == 1, stats
             assert 0 < stats["start_ms"] < 10_000
             assert _render_process(s.proc.pid) != first_child
     finally:

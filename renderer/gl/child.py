@@ -42,8 +42,12 @@ import numpy as np
 
 from renderer.errors import ShadeTableError
 from renderer.gl.errors import RenderFailedError
-from renderer.proc import die_with_parent
+from renderer.proc import die_with_parent, give_back_heap
 
+#: G-buffers and output targets above this are freed after their job: smaller ones are kept
+#: for the ramp-drag fast path (a 1024² frame with MSAA 4: 96 MiB); a 4096² one (1.6 GB at
+#: MSAA 4) stayed resident, ~2.2 GB of RSS after one render
+KEEP_FRAME_BYTES = 128 * 1024 * 1024
 PROBE_KEY = "shade-table:probe"
 PROBE_SIZE = 16
 PROBE_COLOR = (255, 0, 0)  # a one-texel red table: every lit pixel of the probe is red
@@ -51,8 +55,8 @@ PROBE_COLOR = (255, 0, 0)  # a one-texel red table: every lit pixel of the probe
 
 def run(argv: list[str]) -> None:
     """The entry point: ``run([socket fd, image buffer fd, mesh buffer fd, cache bytes, parent
-    pid])``."""
-    fd, image_fd, mesh_fd, cache_bytes, parent_pid = (int(a) for a in argv)
+    pid, "lane=<name>"])`` (the lane only labels the process)."""
+    fd, image_fd, mesh_fd, cache_bytes, parent_pid = (int(a) for a in argv[:5])
     # Ctrl-C in a terminal reaches the whole process group; the parent decides when to stop.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from multiprocessing.connection import Connection
@@ -108,6 +112,16 @@ def serve(conn, renderer, image_buffer, mesh_fd: int) -> None:
             return
         _, key, mesh, table, params = msg
         reply = run_job(renderer, key, mesh, table, params)
+        sent = mesh is not None
+        del msg, mesh  # the GPU cache holds what it needs of the mesh
+        if renderer.release_frames(KEEP_FRAME_BYTES):
+            # Mesa keeps the last draw's textures bound in its state until the next draw:
+            # released, a 4096² G-buffer stayed resident (1.4 GB) until the probe's 16² draw
+            # rebinds them (then the process was back at its start, 213 MB)
+            probe(renderer)
+            sent = True
+        if sent:
+            give_back_heap()  # freed targets, a new mesh's arrays: back to the system
         if reply[0] == "ok" and reply[1].nbytes <= len(image_buffer):
             image = reply[1]
             np.frombuffer(image_buffer, np.uint8, image.size).reshape(image.shape)[...] = image

@@ -250,6 +250,16 @@ class GBufferCache:
             self._before_release()
         g.release()
 
+    def release_above(self, max_bytes: int) -> int:
+        """Drop the buffers bigger than ``max_bytes`` -> the bytes freed."""
+        big = [k for k, g in self._entries.items() if g.nbytes > max_bytes]
+        freed = 0
+        for k in big:
+            g = self._entries.pop(k)
+            freed += g.nbytes
+            self._release(g)
+        return freed
+
     def clear(self) -> None:
         for g in self._entries.values():
             self._release(g)

@@ -227,6 +227,18 @@ class CelRenderer:
             self._targets.move_to_end(size)
         return t
 
+    def release_frames(self, max_bytes: int) -> int:
+        """Free the G-buffers and output targets bigger than ``max_bytes`` -> the bytes freed.
+        Kept, they are the ramp-drag fast path; a 4096² frame's (1.6 GB at MSAA 4) would stay
+        resident for a next request of that size that rarely comes (the render process kept
+        ~2.2 GB after one)."""
+        freed = self.gbuffers.release_above(max_bytes)
+        for size in [s for s in self._targets if s[0] * s[1] * _OUTPUT_BYTES > max_bytes]:
+            self._unbind()
+            self._targets.pop(size).release()
+            freed += size[0] * size[1] * _OUTPUT_BYTES
+        return freed
+
     def _composite_program(
         self,
         samples: int,
@@ -761,6 +773,10 @@ class MaterialAtlas:
 
     def __init__(self, rows: np.ndarray):
         self.rows = rows
+
+
+#: an output target's bytes a pixel: RGBA8 image, RGBA32F uniform values, 32-bit depth
+_OUTPUT_BYTES = 4 + 16 + 4
 
 
 class _Output:

@@ -48,6 +48,7 @@ from renderer.gl.errors import (
     WorkerClosedError,
 )
 from renderer.gl.result import RenderResult
+from renderer.proc import rss_bytes
 
 if TYPE_CHECKING:
     from renderer.mesh import Mesh
@@ -57,6 +58,10 @@ DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
 IMAGE_BUFFER_BYTES = 4096 * 4096 * 4
 #: a mesh whose arrays hold this much goes to the render process through its mesh buffer
 MESH_BUFFER_ABOVE = 1 << 20
+#: the render process is replaced after a job that leaves it this far above its resident size
+#: at start plus its GPU cache's budget: what no cache explains is memory it won't give back
+#: (the process frees its big frames itself after each job, renderer/gl/child.py)
+RECYCLE_ABOVE = 512 * 1024 * 1024
 
 __all__ = [
     "DEFAULT_CACHE_BYTES",
@@ -101,7 +106,7 @@ class _Child:
     would send it. Not fork: the server has threads, and a forked EGL/llvmpipe state is not
     safe to use."""
 
-    def __init__(self, cache_bytes: int, start_timeout: float):
+    def __init__(self, cache_bytes: int, start_timeout: float, lane: str = "main"):
         t0 = time.perf_counter()
         ours, theirs = socket.socketpair()
         # The render process's image buffer (renderer/gl/child.py): a memory file, so nothing is
@@ -123,6 +128,7 @@ class _Child:
                     str(self.mesh_fd),
                     str(int(cache_bytes)),
                     str(os.getpid()),
+                    f"lane={lane}",  # which one it is, in ps and /proc (renderer/gl/lanes.py)
                 ],
                 pass_fds=(theirs.fileno(), image_fd, self.mesh_fd),
                 stdin=subprocess.DEVNULL,
@@ -153,6 +159,7 @@ class _Child:
             raise RuntimeError(payload)
         self.info: dict = payload
         self.start_ms = (time.perf_counter() - t0) * 1000.0
+        self.start_rss = rss_bytes(self.pid) or 0
 
     @property
     def pid(self) -> int:
@@ -228,7 +235,8 @@ class RenderWorker:
     from the constructor when no GL context can be created.
 
     ``stats``: jobs ``rendered``, ``failed``, ``timed_out``, ``rejected``; ``restarts`` of the
-    render process and ``start_ms``, what its last start cost.
+    render process (``recycled`` of them for its memory: ``RECYCLE_ABOVE``) and ``start_ms``,
+    what its last start cost.
     """
 
     def __init__(
@@ -237,7 +245,9 @@ class RenderWorker:
         gpu_cache_bytes: int = DEFAULT_CACHE_BYTES,
         timeout: float | None = None,
         start_timeout: float = 60.0,
+        lane: str = "main",
     ):
+        self.lane = lane
         self.max_queue = int(max_queue)
         self.timeout = timeout
         self.start_timeout = float(start_timeout)
@@ -259,6 +269,7 @@ class RenderWorker:
             "timed_out": 0,
             "rejected": 0,
             "restarts": 0,
+            "recycled": 0,
             "start_ms": 0.0,
         }
         # The dispatcher thread starts every process: on Linux a child's "die with parent"
@@ -353,6 +364,7 @@ class RenderWorker:
                 if job is _STOP:
                     break
                 self._one(job)
+                self._recycle_if_bloated()
                 if self._child is None and not self._closed:
                     self._restart()
         finally:
@@ -369,7 +381,7 @@ class RenderWorker:
             self._wake_w = None
 
     def _start_child(self) -> None:
-        self._child = _Child(self._cache_bytes, self.start_timeout)
+        self._child = _Child(self._cache_bytes, self.start_timeout, self.lane)
         self.info = self._child.info
         self.stats["start_ms"] = round(self._child.start_ms, 1)
 
@@ -381,6 +393,18 @@ class RenderWorker:
             self.stats["restarts"] += 1
         except Exception:
             self._child = None
+
+    def _recycle_if_bloated(self) -> None:
+        """Stop a render process that holds more than its start, its GPU cache and
+        ``RECYCLE_ABOVE`` together (it is replaced before the next job, like a killed one)."""
+        child = self._child
+        if child is None:
+            return
+        rss = rss_bytes(child.pid)
+        if rss is not None and rss > child.start_rss + self._cache_bytes + RECYCLE_ABOVE:
+            child.stop(10.0)
+            self._child = None
+            self.stats["recycled"] += 1
 
     def _drop_child(self) -> None:
         if self._child is not None:
