@@ -34,7 +34,7 @@ from renderer.errors import (
 )
 from renderer.mesh import Mesh, builtins, load
 from renderer.mesh.draft import COPY_VERSION, draft_mesh, needs_draft
-from renderer.proc import background_worker
+from renderer.proc import background_worker, give_back_heap
 from renderer.render.params import DRAFT_TRIANGLES
 from server.settings import Settings
 from server.storage import BlobStore, MeshRecord, MeshStore
@@ -393,6 +393,10 @@ class MeshService:
             tmp_path.unlink(missing_ok=True)
             with self._parse_lock:
                 self._parsing.pop(mesh_id if size else "", None)
+            # A parse's temporaries are many arrays below glibc's mmap threshold: freed, they
+            # stay in the heap (a 500k-triangle OBJ: 129 -> 204 MB after the mesh was
+            # dropped, 147 MB after a trim), so the server's RSS only ever rose
+            give_back_heap()
 
     def delete(self, mesh_id: str) -> None:
         if mesh_id in self.builtin_names():

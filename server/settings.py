@@ -71,7 +71,7 @@ class Settings(BaseSettings):
         ge=1,
         description=(
             "triangles of an uploaded mesh, glTF instances included: also what one render "
-            "draws (~700 bytes each in the render process)"
+            "draws (~800 bytes each in the render process)"
         ),
     )
     max_vertices: int = Field(

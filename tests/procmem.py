@@ -57,7 +57,7 @@ class PeakGrowth:
     the start each process of the tree peaked, the largest of them."""
 
     def __init__(self, pid: int):
-        self.pids = tree(pid)
+        self.pids = [p for p in tree(pid) if _alive(p)]
         self.kib = 0
 
     def __enter__(self) -> "PeakGrowth":
@@ -67,8 +67,15 @@ class PeakGrowth:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.kib = max(vm_kib(p, "VmHWM") - self.start[p] for p in self.pids if _alive(p))
+        self.kib = max(
+            (vm_kib(p, "VmHWM") - self.start[p] for p in self.pids if _alive(p)), default=0
+        )
 
 
 def _alive(pid: int) -> bool:
-    return Path(f"/proc/{pid}/status").exists()
+    """Not gone, and not a zombie (whose status has no memory lines): a render process may be
+    replaced while it is measured."""
+    try:
+        return "VmHWM:" in Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False

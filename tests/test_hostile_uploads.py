@@ -54,7 +54,7 @@ REFUSED = {
         LimitError,
         ["material 'm0'", "13,376×13,376", "limit of 67,108,864 pixels"],
     ),
-    "polygon-ply": (413, LimitError, ["20,000 faces", "5,060,000 triangles", "limit of 1,200,000"]),
+    "polygon-ply": (413, LimitError, ["20,000 faces", "5,060,000 triangles", "limit of 1,000,000"]),
     "polygon-ply-ascii": (413, LimitError, ["20,000 faces", "5,060,000 triangles"]),
     "polygon-off": (413, LimitError, ["20,000 faces", "5,060,000 triangles"]),
     "polygon-obj": (413, LimitError, ["20,000 faces", "5,060,000 triangles"]),
@@ -69,9 +69,9 @@ REFUSED = {
     "instanced-nodes": (
         413,
         LimitError,
-        ["1,600 instances", "4,800,000 triangles", "drawn 1,600 times", "limit of 1,200,000"],
+        ["1,600 instances", "4,800,000 triangles", "drawn 1,600 times", "limit of 1,000,000"],
     ),
-    "many-faces-obj": (413, LimitError, ["1,250,000 triangles", "limit of 1,200,000"]),
+    "many-faces-obj": (413, LimitError, ["1,250,000 triangles", "limit of 1,000,000"]),
 }
 #: attacks that load, cheaply: attack -> what the result must show
 LOADED = {

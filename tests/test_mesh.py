@@ -642,6 +642,42 @@ def test_gltf_counts_checked_from_the_json():
         load(json.dumps(dataless).encode(), "t.gltf")
 
 
+def test_gltf_instances_are_counted_as_trimesh_expands_them():
+    from tests.hostile_meshes import instanced_nodes
+
+    name, data = instanced_nodes(nodes=4, triangles=50)  # one 50-triangle grid, 4 nodes
+    assert load(data, name, limits=MeshLimits(max_triangles=200)).triangles == 200
+    with pytest.raises(LimitError, match=r"4 instances .* 200 triangles in all \(mesh 0, 50 "):
+        load(data, name, limits=MeshLimits(max_triangles=199))
+    # a child under two parents (not valid glTF) counts under each: trimesh walks each edge
+    doc = _gltf_triangle(
+        nodes=[{"children": [2]}, {"children": [2]}, {"mesh": 0}], scenes=[{"nodes": [0, 1]}]
+    )
+    with pytest.raises(LimitError, match=r"2 instances of its meshes, 2 triangles"):
+        load(json.dumps(doc).encode(), "t.gltf", limits=MeshLimits(max_triangles=1))
+
+
+def test_gltf_sparse_indices_are_bounded_by_their_accessor():
+    from tests.hostile_meshes import sparse_index_past_count
+
+    name, data = sparse_index_past_count(index=2)  # in range: fine
+    assert load(data, name).triangles == 1
+    name, data = sparse_index_past_count(index=3)
+    with pytest.raises(MeshError, match=r"accessor 0: sparse index 0 is 3, but the accessor has 3"):
+        load(data, name)
+
+
+def test_gltf_compression_is_named():
+    from tests.hostile_meshes import draco
+
+    name, data = draco()
+    with pytest.raises(MeshError, match=r"draco\.glb: mesh 0 primitive 0 uses Draco compression"):
+        load(data, name)
+    doc = _gltf_triangle(extensionsRequired=["EXT_meshopt_compression"])
+    with pytest.raises(MeshError, match=r"re-export without meshopt compression"):
+        load(json.dumps(doc).encode(), "t.gltf")
+
+
 def test_gltf_node_cycle_is_named():
     doc = _gltf_triangle(nodes=[{"children": [1]}, {"mesh": 0, "children": [1]}])
     with pytest.raises(MeshError, match=r"t\.gltf: node 1 is its own ancestor \(nodes 1 → 1\)"):

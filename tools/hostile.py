@@ -43,6 +43,7 @@ class Attack:
     send: Callable  # (httpx.Client) -> httpx.Response
     expect: set[int]  # acceptable statuses
     refusal: bool = True  # a refusal (4xx) must come within REFUSAL_SECONDS
+    max_seconds: float | None = None  # an answer of any status must come within this
 
 
 def _upload(builder, *args):
@@ -141,7 +142,40 @@ ATTACKS = [
     Attack("OFF of 255-sided faces", _upload(hm.polygon_off), {413}),
     Attack("OBJ of 255-sided faces", _upload(hm.polygon_obj), {413}),
     Attack("4096² PNG as a ramp", _ramp_import(hm.ramp_png), {200, 413, 422}),
+    # issue 19: meshes and the render processes
+    Attack("GLB: one 3,000-triangle mesh on 1,600 nodes", _upload(hm.instanced_nodes), {413}),
+    Attack("GLB sparse index 1e9, 3 elements", _upload(hm.sparse_index_past_count), {422}),
+    Attack("GLB with KHR_draco_mesh_compression", _upload(hm.draco), {422}),
+    Attack("OBJ of 1.25M faces (over what a render draws)", _upload(hm.many_faces_obj), {413}),
+    Attack(
+        "128² torus while 8,000 squares draw at 1024²",
+        lambda c: _preview_during_huge(c),
+        {200},
+        max_seconds=5.0,
+    ),
 ]
+
+
+def _preview_during_huge(c):
+    """A 128² torus preview sent while another client's huge render draws (the small-frames
+    lane answers it): its time is this row's; the huge one is left to finish meanwhile."""
+    import threading
+
+    import httpx
+
+    from tests.slow_mesh import squares_obj
+
+    up = c.post("api/meshes", files={"file": ("squares.obj", squares_obj(8000))})
+    huge = {"mesh": up.json()["id"], "size": [1024, 1024], "antialias": {"msaa": 4}}
+    with httpx.Client(base_url=str(c.base_url), timeout=120) as other:
+        drawing = threading.Thread(target=lambda: other.post("api/render", json=huge))
+        drawing.start()
+        time.sleep(1.0)
+        t0 = time.perf_counter()
+        r = c.post("api/render", json={"mesh": "torus", "size": [128, 128]})
+        r.extensions["preview_s"] = time.perf_counter() - t0
+        drawing.join()
+    return r
 
 
 def corpus_attacks() -> list[Attack]:
@@ -174,6 +208,8 @@ class Row:
         refused = 400 <= self.status < 500
         if self.attack.refusal and refused and self.seconds > REFUSAL_SECONDS:
             out.append(f"took {self.seconds:.2f} s to refuse")
+        if self.attack.max_seconds is not None and self.seconds > self.attack.max_seconds:
+            out.append(f"took {self.seconds:.2f} s, over {self.attack.max_seconds:g} s")
         if self.peak_mib > PEAK_BUDGET_MIB:
             out.append(f"server peaked {self.peak_mib:.0f} MiB higher")
         if not self.next_render_ok:
@@ -190,7 +226,8 @@ def run(server: LiveServer, attacks: list[Attack]) -> list[Row]:
             with PeakGrowth(server.proc.pid) as grew:
                 t0 = time.perf_counter()
                 r = attack.send(c)
-                seconds = time.perf_counter() - t0
+                # a row that times one request of several says so (_preview_during_huge)
+                seconds = r.extensions.get("preview_s", time.perf_counter() - t0)
             try:
                 message = r.json()["error"]["message"]
             except (ValueError, KeyError, TypeError):

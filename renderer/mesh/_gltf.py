@@ -333,12 +333,6 @@ def _check_compression(c: _Check, meshes: list[dict]) -> None:
             f"re-export without {name} compression"
         )
 
-    for key in ("extensionsRequired", "extensionsUsed"):
-        used = c.doc.get(key)
-        if isinstance(used, list):
-            for ext in used:
-                if ext in _COMPRESSION and key == "extensionsRequired":
-                    refuse(ext, "the file")
     for m, mesh in enumerate(meshes):
         prims = mesh.get("primitives")
         for p, prim in enumerate(prims if isinstance(prims, list) else []):
@@ -351,6 +345,10 @@ def _check_compression(c: _Check, meshes: list[dict]) -> None:
         for ext in exts if isinstance(exts, dict) else ():
             if ext in _COMPRESSION:
                 refuse(ext, f"buffer view {i}")
+    required = c.doc.get("extensionsRequired")
+    for ext in required if isinstance(required, list) else ():
+        if ext in _COMPRESSION:
+            refuse(ext, "the file")
 
 
 def _check_instanced(c: _Check, per_mesh: list[int], limits) -> None:

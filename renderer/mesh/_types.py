@@ -41,11 +41,11 @@ class MeshLimits:
     max_bytes: int = 64 * MiB  # the upload, and the unpacked total of a zip
     #: after fanning polygons out (a k-gon is k − 2) and instancing (a glTF node that uses a
     #: mesh draws all of it again), counted before trimesh triangulates or expands. It is also
-    #: what one render must be able to draw: the render process needs ~700 bytes a triangle
-    #: (a 523k sphere: +357 MiB at its first render, llvmpipe), so 1.2M keeps any render's peak
-    #: under 1 GB and its draw (~7 s at 1.2M here) well inside the render timeout. At 5M a mesh
-    #: was accepted that no render, draft included, finished in 60 s (+4.5 GB each try).
-    max_triangles: int = 1_200_000
+    #: what one render must be able to draw: the render process needs ~800 bytes a triangle at
+    #: its first render (a 1.19M sphere: +958 MiB and 4.4 s; 523k: +357 MiB, 2.9 s, llvmpipe),
+    #: so 1M keeps any render's peak under 1 GB and its draw well inside the render timeout.
+    #: At 5M a mesh was accepted that no render, draft included, finished in 60 s (+4.5 GB).
+    max_triangles: int = 1_000_000
     max_vertices: int = 15_000_000  # after splitting vertices at creases and seams
     max_texture_size: int = 4096  # larger textures are downscaled (with a warning)
     #: glTF accessors: what all of them declare (count × element size), those without data
