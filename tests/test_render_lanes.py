@@ -107,6 +107,24 @@ def test_three_4096_renders_give_their_memory_back():
         w.close()
 
 
+def test_a_big_image_leaves_no_pages_behind_in_the_server():
+    import os
+
+    try:
+        w = worker_module.RenderWorker(max_queue=2, timeout=120)
+    except RuntimeError as e:
+        _skip_without_gl(e)
+    try:
+        frame = RenderParams.from_dict({"size": [2048, 2048], "antialias": "none"})
+        before = vm_kib(os.getpid(), "RssShmem")
+        res = w.render(builtins.cube(), None, TABLE, frame).result(timeout=120)
+        assert res.image.shape == (2048, 2048, 4)
+        # the 16 MB image crossed in the shared buffer: its pages were handed back
+        assert vm_kib(os.getpid(), "RssShmem") - before < 4 * 1024
+    finally:
+        w.close()
+
+
 def test_a_bloated_render_process_is_replaced(monkeypatch):
     monkeypatch.setattr(worker_module, "RECYCLE_ABOVE", -(1 << 40))  # any size is too much
     try:

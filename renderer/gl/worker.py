@@ -56,6 +56,8 @@ if TYPE_CHECKING:
 DEFAULT_CACHE_BYTES = 512 * 1024 * 1024
 #: the render process's image buffer: a 4096² RGBA image; a bigger one crosses the socket
 IMAGE_BUFFER_BYTES = 4096 * 4096 * 4
+#: the image buffer's pages stay after a job up to this (a 1024² image): reused as they are
+IMAGE_KEEP_BYTES = 1024 * 1024 * 4
 #: a mesh whose arrays hold this much goes to the render process through its mesh buffer
 MESH_BUFFER_ABOVE = 1 << 20
 #: the render process is replaced after a job that leaves it this far above its resident size
@@ -196,9 +198,15 @@ class _Child:
         os.ftruncate(self.mesh_fd, 0)
 
     def image(self, shape: tuple) -> np.ndarray:
-        """A copy of the image the process left in the buffer (before the next job)."""
+        """A copy of the image the process left in the buffer (before the next job). A big
+        one's pages are then handed back (both processes map them: a 4096² image kept 64 MB
+        resident in each, for good)."""
         count = int(np.prod(shape))
-        return np.frombuffer(self.image_buffer, np.uint8, count).reshape(shape).copy()
+        image = np.frombuffer(self.image_buffer, np.uint8, count).reshape(shape).copy()
+        if count > IMAGE_KEEP_BYTES:
+            with contextlib.suppress(OSError, AttributeError):  # Linux: frees the memfd pages
+                self.image_buffer.madvise(mmap.MADV_REMOVE, 0, count - count % mmap.PAGESIZE)
+        return image
 
     def kill(self) -> None:
         self.process.kill()
