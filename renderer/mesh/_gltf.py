@@ -178,7 +178,7 @@ def check_gltf(doc: dict, fmt: str, limits, bin_chunk: memoryview | None = None)
     _check_materials(c)
     _check_nodes(c, meshes)
     _check_instanced(c, per_mesh, limits)
-    if bin_chunk is not None or any("uri" in b for b in c.array("buffers")):
+    if any("sparse" in a for a in accessors):
         _check_sparse_indices(c, accessors, views, _buffers(c, bin_chunk))
 
 
@@ -419,7 +419,9 @@ def _check_sparse_indices(
         if data is None or not s["count"]:
             continue
         start = view.get("byteOffset", 0) + p.get("byteOffset", 0)
-        dtype = {5121: "<u1", 5123: "<u2", 5125: "<u4"}[p["componentType"]]
+        dtype = np.dtype({5121: "<u1", 5123: "<u2", 5125: "<u4"}[p["componentType"]])
+        if start + s["count"] * dtype.itemsize > len(data):
+            continue  # a data: uri shorter than its byteLength: trimesh's read refuses it
         idx = np.frombuffer(data, dtype=dtype, count=s["count"], offset=start)
         if idx.size and int(idx.max()) >= a["count"]:
             j = int(np.argmax(idx >= a["count"]))
