@@ -46,11 +46,16 @@ class MeshLimits:
         unit="bytes",
         setting="max_upload_bytes",
     )
-    #: counted before trimesh triangulates, so a file of huge polygons is refused unparsed
+    #: counted before trimesh triangulates or expands instances, so a file of huge polygons
+    #: or of one mesh on many nodes is refused unparsed. It is also what one render must be
+    #: able to draw: the render process needs ~800 bytes a triangle at its first render (a
+    #: 1.19M sphere: +958 MiB and 4.4 s; 523k: +357 MiB, 2.9 s, llvmpipe), so 1M keeps any
+    #: render's peak under 1 GB and its draw well inside the render timeout. At 5M a mesh was
+    #: accepted that no render, draft included, finished in 60 s (+4.5 GB).
     max_triangles: int = limit(
-        5_000_000,
-        "a mesh's triangles, after polygons fan out (a k-gon is k − 2), counted from the file "
-        "before parsing",
+        1_000_000,
+        "a mesh's triangles, after polygons fan out (a k-gon is k − 2) and instanced meshes "
+        "are counted once a node that draws them, counted from the file before parsing",
         unit="triangles",
     )
     max_vertices: int = limit(
