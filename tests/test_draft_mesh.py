@@ -7,6 +7,7 @@ import io
 import os
 import signal
 import time
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
@@ -166,8 +167,16 @@ def _draft(c, mesh_id: str) -> dict:
 
 
 def _drafters(server_pid: int) -> list[int]:
-    """The draft processes of a server (its multiprocessing children)."""
-    return children(server_pid, b"multiprocessing.spawn")
+    """The draft processes of a server: its multiprocessing children that have loaded the
+    simplifier (its export processes are multiprocessing children too)."""
+
+    def simplifies(pid: int) -> bool:
+        try:
+            return b"fast_simplification" in Path(f"/proc/{pid}/maps").read_bytes()
+        except OSError:
+            return False
+
+    return [pid for pid in children(server_pid, b"multiprocessing.spawn") if simplifies(pid)]
 
 
 def _wait_for(what: str, get, limit_s: float = 60.0):

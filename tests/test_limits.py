@@ -141,7 +141,7 @@ def test_the_docs_limit_tables_are_the_registrys():
     table = tool.table()
     for row in (
         "| `MAX_UPLOAD_BYTES` | 64 MiB |",
-        "| `MAX_TRIANGLES` | 5 M triangles |",
+        "| `MAX_TRIANGLES` | 1 M triangles |",
         "| `MAX_TEXTURE_PIXELS` | 8192² pixels |",
         "| `MAX_IMAGE` | 4096 pixels |",
         "| `MAX_FRAME_SAMPLES` | 64 Mi samples |",
