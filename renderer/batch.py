@@ -11,6 +11,7 @@ from pathlib import Path
 from renderer.errors import ShadeTableError
 from renderer.gl.result import Timings
 from renderer.ramp.model import Ramp
+from renderer.render.job import with_target_ramp
 from renderer.render.params import RenderParams
 
 
@@ -58,6 +59,7 @@ def render_files(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = ramp.sample()
+    params = with_target_ramp(params, ramp)  # the Blender preview reads the ramp's stops
     owned = renderer is None
     ctx = None
     if owned:

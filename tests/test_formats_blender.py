@@ -3,6 +3,7 @@ builds, evaluated at every texel centre, equals /api/ramps/sample within one 8-b
 constant, linear and smooth ramps; the node graph decodes sRGB exactly and feeds Emission."""
 
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -10,7 +11,9 @@ import subprocess
 import numpy as np
 import pytest
 
+from renderer.formats.blender import IMAGE, elements, write_blender
 from renderer.ramp.color import linear_to_srgb
+from renderer.ramp.model import Ramp
 from tests.conftest import skip_or_fail
 
 BLENDER = os.environ.get("SHADE_TABLE_BLENDER", shutil.which("blender") or "/usr/bin/blender")
@@ -94,7 +97,8 @@ for material in bpy.data.materials:
     nodes = material.node_tree.nodes
     ramp = nodes["shade-table ramp"]
     width = json.loads(material["shade_table"])["width"]
-    fac = ramp.inputs["Fac"].links[0].from_node
+    normalise = ramp.inputs["Fac"].links[0].from_node
+    fac = normalise.inputs[0].links[0].from_node
     to_rgb = fac.inputs[0].links[0].from_node
     bsdf = to_rgb.inputs[0].links[0].from_node
     emission = nodes["Emission"]
@@ -105,6 +109,8 @@ for material in bpy.data.materials:
         "interpolation": ramp.color_ramp.interpolation,
         "color_mode": ramp.color_ramp.color_mode,
         "chain": [fac.bl_idname, to_rgb.bl_idname, bsdf.bl_idname, surface.bl_idname],
+        "normalise": [normalise.bl_idname, normalise.operation, normalise.use_clamp,
+                      normalise.inputs[1].default_value],
         "table": table,
         "emission": [value(emission.inputs["Color"], ramp, t) for t in table],
     }
@@ -185,3 +191,28 @@ def test_material_graph_and_scene(blender_run):
             "ShaderNodeEmission",
         ]
     assert result["cube"] == [RAMPS["smooth"]["name"]], "the selected cube, last script wins"
+    # the factor scaled by pi / SUN_STRENGTH (1): a Sun of strength 1 gives N.L
+    for ramp in result["ramps"].values():
+        kind, op, clamped, by = ramp["normalise"]
+        assert (kind, op, clamped) == ("ShaderNodeMath", "MULTIPLY", True)
+        assert by == pytest.approx(math.pi, rel=1e-6)
+
+
+def test_the_header_states_the_light_it_is_normalised_for():
+    script = write_blender(Ramp.from_dict(RAMPS["linear"])).decode()
+    assert "# LIGHT IT WITH ONE SUN OF STRENGTH 1 AND A BLACK WORLD" in script
+    assert "SUN_STRENGTH = 1.0" in script
+
+
+def test_past_32_stops_the_table_is_an_image_not_a_refusal():
+    stops = [
+        {"position": i / 40, "color": f"#{6 * i:02x}{6 * i:02x}{6 * i:02x}"} for i in range(40)
+    ]
+    ramp = Ramp.from_dict({"interpolation": "constant", "width": 80, "stops": stops})
+    interpolation, encoding, points = elements(ramp)
+    assert (interpolation, encoding) == (IMAGE, "srgb")
+    table = ramp.sample()
+    assert [p for p, _ in points] == [i / 80 for i in range(80)]
+    assert np.array_equal(np.array([c for _, c in points], dtype=np.float32), table)
+    script = write_blender(ramp).decode()
+    assert "INTERPOLATION = 'CLOSEST'" in script

@@ -277,14 +277,21 @@ def test_gl_files(client):
     assert "GL_RGBA32F, 32, 0, GL_RGBA, GL_FLOAT" in z.read("README.md").decode()
 
 
-def test_blender_refuses_more_than_32_stops(client):
+def test_blender_past_32_stops_writes_the_table_image(client):
     many = {
         **TWO_TONE,
         "stops": [{"position": i / 40, "color": f"#{i * 6:02x}0000"} for i in range(40)],
     }
     r = client.post("api/ramps/export?format=blender", json=many)
-    assert r.status_code == 422 and r.json()["error"]["field"] == "stops"
-    assert "at most 32" in r.json()["error"]["message"]
+    assert r.status_code == 200, r.text
+    script = r.content.decode()
+    compile(script, f"{STEM}.py", "exec")
+    assert "INTERPOLATION = 'CLOSEST'" in script  # an image texture, Closest (Blender renders it:
+    # tests/test_target_blender.py)
+    z, _ = bundle(client, "blender", many)
+    readme = z.read("README.md").decode()
+    assert "**Light it with one Sun of strength 1 and a black world**" in readme
+    assert "past 32 stops an\nimage of the table with Closest interpolation" in readme
 
 
 @pytest.mark.parametrize("flag", [["--target", "godot"], ["-O", "target=godot"]])

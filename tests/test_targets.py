@@ -110,6 +110,7 @@ def test_a_target_leaves_the_geometry_key_alone():
         RenderParams.from_dict({"target": {"engine": e, "importer": i}}).geometry_key()
         for e in engines.PREVIEW_NAMES
         for i in ("as_bundled", "engine_default")
+        if i == "as_bundled" or e in engines.IMPORT_NAMES
     }
     assert keys == {base}
     assert RenderParams.from_dict({"size": 256}).geometry_key() != base
@@ -132,8 +133,12 @@ def test_the_schema_the_bundles_and_the_previews_read_one_engine_list():
             with pytest.raises(ValueError):
                 targets.lookup(GREY.sample(), name, "as_bundled", "clamped")
             continue
-        lk = targets.lookup(GREY.sample(), name, "engine_default", "clamped")
-        assert len(lk.rows) > 1  # every default import mipmaps
+        if engine.default_import is None:  # Blender: no texture import, the ramp's stops
+            assert engine.preview.color_ramp and name not in engines.IMPORT_NAMES
+            assert targets.lookup(GREY.sample(), name, "as_bundled", "clamped", GREY).rows.shape
+        else:
+            lk = targets.lookup(GREY.sample(), name, "engine_default", "clamped")
+            assert len(lk.rows) > 1  # every default import mipmaps
         drift = targets.drift(
             np.zeros((4, 4, 4), np.uint8), np.zeros((4, 4, 4), np.uint8), name, "as_bundled"
         )

@@ -337,10 +337,17 @@ def _blender(ramp: Ramp, stem: str) -> dict[str, bytes]:
 
 (or open `{stem}.py` in the Text Editor and Run Script). It builds the material
 {json.dumps(ramp.name or "shade-table ramp")}: Diffuse BSDF → Shader to RGB → RGB to BW →
-ColorRamp (the ramp's own stops and interpolation) → × base colour → Emission, assigns it to
-the selected meshes and sets the scene to EEVEE with the Standard view transform. Save the
-.blend afterwards (`bpy.ops.wm.save_mainfile()`) when running it headless. Shader to RGB works
-in EEVEE only. Light with one Sun of strength 1 and a black world for shade-table's bands.
+× π / SUN_STRENGTH → ColorRamp (the ramp's own stops and interpolation; past 32 stops an
+image of the table with Closest interpolation) → × base colour → Emission, assigns it to the
+selected meshes and sets the scene to EEVEE with the Standard view transform and no dither.
+Save the .blend afterwards (`bpy.ops.wm.save_mainfile()`) when running it headless. Shader to
+RGB works in EEVEE only.
+
+**Light it with one Sun of strength 1 and a black world**: the ramp then shows at N·L, as in
+shade-table. Blender's diffuse BSDF gives albedo · E · cos θ / π, so the script scales the
+factor by π / `SUN_STRENGTH` (1); for a Sun of another strength, set `SUN_STRENGTH` in the
+script to it. EEVEE fits the sun's shadow maps to the camera's clip range: keep it close
+around the subject, or the sun's own shadow can darken bands near the terminator.
 """
     return {f"{stem}.py": blender.write_blender(ramp), "README.md": readme.encode()}
 

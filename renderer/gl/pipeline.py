@@ -362,7 +362,11 @@ class CelRenderer:
                 self._draw_composite(gb, out, params, ss, aux)
                 canonical = self._read(out)
                 lookup = targets.lookup(
-                    self._table_srgb, params.target.engine, params.target.importer, params.mapping
+                    self._table_srgb,
+                    params.target.engine,
+                    params.target.importer,
+                    params.mapping,
+                    params.target.ramp,
                 )
             self._draw_composite(gb, out, params, ss, aux, lookup)
             ctx.finish()

@@ -4,14 +4,16 @@ render request's ``target.engine`` (renderer/render/params.py), the ``bundle`` f
 engine previews (renderer/render/targets.py).
 
 An entry says what an engine does with the exported file: its bundle, how it indexes and
-stores the strip (``Preview``; None: shade-table cannot preview it, as Blender's ColorRamp
-node), what its importer does by default (``Import``) and where each of those facts comes
+stores the strip (``Preview``; None: shade-table cannot preview it; ``color_ramp``: no strip,
+the engine evaluates the exported stops, as Blender's ColorRamp node), what its importer does
+by default (``Import``) and where each of those facts comes
 from (``citations``; docs/FORMATS.md gives them in full). Plain data, no imports beyond the
 standard library: validating a request reads it.
 
 Adding an engine: its entry here, its writer in renderer/formats/bundle.py ``WRITERS``, and
 (when it has a ``preview``) nothing else: the schema, the bundle's option and the preview
-read the entry.
+read the entry. (A ``color_ramp`` preview also needs its model of the engine's evaluation,
+as renderer/render/colorband.py is Blender's.)
 """
 
 from __future__ import annotations
@@ -43,12 +45,16 @@ class Preview:
     """How the engine shades with its strip, as the render's ``target`` reproduces it: the
     strip is the canonical table resampled for half-Lambert indexing (``half_lambert``), at
     least ``min_width`` texels, its grey in every channel (``red_only``: the engine reads
-    red), stored in 8 bits (``eight_bit``) or as floats."""
+    red), stored in 8 bits (``eight_bit``) or as floats. ``color_ramp``: no strip at all, the
+    engine evaluates the exported ramp's own stops (Blender's ColorRamp node, modelled in
+    renderer/render/colorband.py); the preview then needs the ramp, not only its table, and
+    there is no texture import (``default_import`` None)."""
 
     half_lambert: bool
     min_width: int = 1
     red_only: bool = False
     eight_bit: bool = True
+    color_ramp: bool = False
 
 
 @dataclass(frozen=True)
@@ -103,10 +109,12 @@ ENGINES: dict[str, Engine] = {
             "blender",
             "Blender",
             "blender ColorRamp",
-            None,
+            Preview(half_lambert=False, color_ramp=True),
             None,
             (
                 "https://docs.blender.org/manual/en/latest/render/shader_nodes/converter/color_ramp.html",
+                "https://docs.blender.org/manual/en/latest/render/shader_nodes/shader/diffuse.html",
+                "https://docs.blender.org/manual/en/latest/render/color_management.html",
             ),
         ),
         Engine(
@@ -121,6 +129,8 @@ ENGINES: dict[str, Engine] = {
 }
 #: the render's default ``target.engine``
 DEFAULT_PREVIEW = "three"
+#: the engines whose preview has a texture import to choose (``target.importer``)
+IMPORT_NAMES = tuple(n for n, e in ENGINES.items() if e.default_import is not None)
 #: the engines a render can preview: the default first (the schema lists it so), then the rest
 PREVIEW_NAMES = (
     DEFAULT_PREVIEW,
@@ -151,9 +161,10 @@ def preview_bytes(pixels: int) -> int:
     return pixels * PREVIEW_BYTES_PER_PIXEL + PREVIEW_LOOKUP_BYTES
 
 
-def preview(name: str) -> tuple[Engine, Preview, Import]:
-    """An engine that previews, with its preview model and default import."""
+def preview(name: str) -> tuple[Engine, Preview, Import | None]:
+    """An engine that previews, with its preview model and default import (None: the engine
+    imports no texture, ``Preview.color_ramp``)."""
     engine = ENGINES[name]
-    if engine.preview is None or engine.default_import is None:
+    if engine.preview is None:
         raise ValueError(f"{engine.title} has no preview")
     return engine, engine.preview, engine.default_import

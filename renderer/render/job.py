@@ -50,6 +50,16 @@ def check_materials(params: RenderParams, names: Sequence[str]) -> None:
             )
 
 
+def with_target_ramp(params: RenderParams, ramp: Ramp) -> RenderParams:
+    """``params`` whose ``target`` carries the ramp drawn: the Blender preview evaluates its
+    stops, not the table (renderer/render/targets.py)."""
+    if params.target is None:
+        return params
+    target = params.target.model_copy()
+    target._ramp = ramp
+    return params.model_copy(update={"target": target})
+
+
 def jobs(pairs: Iterable[tuple[Ramp, RenderParams]]) -> list[Job]:
     """A job per (ramp, params); each ramp sampled once however many frames use it."""
     sampled: dict[int, tuple[Ramp, np.ndarray]] = {}  # the ramp kept, so its id stays its own
@@ -57,5 +67,5 @@ def jobs(pairs: Iterable[tuple[Ramp, RenderParams]]) -> list[Job]:
     for ramp, params in pairs:
         if id(ramp) not in sampled:
             sampled[id(ramp)] = (ramp, ramp.sample())
-        out.append(Job(sampled[id(ramp)][1], params))
+        out.append(Job(sampled[id(ramp)][1], with_target_ramp(params, ramp)))
     return out

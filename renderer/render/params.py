@@ -451,6 +451,24 @@ class Target(_Model):
         "no mipmaps); engine_default: the engine's default import (bilinear, mipmaps, its "
         "default wrap)",
     )
+    # The ramp drawn, for an engine that evaluates its stops rather than a strip (Blender's
+    # ColorRamp): set by renderer/render/job.py, never read from a request.
+    _ramp: Any = PrivateAttr(None)
+
+    @property
+    def ramp(self) -> Any:
+        return self._ramp
+
+    @model_validator(mode="after")
+    def _importer_needs_an_import(self) -> Target:
+        if self.importer != "as_bundled" and self.engine not in engines.IMPORT_NAMES:
+            title = engines.ENGINES[self.engine].title
+            raise _Breach(
+                f"{title}'s material imports no texture (it evaluates the ramp's own stops): "
+                "importer must be as_bundled",
+                "importer",
+            )
+        return self
 
 
 #: the render's look; the discriminator ``kind`` picks the style

@@ -1,5 +1,5 @@
-"""Preview as the engine: what three.js, Godot, Unity or plain GL do with the exported file,
-as a lookup the composite pass reads instead of the canonical table, and the drift between the
+"""Preview as the engine: what three.js, Godot, Unity, Blender or plain GL do with the exported
+file, as a lookup the composite pass reads instead of the canonical table, and the drift between the
 two renders.
 
 Every engine's shade is a function of N·L alone, so it can be tabulated over the G-buffer's u
@@ -22,6 +22,12 @@ bilinear, with mipmaps, and the engine's default wrap. Mipmaps depend on the scr
 rate of the index, so the lookup has a row per mip level and the composite picks the level
 from the G-buffer's fwidth(u). VRAM compression (Godot's Detect 3D, Unity's default)
 is not reproduced.
+
+Blender has no strip: its material evaluates the ramp's own stops in a ColorRamp node (past 32
+stops, an image of the table), under the light the script's header states (one Sun of
+strength 1, the factor normalised to max(N·L, 0)); its lookup is that shade over u
+(renderer/render/colorband.py), so it needs the ramp itself, which the job sets on the
+target (``Target.ramp``). It has no texture import: ``importer`` is always ``as_bundled``.
 """
 
 from __future__ import annotations
@@ -33,7 +39,9 @@ from scipy import ndimage
 
 from renderer.formats.base import grey
 from renderer.ramp.color import linear_to_srgb, srgb_to_linear
-from renderer.render.engines import AS_BUNDLED, ENGINES, Import, preview
+from renderer.ramp.model import Ramp
+from renderer.render import colorband
+from renderer.render.engines import AS_BUNDLED, ENGINES, preview
 
 FINE = 16
 MAX_FINE_WIDTH = 4096
@@ -117,10 +125,23 @@ def _mips(strip: np.ndarray) -> list[np.ndarray]:
     return levels
 
 
-def lookup(table: np.ndarray, engine: str, importer: str, mapping: str) -> Lookup:
-    """The engine's shade over the G-buffer's u, for a render with ``mapping``."""
-    strip, hl = _strip(table, engine)
+def lookup(
+    table: np.ndarray, engine: str, importer: str, mapping: str, ramp: Ramp | None = None
+) -> Lookup:
+    """The engine's shade over the G-buffer's u, for a render with ``mapping``; ``ramp``
+    (the table's ramp) for an engine that evaluates its stops (``Preview.color_ramp``)."""
     w = len(table)
+    if preview(engine)[1].color_ramp:
+        if ramp is None:
+            raise ValueError(f"the {ENGINES[engine].title} preview reads the ramp's stops")
+        # As fine as the lookup may be (a multiple of W, so the table image's texel edges
+        # stay on it): the ColorRamp is continuous in N·L.
+        fine = w * max(1, MAX_FINE_WIDTH // w)
+        u = (np.arange(fine) + 0.5) / fine
+        ndl = u if mapping == "clamped" else 2.0 * u - 1.0
+        shade = colorband.shade(ramp, np.maximum(ndl, 0.0))[None]
+        return Lookup(shade.astype(np.float32), float(fine), False)
+    strip, hl = _strip(table, engine)
     fine = w * max(1, min(FINE, MAX_FINE_WIDTH // w))
     u = (np.arange(fine) + 0.5) / fine
     ndl = u if mapping == "clamped" else 2.0 * u - 1.0
@@ -139,11 +160,18 @@ def lookup(table: np.ndarray, engine: str, importer: str, mapping: str) -> Looku
 
 
 def _import(engine: str, importer: str) -> tuple[str, tuple[str, str] | None, str]:
-    how: Import = AS_BUNDLED if importer == "as_bundled" else preview(engine)[2]
+    how = AS_BUNDLED if importer == "as_bundled" else preview(engine)[2]
+    if how is None:
+        raise ValueError(f"{ENGINES[engine].title} imports no texture")
     return how.mag, how.mipmaps, how.wrap
 
 
 def describe_import(engine: str, importer: str) -> str:
+    if preview(engine)[1].color_ramp:
+        return (
+            "as bundled (the script's ColorRamp, or its table image past 32 stops, in EEVEE "
+            "under one Sun of strength 1, Standard view transform)"
+        )
     if importer == "as_bundled":
         return "as bundled (nearest, clamped, no mipmaps)"
     _, mipmaps, wrap = _import(engine, importer)
