@@ -232,7 +232,8 @@ def test_the_scene_is_eevee_standard_no_dither(eevee):
 @pytest.mark.parametrize("kind", list(RAMPS))
 def test_eevee_shows_the_ramp_at_n_dot_l(eevee, kind):
     """Lit as the header says, at least 95% of the sphere within 8 levels of the ramp at N·L
-    (before the normalisation, a Sun of strength 1 kept the factor under 1/π: 59-67%)."""
+    (before the normalisation, when a Sun of strength 1 kept the factor under 1/π, these
+    ramps showed 25%, 20% and 20% of the sphere within 8 levels)."""
     images, _ = eevee
     image = images[kind]
     inside, ndl = disk()
