@@ -57,6 +57,9 @@ def test_atlas_tones_are_tam_arrays_and_coverage_is_measured(options):
         # the JSON's coverage is tam.py's mean ink, and the ink measured on the PNG
         assert o["coverage"] == pytest.approx(float(tone.mean()), abs=1e-9)
         assert o["coverage"] == pytest.approx(ink.mean(), abs=0.5 / 255)
+        # made to the ramp's tone: tone t of N to a mean ink of t / N
+        assert o["target"] == pytest.approx(o["tone"] / n)
+        assert abs(o["coverage"] - o["target"]) < 0.01
     coverage = [o["coverage"] for o in index["order"]]
     assert coverage == sorted(coverage) and coverage[0] > 0  # lightest first
     assert f"const int TAM_TONES = {n};" in code and "float tam_hatch(float ink" in code

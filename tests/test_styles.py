@@ -10,7 +10,6 @@ import pytest
 from scipy import ndimage
 
 from renderer.mesh import builtins
-from renderer.ramp.color import srgb_to_linear
 from renderer.ramp.model import Ramp
 from renderer.render import styles
 from renderer.render.params import ParamsError, RenderParams
@@ -56,10 +55,12 @@ def bands(body, mesh, margin_px=2.0):
 
 
 def ink_share(image, ink=(0, 0, 0), paper=(1, 1, 1)):
-    """Per pixel, how much of it is ink: 0 paper .. 1 ink, from the linear-light mix."""
-    lin = srgb_to_linear(image[..., :3] / 255.0)
-    ink_l, paper_l = srgb_to_linear(np.asarray(ink)), srgb_to_linear(np.asarray(paper))
-    return ((paper_l - lin) / (paper_l - ink_l)).mean(-1)
+    """Per pixel, how much of it is ink: 0 paper .. 1 ink, as the sRGB values mix (the styles
+    lay ink on in those terms: black on white, it is the pixel's darkness, 1 − its sRGB grey,
+    the ramp texel's own measure of ink)."""
+    srgb = image[..., :3] / 255.0
+    ink_s, paper_s = np.asarray(ink, float), np.asarray(paper, float)
+    return ((paper_s - srgb) / (paper_s - ink_s)).mean(-1)
 
 
 # --- the field -----------------------------------------------------------------------------

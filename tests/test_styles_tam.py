@@ -19,13 +19,13 @@ def test_tones_are_nested_and_darken(tones, cross_from):
     assert cov[0] > 0.02, "the lightest tone has strokes; bare paper is the ramp's white"
 
 
-def test_coverage_steps_evenly_to_the_darkest_tone():
+def test_coverage_steps_evenly_to_solid_ink():
+    # Tone t of N is what the hatching style shows for ink t / N: strokes are added to it
+    # until its mean ink is that (the ramp's tone), and the darkest is the ramp's black.
     m = tam.generate(6, 256, 1.5, 4.0, 4, seed=1)
-    cov = m.coverage
-    steps = np.diff(np.r_[0.0, cov])
-    assert np.abs(steps - cov[-1] / 6).max() < 0.02, cov
-    # The darkest tone inks every row and column at the spacing: 1 - (1 - w/s)^2.
-    assert cov[-1] == pytest.approx(1 - (1 - 1.5 / 4) ** 2, abs=0.01)
+    assert m.target == pytest.approx(np.arange(1, 7) / 6)
+    assert np.abs(m.coverage - m.target).max() < 0.01, m.coverage
+    assert m.coverage[-1] == 1.0
 
 
 def test_cross_hatching_starts_at_the_chosen_tone():
@@ -39,7 +39,7 @@ def test_cross_hatching_starts_at_the_chosen_tone():
         )
 
     assert not any(crossed(m.tones[t]) for t in (0, 1))
-    assert crossed(m.tones[5])
+    assert crossed(m.tones[4])  # (the darkest, tone 6, is solid)
 
 
 def test_a_seed_gives_the_same_map_and_another_seed_another():

@@ -3,7 +3,9 @@
 grey = 1 − ink, 8-bit, linear data), ``<name>.tam.json`` (the tones in order with each one's
 mean ink, the layout, and the ramp's texels as ink amounts and tone positions) and
 ``<name>.tam.glsl`` (the lookup the hatching style does: ink × tones picks the two nearest
-tones and blends them; 0 is bare paper).
+tones and blends them; 0 is bare paper). Tone t of N is made to a mean ink of t / N (its
+``target`` in the JSON, its measured ``coverage`` beside it): ink is darkness, 1 − the sRGB
+grey, so mixing paper and ink as sRGB values by the lookup's cover keeps the ramp's tone.
 
 The map is made with the hatching style's options (``tones``, ``seed``, ``stroke_width``,
 ``spacing``, ``cross_from``), so the files hatch like ``"style": "hatching"`` renders with
@@ -79,7 +81,9 @@ float tam_tone(int t, vec2 uv) {{
     return 1.0 - texture(tam_atlas, q).r;
 }}
 
-// ink: 1 - the ramp texel's grey (its sRGB luminance); returns the stroke coverage at uv.
+// ink: 1 - the ramp texel's grey (its sRGB luminance); returns the stroke cover at uv, as
+// darkness: mix the sRGB-encoded paper and ink colours by it (tone t's mean is t / TAM_TONES,
+// so a band keeps the ramp's tone; a linear-light mix would come out lighter).
 float tam_hatch(float ink, vec2 uv) {{
     float x = clamp(ink, 0.0, 1.0) * float(TAM_TONES);
     int lo = int(floor(x));
@@ -100,7 +104,8 @@ def write_tam(ramp: Ramp, **options) -> bytes:
         "size": size,
         "tones": n,
         "layout": "tones side by side, lightest first: tone t (1-based) at x = (t - 1) * size",
-        "value": "grey = 1 - ink, 8-bit, linear data (no sRGB decode)",
+        "value": "grey = 1 - ink, 8-bit, linear data (no sRGB decode); ink is darkness "
+        "(1 - the sRGB grey): mix paper and ink as sRGB values by it",
         "options": {
             "seed": int(options.get("seed", _DEFAULTS["seed"])),
             "stroke_width": float(options.get("stroke_width", _DEFAULTS["stroke_width"])),
@@ -108,7 +113,8 @@ def write_tam(ramp: Ramp, **options) -> bytes:
             "cross_from": _cross_from(options.get("cross_from", _DEFAULTS["cross_from"])),
         },
         "order": [
-            {"tone": t + 1, "x": t * size, "coverage": float(c)} for t, c in enumerate(m.coverage)
+            {"tone": t + 1, "x": t * size, "target": float(g), "coverage": float(c)}
+            for t, (g, c) in enumerate(zip(m.target, m.coverage, strict=True))
         ],
         "ramp": {
             "name": ramp.name,
@@ -147,7 +153,7 @@ FORMATS = {
             "size": f"texels a side of each tone, {MIN_SIZE}..{MAX_SIZE} (default "
             f"{tam.DEFAULT_SIZE})",
             "stroke_width": f"texels, 0.5..16 (default {_DEFAULTS['stroke_width']})",
-            "spacing": f"between stroke centres in the darkest tone, 1..64 (default "
+            "spacing": f"between the first strokes' centres, 1..64 (default "
             f"{_DEFAULTS['spacing']})",
             "cross_from": f"the tone from which strokes cross, or none (default "
             f"{_DEFAULTS['cross_from']})",

@@ -344,8 +344,8 @@ class HatchingStyle(_Model):
         4.0,
         ge=1,
         le=64,
-        description="between stroke centres in the "
-        "darkest tone, pixels (texture space: map texels)",
+        description="between the first strokes' centres (darker tones fill the rows "
+        "between), pixels (texture space: map texels)",
     )
     angle: Angle = Field(45.0)
     cross_from: Annotated[Whole, Field(ge=1, le=9)] | None = Field(

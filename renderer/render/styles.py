@@ -33,6 +33,10 @@ AUX_NONE, AUX_UV, AUX_NORMAL = 0, 1, 2
 PATTERNS = ("hatch", "crosshatch", "dots", "paper")
 #: style_textured.glsl's u_pattern for an image given as ``style.image``
 IMAGE_PATTERN = len(PATTERNS)
+#: the built-in patterns' shapes at full shadow (alpha 0), as shares of the period: the half
+#: width of a hatch (and crosshatch) line (at least half an output pixel), a dot's radius,
+#: and the paper grain's deepest ink; ``pattern_coverage`` is the mean ink they make
+LINE_HALF_WIDTH, DOT_RADIUS, GRAIN_INK = 0.15, 0.3, 0.6
 #: texels a side of the hatching style's tonal art map (one texel an output pixel on screen)
 TAM_SIZE = 256
 #: the halftone's spot-function threshold for each ink amount k / (N - 1)
@@ -147,7 +151,24 @@ def _textured_uniforms(style, aux: int) -> Uniforms:
     return _inked(style, paper=False) | {
         "u_pattern": IMAGE_PATTERN if style.image else PATTERNS.index(style.pattern),
         "u_period": float(style.period),
+        "u_line": LINE_HALF_WIDTH,
+        "u_dot": DOT_RADIUS,
+        "u_grain": GRAIN_INK,
     }
+
+
+def pattern_coverage(pattern: str, period: float) -> float:
+    """The mean ink (darkness, 1 − the sRGB grey) of a built-in pattern at full shadow (alpha
+    0), ``period`` output pixels a tile. At shadow s = 1 − alpha the textured style inks s of
+    it (style_textured.glsl: lines s as wide, dots s the area), so a texel's darkness there is
+    s × this. Measured on renders by tests/test_styles_tone.py."""
+    line = min(2.0 * max(0.5, LINE_HALF_WIDTH * period) / period, 1.0)  # a line's share
+    return {
+        "hatch": line,
+        "crosshatch": 1.0 - (1.0 - line) ** 2,
+        "dots": float(np.pi) * min(DOT_RADIUS, 0.5) ** 2,
+        "paper": GRAIN_INK * 0.5,  # value noise of uniform corners averages ½
+    }[pattern]
 
 
 def _textured_texture(style, params, table) -> tuple[tuple, np.ndarray] | None:

@@ -4,14 +4,24 @@ hatch textures of increasing stroke density, made procedurally from a seed. Pure
 Tone 0 is the lightest. The tones are nested: each is the one before it plus more strokes, so
 every stroke of a lighter tone is in every darker one, and blending neighbouring tones (as the
 hatching style does) fades strokes in and out instead of swapping one pattern for another.
-Strokes are horizontal in the map (the style turns the map by its angle); from
-``cross_from`` on (a 1-based tone number) vertical strokes cross them. ``spacing`` is the
-distance between stroke centres in the darkest tone, where every row (and column) is inked
-from end to end; lighter tones hold a share of those strokes, spread by a low-discrepancy
-order so a light tone's few strokes are far apart. Each map tiles: strokes wrap at the edges.
+
+Each tone keeps the ramp's tone (Praun et al.: strokes are added to a tone until it reaches
+its value): the hatching style shows tone t (1-based) of N for ink t / N, so strokes are added
+to tone t until its mean ink is t / N (within one stroke segment, ``TonalArtMap.coverage``
+records what each reached). The ink is darkness as the ramp measures it (1 − the sRGB grey:
+the style lays it on in those terms, styles.glsl ``ink_mix``), so a band's mean darkness is its
+texel's. The darkest tone is solid ink: the ramp's black.
+
+Strokes are horizontal in the map (the style turns the map by its angle); from ``cross_from``
+on (a 1-based tone number) vertical strokes cross them. A stroke is centred on a texel, which
+it inks fully (dark at its centre: a thin stroke is never a grey one), its sides antialiased
+by area. ``spacing`` is the distance between the first strokes' centres: a row (or column)
+at every ``spacing`` texels, taken in a low-discrepancy order so a light tone's few strokes
+are far apart; darker tones then fill the rows in between, farthest from any inked one
+first. Each map tiles: strokes wrap at the edges.
 
 ``generate(...) -> TonalArtMap``; ``TonalArtMap.tones`` is (N, size, size) float32 ink in
-[0, 1] (antialiased by exact area), ``coverage`` its mean per tone.
+[0, 1], ``coverage`` its mean per tone, ``target`` what each was made to reach.
 """
 
 from dataclasses import dataclass
@@ -29,8 +39,14 @@ class TonalArtMap:
 
     @property
     def coverage(self) -> np.ndarray:
-        """(N,) mean ink of each tone, lightest first."""
+        """(N,) mean ink of each tone, lightest first: measured on the map."""
         return self.tones.mean(axis=(1, 2))
+
+    @property
+    def target(self) -> np.ndarray:
+        """(N,) the ink each tone was made to reach: t / N for tone t (1-based), the ink at
+        which the hatching style shows that tone alone."""
+        return target(len(self.tones))
 
     @property
     def size(self) -> int:
@@ -39,6 +55,11 @@ class TonalArtMap:
     def atlas(self) -> np.ndarray:
         """The tones side by side, lightest on the left: (size, N · size) ink."""
         return np.concatenate(list(self.tones), axis=1)
+
+
+def target(tones: int) -> np.ndarray:
+    """(tones,) each tone's mean ink: even steps from bare paper (0) to solid ink (1)."""
+    return np.arange(1, tones + 1) / tones
 
 
 def _overlap(lo: float, hi: float, n: int) -> np.ndarray:
@@ -62,37 +83,81 @@ def _vdc(i: int) -> float:
     return out
 
 
-def _strokes(rng: np.random.Generator, size: int, spacing: float, width: float) -> list:
-    """Every stroke of one direction as (priority, across ink (size,), along ink (size,)):
-    each row cut into 2-4 segments that meet (overlapping by a stroke width), so all of them
-    together ink the row from end to end."""
+def _row_order(rng: np.random.Generator, size: int, spacing: float) -> list[tuple[int, int]]:
+    """Every texel row as (class, row), in the order strokes take them: first a row every
+    ``spacing`` texels (class 0) in van der Corput order, then the rows between (class 1),
+    each the farthest (on the ring) from every row taken before it."""
     rows = max(1, round(size / spacing))
     pitch = size / rows
-    out = []
-    for r in range(rows):
-        centre = (r + 0.5) * pitch
-        across = _overlap(centre - width / 2, centre + width / 2, size)
+    first = sorted(range(rows), key=lambda r: _vdc(r) + 0.25 * rng.random())
+    order = [int((r + 0.5) * pitch) for r in first]
+    taken = np.zeros(size, bool)
+    taken[order] = True
+    ring = np.arange(size)
+    dist = np.full(size, np.inf)
+    for j in order:
+        d = np.abs(ring - j)
+        dist = np.minimum(dist, np.minimum(d, size - d))
+    jitter = rng.random(size) * 1e-3  # ties: spread, not top to bottom
+    out = [(0, j) for j in order]
+    while not taken.all():
+        j = int(np.argmax(np.where(taken, -1.0, dist + jitter)))
+        taken[j] = True
+        d = np.abs(ring - j)
+        dist = np.minimum(dist, np.minimum(d, size - d))
+        out.append((1, j))
+    return out
+
+
+def _strokes(rng: np.random.Generator, size: int, spacing: float, width: float) -> list:
+    """Every stroke of one direction as (class, rows (k,), across ink (k,), along ink (size,)),
+    in the order tones take them: each texel row cut into 2-4 segments that meet
+    (overlapping by a stroke width), so all of them together ink the row from end to end."""
+    out: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
+    for klass, j in _row_order(rng, size, spacing):
+        across = _overlap(j + 0.5 - width / 2, j + 0.5 + width / 2, size)
+        across[j] = 1.0  # the pen's centre: a texel of full ink, however thin the stroke
+        rows = np.flatnonzero(across)
         cuts = np.sort(rng.uniform(0, size, rng.integers(2, 5)))
+        segments = []
         for k, start in enumerate(cuts):
             end = cuts[k + 1] if k + 1 < len(cuts) else cuts[0] + size
-            along = _overlap(start - width / 2, end + width / 2, size)
-            out.append((_vdc(r) + 0.25 * rng.random(), across, along))
-    out.sort(key=lambda s: s[0])
+            along = _overlap(start - width / 2, end + width / 2, size).astype(np.float32)
+            segments.append((klass, rows, across[rows], along))
+        out.extend(segments[i] for i in rng.permutation(len(segments)))
     return out
 
 
-def _targets(tones: int, across: float, darkest: float, cross_from: int) -> list[float]:
-    """Each tone's ink: even steps to the darkest, except that the tones before crossing
-    begins (horizontal strokes only) stay under what horizontal strokes can ink, leaving the
-    crossing tones the rest in even steps."""
-    out = []
-    for k in range(1, tones + 1):
-        if k < cross_from:
-            out.append(min(darkest * k / tones, across * k / cross_from))
+class _Ink:
+    """Two directions of ink and their union 1 − (1 − h)(1 − v) (crossing strokes are
+    independent in x and y; strokes of one direction overlap only end to end or side by
+    side, where the darker one counts), its sum kept as strokes are stamped."""
+
+    def __init__(self, size: int):
+        self.h = np.zeros((size, size))
+        self.v = np.zeros((size, size))
+        self.total = 0.0
+        self.texels = size * size
+
+    def stamp(self, stroke, vertical: bool) -> None:
+        _, rows, across, along = stroke
+        if vertical:
+            old = self.v[:, rows]
+            new = np.maximum(old, np.outer(along, across))
+            other = self.h[:, rows]
+            self.v[:, rows] = new
         else:
-            start = out[cross_from - 2] if cross_from >= 2 else 0.0
-            out.append(start + (darkest - start) * (k - cross_from + 1) / (tones - cross_from + 1))
-    return out
+            old = self.h[rows]
+            new = np.maximum(old, np.outer(across, along))
+            other = self.v[rows]
+            self.h[rows] = new
+        self.total += float(((new - old) * (1.0 - other)).sum())
+
+    def mean(self) -> float:
+        return self.total / self.texels
+
+    def tone(self) -> np.ndarray:
+        return 1.0 - (1.0 - self.h) * (1.0 - self.v)
 
 
 @lru_cache(maxsize=8)
@@ -108,46 +173,28 @@ def generate(
         raise ValueError(f"tones must be {MIN_TONES}..{MAX_TONES}, got {tones}")
     rng = np.random.default_rng(seed)
     width = min(float(stroke_width), float(spacing))
-    rows = _strokes(rng, size, spacing, width)
     # The first crossing tone (1-based); past the last tone when none crosses.
     cross_at = cross_from if cross_from is not None and cross_from <= tones else tones + 1
-    cross = cross_at <= tones
-    cols = _strokes(rng, size, spacing, width) if cross else []
+    queues = {False: _strokes(rng, size, spacing, width), True: _strokes(rng, size, spacing, width)}
+    goals = target(tones)
 
-    # Ink per direction: strokes of one direction overlap only end to end (max is their
-    # area); crossing ones are independent in x and y, so their union is exact as
-    # 1 - (1 - h)(1 - v).
-    def stamp(ink, stroke, vertical):
-        _, across, along = stroke
-        mark = np.outer(along, across) if vertical else np.outer(across, along)
-        np.maximum(ink[int(vertical)], mark, out=ink[int(vertical)])
-
-    def tone(ink):
-        return 1.0 - (1.0 - ink[0]) * (1.0 - ink[1])
-
-    full = np.zeros((2, size, size))
-    for s in rows:
-        stamp(full, s, False)
-    across = tone(full).mean()  # all the horizontal strokes
-    for s in cols:
-        stamp(full, s, True)
-    targets = _targets(tones, across, tone(full).mean(), cross_at)
-
-    ink = np.zeros((2, size, size))
+    ink = _Ink(size)
     out = np.empty((tones, size, size), dtype=np.float32)
-    queues = {False: list(rows), True: list(cols)}
-    for t in range(tones):
-        crossing = cross and t + 1 >= cross_at
-        turn = True  # a crossing tone takes vertical and horizontal strokes in turn
-        while tone(ink).mean() < targets[t] - 1e-9:
-            vertical = turn and crossing and bool(queues[True])
-            if not queues[vertical]:
-                vertical = not vertical
-                if not queues[vertical] or (vertical and not crossing):
-                    break
-            stamp(ink, queues[vertical].pop(0), vertical)
-            turn = not turn
-        if t == tones - 1:  # the darkest tone holds every stroke
-            ink = full
-        out[t] = tone(ink)
+    turn = False
+    for t in range(tones - 1):  # the darkest tone is solid ink
+        crossing = t + 1 >= cross_at
+        while ink.mean() < goals[t] - 1e-9:
+            h, v = queues[False], queues[True] if crossing else []
+            if not h and not v:
+                break
+            # a crossing tone takes the first rows of both directions before any between
+            # them, and the two directions in turn
+            if h and v and h[0][0] != v[0][0]:
+                vertical = v[0][0] < h[0][0]
+            else:
+                vertical = bool(v) and (turn or not h)
+            ink.stamp((v if vertical else h).pop(0), vertical)
+            turn = not vertical
+        out[t] = ink.tone()
+    out[-1] = 1.0
     return TonalArtMap(out)

@@ -17,5 +17,5 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
     float w = max(1.5707963 * length(sin(a)) / (u_cell * u_pixel_scale), 1e-4);
     float cover = ink <= 0.0 ? 0.0 : ink >= 1.0 ? 1.0
                 : clamp((threshold(ink) - spot) / w + 0.5, 0.0, 1.0);
-    return surface * mix(u_paper, u_ink, cover);
+    return surface * ink_mix(u_paper, u_ink, cover);
 }

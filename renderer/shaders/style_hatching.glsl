@@ -54,5 +54,5 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
     } else {
         cover = tam(floor(x + 0.5), q, lod);
     }
-    return surface * mix(u_paper, u_ink, cover);
+    return surface * ink_mix(u_paper, u_ink, cover);
 }

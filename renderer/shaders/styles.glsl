@@ -6,6 +6,10 @@
 // surface's colour before the light colour and the bands.
 // Halftone and hatching read the texel's luminance, as the sRGB grey an artist sees in the
 // ramp, as paper (1) to ink (0). Positions are in output pixels (supersamples in between).
+// Every pattern's cover is measured the same way, as darkness (1 - the sRGB grey), and
+// ink_mix lays it on in those terms: a pixel half covered is the ramp's 50% grey, so a
+// band's mean darkness is its pattern's mean cover, the texel's own darkness (docs/RENDERING.md
+// "Tone"). Mixed in linear light instead, every antialiased or blended pixel came out lighter.
 
 uniform vec3 u_ink;        // linear
 uniform vec3 u_paper;      // linear
@@ -21,6 +25,18 @@ vec2 style_position(ivec2 p) {
 // 1 - the ramp texel's grey: how much ink the tone asks for.
 float ink_amount(vec4 t) {
     return 1.0 - encode_srgb(vec3(dot(t.rgb, vec3(0.2126, 0.7152, 0.0722)))).r;
+}
+
+vec3 decode_srgb(vec3 c) {
+    c = clamp(c, 0.0, 1.0);
+    vec3 lo = c / 12.92;
+    vec3 hi = pow((c + 0.055) / 1.055, vec3(2.4));
+    return mix(lo, hi, step(vec3(0.04045), c));
+}
+
+// paper (cover 0) to ink (cover 1), both linear, mixed as the sRGB values an artist sees.
+vec3 ink_mix(vec3 paper, vec3 ink, float cover) {
+    return decode_srgb(mix(encode_srgb(paper), encode_srgb(ink), clamp(cover, 0.0, 1.0)));
 }
 
 // the style's own look: the renderer puts its StyleSpec.glsl here
