@@ -68,13 +68,35 @@ def cases():
         full = styles.pattern_coverage(pattern, 6.0)
         style = {"kind": "textured", "pattern": pattern}
         out.append((f"textured {pattern}", style, alpha_ramp, shadow * full))
-    return out
+    # Supersampled, the patterns are drawn once an output pixel (the box filter in linear
+    # light would lighten their edges); at half resolution, once a drawn pixel.
+    crosshatch = shadow * styles.pattern_coverage("crosshatch", 6.0)
+    for label, extra in (("supersample 3", SUPERSAMPLED), ("resolution ½", {"resolution": 0.5})):
+        out += [
+            (f"hatching, {label}", {"kind": "hatching"}, grey_ramp, four, extra),
+            (f"halftone, {label}", {"kind": "halftone"}, grey_ramp, four, extra),
+            (
+                f"textured crosshatch, {label}",
+                {"kind": "textured", "pattern": "crosshatch"},
+                alpha_ramp,
+                crosshatch,
+                extra,
+            ),
+        ]
+    # texture space (mipmapped in UV) without multisampling: its shader compiles for a
+    # plain sampler2D G-buffer too
+    texture = {"kind": "hatching", "space": "texture", "scale": 3}
+    out.append(("hatching in texture space, MSAA 1", texture, grey_ramp, four, {"antialias": 1}))
+    return [c if len(c) == 5 else (*c, {}) for c in out]
 
 
-def band_means(render_fn, mesh, style, ramp) -> tuple[list[float], np.ndarray]:
-    body = sphere_body(style)
-    res = render_fn(mesh, ramp, **body)
-    k = bands(body, mesh)
+SUPERSAMPLED = {"antialias": {"msaa": 1, "supersample": 3}}
+
+
+def band_means(render_fn, mesh, style, ramp, extra=None) -> tuple[list[float], np.ndarray]:
+    res = render_fn(mesh, ramp, **sphere_body(style, **(extra or {})))
+    # the bands of the image as drawn (half the size at resolution ½)
+    k = bands(sphere_body(style, size=res.image.shape[0]), mesh)
     d = darkness(res.image)
     return [float(d[k == b].mean()) for b in range(4)], res.image
 
@@ -86,8 +108,8 @@ def sphere():
 
 @pytest.mark.parametrize("case", range(len(cases())), ids=[c[0] for c in cases()])
 def test_each_band_keeps_its_texels_darkness(render, sphere, case):
-    name, style, ramp, want = cases()[case]
-    got, _ = band_means(render, sphere, style, ramp())
+    name, style, ramp, want, extra = cases()[case]
+    got, _ = band_means(render, sphere, style, ramp(), extra)
     for b in range(4):
         assert abs(got[b] - want[b]) < TOLERANCE, (
             f"{name}, band {b}: mean darkness {got[b]:.3f}, its texel's {want[b]:.3f}"
@@ -139,8 +161,8 @@ def figures(out_dir=None) -> list[tuple[str, list[float], list[float]]]:
         return renderer.render(mesh, None, ramp.sample(), RenderParams.from_dict(body))
 
     rows = []
-    for name, style, ramp, want in cases():
-        got, image = band_means(render_fn, mesh, style, ramp())
+    for name, style, ramp, want, extra in cases():
+        got, image = band_means(render_fn, mesh, style, ramp(), extra)
         if out_dir:
             Image.fromarray(image).save(f"{out_dir}/{name.replace(' ', '-')}.png")
         rows.append((name, [round(v, 3) for v in got], [round(float(v), 3) for v in want]))

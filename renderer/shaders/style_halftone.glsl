@@ -13,8 +13,8 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
     float ink = ink_amount(t);
     vec2 a = 6.2831853 * (fract(style_position(p) / u_cell) - 0.5);
     float spot = 0.5 - 0.25 * (cos(a.x) + cos(a.y));
-    // The spot function's change over one sample, so dot edges are antialiased.
-    float w = max(1.5707963 * length(sin(a)) / (u_cell * u_pixel_scale), 1e-4);
+    // The spot function's change over one drawn pixel, so dot edges are antialiased.
+    float w = max(1.5707963 * length(sin(a)) / (u_cell * style_scale()), 1e-4);
     float cover = ink <= 0.0 ? 0.0 : ink >= 1.0 ? 1.0
                 : clamp((threshold(ink) - spot) / w + 0.5, 0.0, 1.0);
     return surface * ink_mix(u_paper, u_ink, cover);

@@ -21,7 +21,11 @@ float tam(float tone, vec2 q, float lod) {
 // The smallest change of uv to a neighbouring surface sample along d (either side, so a
 // UV seam on one side does not count), 0 where there is none.
 float uv_step(ivec2 p, int s, ivec2 d, vec2 uv) {
+#if MSAA
     ivec2 last = textureSize(u_gsurface) - 1;
+#else
+    ivec2 last = textureSize(u_gsurface, 0) - 1;  // a plain sampler2D takes its level
+#endif
     float best = 1e9;
     for (int k = -1; k <= 1; k += 2) {
         ivec2 q = clamp(p + k * d, ivec2(0), last);
@@ -46,6 +50,9 @@ vec3 style_look(vec4 t, vec3 surface, float u, ivec2 p, int s) {
         lod = max(log2(max(texels, 1e-6)), 0.0);
     } else {
         q = style_position(p) / u_tam_size;
+        // one texel an output pixel: under resolution 1 a drawn pixel spans several, so a
+        // mip level (the tones' mean kept) rather than every other texel
+        lod = max(-log2(style_scale()), 0.0);
     }
     float cover;
     if (u_blend == 1) {

@@ -13,10 +13,11 @@ uniform float u_dot;       // ink, as shares of the period (styles.py LINE_HALF_
 uniform float u_grain;     // GRAIN_INK)
 uniform sampler2D u_image; // ink, bottom row first, repeating (renderer/render/styles.py PatternImage)
 
-// The share of a sample (a box u_pixel_scale wide, centred d output pixels from the middle of
-// a band half_width wide) the band covers: exact, so a band of any width keeps its area.
+// The share of a drawn pixel (a box 1 / style_scale() output pixels wide, centred d output
+// pixels from the middle of a band half_width wide) the band covers: exact, so a band of any
+// width keeps its area.
 float band(float d, float half_width) {
-    float h = 0.5 / u_pixel_scale;
+    float h = 0.5 / style_scale();
     return clamp((min(d + h, half_width) - max(d - h, -half_width)) / (2.0 * h), 0.0, 1.0);
 }
 

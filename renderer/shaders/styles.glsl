@@ -18,8 +18,17 @@ uniform mat2 u_rotation;   // screen coordinates turned by the style's angle
 // pixel_scale), so a lower-resolution image keeps the pattern's size on screen
 uniform float u_pixel_scale;
 
+// Drawn pixels per output pixel (the render's resolution). A pattern is drawn once a drawn
+// pixel, at its centre, whatever the supersampling: the supersamples of a pixel then agree,
+// and the composite's box filter in linear light (which would lighten a pixel half ink, half
+// paper) keeps the pattern's tone. Supersampling still smooths the geometry's edges; the
+// patterns antialias themselves, over a drawn pixel.
+float style_scale() {
+    return u_pixel_scale / float(u_factor);
+}
+
 vec2 style_position(ivec2 p) {
-    return u_rotation * ((vec2(p) + 0.5) / u_pixel_scale);
+    return u_rotation * ((vec2(p / u_factor) + 0.5) / style_scale());
 }
 
 // 1 - the ramp texel's grey: how much ink the tone asks for.
