@@ -372,7 +372,9 @@ MAX_PATTERN_IMAGE_BYTES = patterns.MAX_BYTES
 class TexturedStyle(_Model):
     """Lander's ToonTex: the ramp's alpha blends the surface colour with a shadow texture (a
     built-in pattern, or an image's darkness, in ink, screen space): alpha 1 is plain cel,
-    alpha 0 the whole pattern. Two-column ``.shd`` tables (grey, alpha) render as he meant."""
+    alpha 0 the whole pattern, and between them a built-in pattern inks 1 − alpha of its
+    area (thinner lines, smaller dots), so it keeps the tone. Two-column ``.shd`` tables
+    (grey, alpha) render as he meant."""
 
     kind: Literal["textured"]
     pattern: Literal["hatch", "crosshatch", "dots", "paper"] = Field(
