@@ -5,7 +5,7 @@
 // turning the ramp texel at u (rgb linear, a alpha) and the sample's surface colour into the
 // surface's colour before the light colour and the bands.
 // Halftone and hatching read the texel's luminance, as the sRGB grey an artist sees in the
-// ramp, as paper (1) to ink (0). Positions are in output pixels (supersamples in between).
+// ramp, as paper (1) to ink (0). Positions are in output pixels (a drawn pixel's centre, below).
 // Every pattern's cover is measured the same way, as darkness (1 - the sRGB grey), and
 // ink_mix lays it on in those terms: a pixel half covered is the ramp's 50% grey, so a
 // band's mean darkness is its pattern's mean cover, the texel's own darkness (docs/RENDERING.md
