@@ -344,8 +344,8 @@ class HatchingStyle(_Model):
         4.0,
         ge=1,
         le=64,
-        description="between stroke centres in the "
-        "darkest tone, pixels (texture space: map texels)",
+        description="between the first strokes' centres (darker tones fill the rows "
+        "between), pixels (texture space: map texels)",
     )
     angle: Angle = Field(45.0)
     cross_from: Annotated[Whole, Field(ge=1, le=9)] | None = Field(
@@ -372,7 +372,9 @@ MAX_PATTERN_IMAGE_BYTES = patterns.MAX_BYTES
 class TexturedStyle(_Model):
     """Lander's ToonTex: the ramp's alpha blends the surface colour with a shadow texture (a
     built-in pattern, or an image's darkness, in ink, screen space): alpha 1 is plain cel,
-    alpha 0 the whole pattern. Two-column ``.shd`` tables (grey, alpha) render as he meant."""
+    alpha 0 the whole pattern, and between them a built-in pattern inks 1 − alpha of its
+    area (thinner lines, smaller dots), so it keeps the tone. Two-column ``.shd`` tables
+    (grey, alpha) render as he meant."""
 
     kind: Literal["textured"]
     pattern: Literal["hatch", "crosshatch", "dots", "paper"] = Field(
