@@ -15,7 +15,7 @@ import pytest
 
 from renderer import formats
 from renderer.formats.options import WIDTH
-from tests.test_browser_editor import editor, save_as, session  # noqa: F401 (fixtures)
+from tests.editor_page import save_as, wait_settled
 
 pytestmark = pytest.mark.browser
 SCREENSHOTS = os.environ.get("SHADE_TABLE_SCREENSHOTS")
@@ -32,7 +32,7 @@ def download(page):
     return info.value.suggested_filename, Path(info.value.path()).read_bytes()
 
 
-def test_the_panel_offers_every_format(editor):  # noqa: F811
+def test_the_panel_offers_every_format(editor):
     editor.click("#export")
     offered = editor.eval_on_selector_all("#export-format option", "os => os.map(o => o.value)")
     assert sorted(offered) == sorted(formats.FORMATS)
@@ -43,7 +43,7 @@ def test_the_panel_offers_every_format(editor):  # noqa: F811
 
 
 @pytest.mark.parametrize("name", list(formats.FORMATS))
-def test_each_option_control_follows_its_spec(editor, name):  # noqa: F811
+def test_each_option_control_follows_its_spec(editor, name):
     open_panel(editor, name)
     fmt = formats.FORMATS[name]
     shown = editor.eval_on_selector_all(
@@ -72,7 +72,7 @@ def test_each_option_control_follows_its_spec(editor, name):  # noqa: F811
 
 
 @pytest.mark.parametrize("name", list(formats.FORMATS))
-def test_every_format_downloads_from_the_panel(editor, name):  # noqa: F811
+def test_every_format_downloads_from_the_panel(editor, name):
     fmt = formats.FORMATS[name]
     open_panel(editor, name)
     choice = {}
@@ -95,7 +95,7 @@ def test_every_format_downloads_from_the_panel(editor, name):  # noqa: F811
     editor.click("#export-close")
 
 
-def test_options_from_the_panel_reach_the_file(editor):  # noqa: F811
+def test_options_from_the_panel_reach_the_file(editor):
     open_panel(editor, "tam")
     editor.fill("#export-opt-size", "32")
     editor.select_option("#export-opt-cross_from", "none")
@@ -106,7 +106,7 @@ def test_options_from_the_panel_reach_the_file(editor):  # noqa: F811
     editor.click("#export-close")
 
 
-def test_over_budget_is_shown_naming_the_option_and_the_setting(editor, session):  # noqa: F811
+def test_over_budget_is_shown_naming_the_option_and_the_setting(editor, session):
     open_panel(editor, "tam")
     editor.fill("#export-opt-size", "1024")
     editor.fill("#export-opt-spacing", "1")
@@ -126,7 +126,7 @@ def test_over_budget_is_shown_naming_the_option_and_the_setting(editor, session)
     log["errors"].clear()  # the refusal this test asked for
 
 
-def test_the_texture_url_menu_offers_every_format(editor):  # noqa: F811
+def test_the_texture_url_menu_offers_every_format(editor):
     entry, ramp_id = save_as(editor, f"Every format {time.time_ns()}")
     entry.locator(".link").click()
     offered = entry.locator(".share .fmt option").evaluate_all("os => os.map(o => o.value)")
@@ -141,3 +141,91 @@ def test_the_texture_url_menu_offers_every_format(editor):  # noqa: F811
         r = editor.request.get(url)
         assert r.status == 200, r.text()
     editor.keyboard.press("Escape")
+
+
+# --- downloads, options equal to the API byte for byte, copy as curl -------------------------
+
+
+def export(page, fmt, **opts):
+    """Export through the panel: the download's file name and bytes."""
+    page.click("#export")
+    page.select_option("#export-format", fmt)
+    for name, value in opts.items():
+        field = page.locator(f"#export-opt-{name}")
+        if field.evaluate("e => e.tagName") == "SELECT":
+            field.select_option(value)
+        else:
+            field.fill(value)
+    with page.expect_download() as info:
+        page.click("#export-download")
+    page.click("#export-close")
+    download = info.value
+    return download.suggested_filename, Path(download.path()).read_bytes()
+
+
+def test_export_downloads_the_file(editor):
+    editor.fill("#ramp-name", "Test Ramp")
+    editor.press("#ramp-name", "Enter")
+    name, data = export(editor, "shd")
+    assert name == "test-ramp.shd"
+    lines = data.decode().split()
+    assert len(lines) == 32
+    assert float(lines[0]) < float(lines[-1])
+    # formats that share .png get names of their own
+    assert [export(editor, f)[0] for f in ("png", "png16", "three")] == [
+        "test-ramp.png",
+        "test-ramp.16.png",
+        "test-ramp.three.png",
+    ]
+
+
+def test_export_options_equal_the_api_byte_for_byte(editor):
+    editor.select_option("#mapping", "half_lambert")  # the preview's lookup
+    wait_settled(editor)
+    editor.click("#export")
+    editor.select_option("#export-format", "png")
+    # the mapping starts as the preview's; the panel says what PNG loses
+    assert editor.input_value("#export-opt-mapping") == "half_lambert"
+    assert "8 bits" in editor.inner_text("#export-loss")
+    editor.click("#export-close")
+    _, data = export(editor, "png", height="4")
+    doc = editor.evaluate(
+        "() => { const r = window.shadeTable.store.get().ramp; return {name: r.name,"
+        " stops: r.stops.map(({position, color}) => ({position, color})),"
+        " interpolation: r.interpolation, color_space: r.color_space, width: r.width}; }"
+    )
+    want = editor.request.post(
+        editor.url + "api/ramps/export?format=png&height=4&mapping=half_lambert", data=doc
+    )
+    assert want.status == 200 and data == want.body()
+    import io
+
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as im:
+        assert im.size == (32, 4)
+
+
+def test_copy_as_curl(editor, session):
+    _, _, url = session
+    context = editor.context
+    context.grant_permissions(["clipboard-read", "clipboard-write"], origin=url.rstrip("/"))
+    try:
+        editor.click("#export")
+        editor.select_option("#export-format", "png16")
+        editor.click("#curl-export")
+        editor.wait_for_function(
+            "() => document.querySelector('#toast').textContent.includes('curl')"
+        )
+        command = editor.evaluate("navigator.clipboard.readText()")
+        assert command.startswith(f"curl -sS -X POST '{url}api/ramps/export?format=png16")
+        assert "-o 'lander-two-tone.16.png'" in command and '"stops"' in command
+        editor.click("#curl-render")
+        editor.wait_for_function(
+            "() => navigator.clipboard.readText().then(t => t.includes('/api/render'))"
+        )
+        command = editor.evaluate("navigator.clipboard.readText()")
+        assert f"'{url}api/render'" in command and '"mesh":"torus"' in command
+        editor.click("#export-close")
+    finally:
+        context.clear_permissions()

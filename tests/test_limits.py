@@ -144,7 +144,7 @@ def test_the_docs_limit_tables_are_the_registrys():
         "| `MAX_TRIANGLES` | 1 M triangles |",
         "| `MAX_TEXTURE_PIXELS` | 8192² pixels |",
         "| `MAX_IMAGE` | 4096 pixels |",
-        "| `MAX_FRAME_SAMPLES` | 64 Mi samples |",
+        "| `MAX_FRAME_SAMPLES` | 16 Mi samples |",
         "| `RENDER_TIMEOUT_S` | 60 s |",
     ):
         assert row in table

@@ -29,6 +29,7 @@ OVER_BUDGET = [
         {
             "mesh": "cube",
             "size": [4096, 4096],
+            "antialias": {"msaa": 1},
             "ramps": ["gooch"] * 8,
             "views": [{"yaw": 10 * i} for i in range(8)],
         },
@@ -36,7 +37,7 @@ OVER_BUDGET = [
     ),
     (
         "api/render/turntable",
-        {"mesh": "cube", "size": [4096, 4096], "frames": 48},
+        {"mesh": "cube", "size": [4096, 4096], "antialias": {"msaa": 1}, "frames": 48},
         "max_request_pixels",
     ),
     (
@@ -82,7 +83,7 @@ def test_over_budget_is_refused_before_any_work(server, path, body, limit):
 def test_the_limits_are_in_health(server):
     with server.client() as c:
         limits = c.get("api/health").json()["limits"]
-    assert limits["max_frame_samples"] == 4096 * 4096 * 4
+    assert limits["max_frame_samples"] == 4096 * 4096
     assert limits["max_request_pixels"] == 64 * 1024 * 1024
     assert limits["max_request_samples"] == 256 * 1024 * 1024
 

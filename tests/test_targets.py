@@ -147,7 +147,7 @@ def test_the_schema_the_bundles_and_the_previews_read_one_engine_list():
 
 def test_a_preview_over_budget_is_refused_naming_target():
     big = RenderParams.from_dict(
-        {"size": 4096, "target": {"engine": "unity", "importer": "engine_default"}}
+        {"size": 4096, "antialias": 1, "target": {"engine": "unity", "importer": "engine_default"}}
     )
     with pytest.raises(LimitError) as e:
         cost.check(big, cost.RenderLimits())
@@ -163,7 +163,8 @@ def test_a_preview_over_budget_is_refused_naming_target():
 
 
 def test_a_preview_over_budget_is_413_at_once(render_client):
-    body = {**SPHERE, "size": 4096, "target": {"engine": "unity", "importer": "engine_default"}}
+    body = {**SPHERE, "size": 4096, "antialias": 1}
+    body["target"] = {"engine": "unity", "importer": "engine_default"}
     t = time.perf_counter()
     r = render_client.post("api/render", json=body)
     assert r.status_code == 413, r.text

@@ -33,8 +33,9 @@ class RenderLimits:
     """Per-request budgets; the server reads them from its settings (``SHADE_TABLE_MAX_...``,
     made from these declarations: ``renderer/limits.py``).
 
-    The defaults let a 4096² image with 4× MSAA through (a 1.5 GiB G-buffer), and a 120-frame
-    512² turntable, and keep several such requests at once inside a 24 GB machine."""
+    The defaults let a 4096² image at MSAA 1 (or 2048² at MSAA 4: a 384 MiB G-buffer) and a
+    120-frame 512² turntable through, each under 1 GB of the render process's memory, and keep
+    several such requests at once inside a 24 GB machine."""
 
     max_side: int = limit(
         MAX_SIZE,
@@ -44,10 +45,16 @@ class RenderLimits:
         ge=16,
         le=MAX_SIZE,  # the render schema's own bound on a side
     )
+    #: A frame's peak in the render process is its G-buffer and its output targets. Measured
+    #: (llvmpipe, the torus, peak RSS over the process before): 4096² at MSAA 4 +2,049 MiB,
+    #: over the 1 GB one render may grow the process by; 4096² at MSAA 1 +903 MiB; 2048² at
+    #: MSAA 4 +512 MiB.
     max_frame_samples: int = limit(
-        MAX_SIZE * MAX_SIZE * 4,
+        MAX_SIZE * MAX_SIZE,
         "one frame's G-buffer samples (width × height × MSAA × supersample², "
-        f"{GBUFFER_BYTES_PER_SAMPLE} bytes each); the default is a {MAX_SIZE}² frame at MSAA 4",
+        f"{GBUFFER_BYTES_PER_SAMPLE} bytes each); the default is a {MAX_SIZE}² frame at MSAA 1 "
+        f"or a {MAX_SIZE // 2}² one at MSAA 4, so one render grows the render process by less "
+        "than 1 GB",
         unit="samples",
     )
     max_request_pixels: int = limit(
