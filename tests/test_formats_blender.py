@@ -4,8 +4,6 @@ constant, linear and smooth ramps; the node graph decodes sRGB exactly and feeds
 
 import json
 import math
-import os
-import shutil
 import subprocess
 
 import numpy as np
@@ -14,47 +12,10 @@ import pytest
 from renderer.formats.blender import IMAGE, elements, write_blender
 from renderer.ramp.color import linear_to_srgb
 from renderer.ramp.model import Ramp
-from tests.conftest import skip_or_fail
+from tests.blender_run import RAMPS as SHARED_RAMPS
+from tests.blender_run import blender_command, export_scripts, named, require_blender
 
-BLENDER = os.environ.get("SHADE_TABLE_BLENDER", shutil.which("blender") or "/usr/bin/blender")
-
-RAMPS = {
-    "constant": {
-        "name": "bt constant",
-        "interpolation": "constant",
-        "color_space": "srgb",
-        "width": 32,
-        "stops": [
-            {"position": 0.0, "color": "#33264d"},
-            {"position": 0.3, "color": "#8066a0"},
-            {"position": 0.62, "color": "#e0c0a0"},
-            {"position": 0.9, "color": "#ffffff"},
-        ],
-    },
-    "linear": {
-        "name": "bt linear",
-        "interpolation": "linear",
-        "color_space": "srgb",
-        "width": 48,
-        "stops": [
-            {"position": 0.1, "color": "#102040"},
-            {"position": 0.5, "color": "#c04020"},
-            {"position": 0.5, "color": "#f0a030"},
-            {"position": 0.85, "color": "#fffff0"},
-        ],
-    },
-    "smooth": {
-        "name": "bt smooth",
-        "interpolation": "smooth",
-        "color_space": "linear",
-        "width": 64,
-        "stops": [
-            {"position": 0.0, "color": "#000000"},
-            {"position": 0.4, "color": "#4080c0"},
-            {"position": 1.0, "color": "#ffffff"},
-        ],
-    },
-}
+RAMPS = named("bt", SHARED_RAMPS)
 
 # Runs inside Blender after the exported scripts: each material's ColorRamp at the texel
 # centres, and the colour its node graph hands Emission for that ramp output, worked out by
@@ -122,16 +83,10 @@ with open(sys.argv[sys.argv.index("--") + 1], "w") as f:
 @pytest.fixture(scope="module")
 def blender_run(live_server, tmp_path_factory):
     """One Blender process: the three exported scripts, then the evaluation."""
-    if not (os.path.isfile(BLENDER) and os.access(BLENDER, os.X_OK)):
-        skip_or_fail(f"Blender not found at {BLENDER} (apt-get install blender)")
+    require_blender()
     folder = tmp_path_factory.mktemp("blender")
-    args = []
     with live_server.client() as client:
-        for kind, ramp in RAMPS.items():
-            r = client.post("api/ramps/export?format=blender", json=ramp)
-            assert r.status_code == 200, r.text
-            (folder / f"{kind}.py").write_bytes(r.content)
-            args += ["--python", str(folder / f"{kind}.py")]
+        args = export_scripts(client, RAMPS, folder)
         samples = {
             kind: np.array(client.post("api/ramps/sample", json=ramp).json()["texels"])
             for kind, ramp in RAMPS.items()
@@ -139,18 +94,7 @@ def blender_run(live_server, tmp_path_factory):
     (folder / "evaluate.py").write_text(EVALUATE)
     out = folder / "result.json"
     proc = subprocess.run(
-        [
-            BLENDER,
-            "-b",
-            "--factory-startup",
-            "--python-exit-code",
-            "1",
-            *args,
-            "--python",
-            str(folder / "evaluate.py"),
-            "--",
-            str(out),
-        ],
+        [*blender_command(*args, "--python", str(folder / "evaluate.py"), "--"), str(out)],
         capture_output=True,
         text=True,
         timeout=120,

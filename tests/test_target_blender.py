@@ -12,7 +12,6 @@ import base64
 import io
 import json
 import os
-import shutil
 import subprocess
 
 import numpy as np
@@ -22,9 +21,9 @@ from PIL import Image
 from renderer.ramp.model import Ramp, evaluate
 from renderer.render import colorband, scene, targets
 from renderer.render.params import RenderParams
-from tests.conftest import skip_or_fail
+from tests.blender_run import RAMPS as SHARED_RAMPS
+from tests.blender_run import blender_command, export_scripts, named, require_blender
 
-BLENDER = os.environ.get("SHADE_TABLE_BLENDER", shutil.which("blender") or "/usr/bin/blender")
 SIZE = 128
 LIGHT = RenderParams.from_dict({}).light.direction  # the default light, in view space
 
@@ -36,50 +35,20 @@ def _forty(i: int) -> str:
 
 # 40 constant stops whose neighbours differ by 128 levels of green
 FORTY = [{"position": i / 40, "color": _forty(i)} for i in range(40)]
-RAMPS = {
-    "linear": {
-        "name": "eevee linear",
-        "interpolation": "linear",
-        "color_space": "srgb",
-        "width": 48,
-        "stops": [
-            {"position": 0.1, "color": "#102040"},
-            {"position": 0.5, "color": "#c04020"},
-            {"position": 0.5, "color": "#f0a030"},
-            {"position": 0.85, "color": "#fffff0"},
-        ],
+RAMPS = named(
+    "eevee",
+    {
+        "linear": SHARED_RAMPS["linear"],
+        "smooth": SHARED_RAMPS["smooth"],
+        "forty": {
+            "interpolation": "constant",
+            "color_space": "srgb",
+            "width": 80,
+            "stops": FORTY,
+        },
+        "bands": SHARED_RAMPS["constant"],
     },
-    "smooth": {
-        "name": "eevee smooth",
-        "interpolation": "smooth",
-        "color_space": "linear",
-        "width": 64,
-        "stops": [
-            {"position": 0.0, "color": "#000000"},
-            {"position": 0.4, "color": "#4080c0"},
-            {"position": 1.0, "color": "#ffffff"},
-        ],
-    },
-    "forty": {
-        "name": "eevee forty",
-        "interpolation": "constant",
-        "color_space": "srgb",
-        "width": 80,
-        "stops": FORTY,
-    },
-    "bands": {
-        "name": "eevee bands",
-        "interpolation": "constant",
-        "color_space": "srgb",
-        "width": 32,
-        "stops": [
-            {"position": 0.0, "color": "#33264d"},
-            {"position": 0.3, "color": "#8066a0"},
-            {"position": 0.62, "color": "#e0c0a0"},
-            {"position": 0.9, "color": "#ffffff"},
-        ],
-    },
-}
+)
 # evaluated on Blender's CPU only (the model's BKE_colorband_evaluate), not rendered
 CUBIC = {
     "name": "eevee cubic",
@@ -154,27 +123,13 @@ with open(f"{out}/result.json", "w") as f:
 """
 
 
-def blender_command(*args: str) -> list[str]:
-    """Blender headless; under xvfb-run where it is installed (EEVEE needs a GL context, which
-    Debian's Blender also finds without a display)."""
-    command = [BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", *args]
-    xvfb = shutil.which("xvfb-run")
-    return [xvfb, "-a", *command] if xvfb else command
-
-
 @pytest.fixture(scope="module")
 def eevee(live_server, tmp_path_factory):
     """The EEVEE renders ({kind: (128, 128, 4) uint8}) and Blender's CPU evaluations."""
-    if not (os.path.isfile(BLENDER) and os.access(BLENDER, os.X_OK)):
-        skip_or_fail(f"Blender not found at {BLENDER} (apt-get install blender)")
+    require_blender()
     folder = tmp_path_factory.mktemp("eevee")
-    args = []
     with live_server.client() as client:
-        for kind, ramp in [*RAMPS.items(), ("cubic", CUBIC)]:
-            r = client.post("api/ramps/export?format=blender", json=ramp)
-            assert r.status_code == 200, r.text
-            (folder / f"{kind}.py").write_bytes(r.content)
-            args += ["--python", str(folder / f"{kind}.py")]
+        args = export_scripts(client, {**RAMPS, "cubic": CUBIC}, folder)
     (folder / "render.py").write_text(RENDER)
     names = "|".join(r["name"] for r in RAMPS.values())
     light = ",".join(str(v) for v in LIGHT)
