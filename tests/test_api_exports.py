@@ -173,17 +173,21 @@ def test_big_exports_at_once_take_turns(live_server):
         assert list(pool.map(send, range(3))) == [200, 200, 200]
 
 
-def test_a_runaway_tonal_art_map_is_refused_before_any_work(client, saved):
+def test_the_largest_tonal_art_map_is_written_within_budget(client, saved):
+    """Issue 19's runaway (26-54 s of CPU before the tones were filled to their targets):
+    ~1 s now, by POST and by texture URL, and declared within the work budget."""
     options = "size=1024&spacing=1&tones=9"
     for send in (
         lambda: client.post(f"api/ramps/export?format=tam&{options}", json=TWO_TONE),
         lambda: client.get(f"api/ramps/{saved}/texture.tam?{options}"),
     ):
         r, seconds = timed(send)
-        assert r.status_code == 413 and seconds < 1.0, (r.text, seconds)
-        assert r.json()["error"]["field"] == "size"
-        assert "(max_export_work)" in r.json()["error"]["message"]
-    assert client.post("api/ramps/export?format=tam", json=TWO_TONE).status_code == 200
+        assert r.status_code == 200 and seconds < 10.0, (r.text[:200], seconds)
+        with zipfile.ZipFile(io.BytesIO(r.content)) as z:
+            assert (
+                json.loads(z.read(next(n for n in z.namelist() if n.endswith(".json"))))["tones"]
+                == 9
+            )
 
 
 def test_over_the_byte_budget_is_413_naming_it(start_server):
@@ -201,14 +205,14 @@ def test_over_the_byte_budget_is_413_naming_it(start_server):
 def test_an_export_past_its_deadline_is_stopped(start_server):
     """Within the work budget, past export_timeout_s: the process writing it is killed, the
     client gets 503 at the deadline, and the next export is written by a fresh process."""
-    server = start_server(export_timeout_s=1.0)
+    server = start_server(export_timeout_s=0.25)
     with server.client() as c:
         assert c.post("api/ramps/export?format=png", json=TWO_TONE).status_code == 200
-        r, seconds = timed(
-            lambda: c.post("api/ramps/export?format=tam&size=512&spacing=4", json=TWO_TONE)
+        r, seconds = timed(  # ~1 s of work
+            lambda: c.post("api/ramps/export?format=tam&size=1024&tones=9", json=TWO_TONE)
         )
         assert r.status_code == 503 and r.json()["error"]["code"] == "export_timeout"
         assert "(export_timeout_s)" in r.json()["error"]["message"]
-        assert 1.0 <= seconds < 3.0
+        assert 0.25 <= seconds < 2.5
         r, seconds = timed(lambda: c.post("api/ramps/export?format=shd", json=TWO_TONE))
         assert r.status_code == 200 and seconds < 5.0

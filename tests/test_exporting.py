@@ -46,11 +46,11 @@ def test_the_writers_error_comes_back_as_itself(runner):
 def test_past_the_deadline_the_process_is_stopped(runner):
     runner.run([DOC], "json", {"width": None}, 30)  # started, so the clock is the export's
     (worker,) = runner._idle
-    values = formats.resolve("tam", {"size": "512", "spacing": "4"})  # some 6 s of work
+    values = formats.resolve("tam", {"size": "1024", "tones": "9"})  # ~1 s of work
     t0 = time.perf_counter()
     with pytest.raises(ExportTimeoutError) as info:
-        runner.run([DOC], "tam", values, 0.5)
-    assert time.perf_counter() - t0 < 1.5
-    assert "after 0.5 s, the limit (export_timeout_s)" in info.value.message
+        runner.run([DOC], "tam", values, 0.2)
+    assert time.perf_counter() - t0 < 1.0
+    assert "after 0.2 s, the limit (export_timeout_s)" in info.value.message
     assert not worker.process.is_alive() and runner._idle == []
     assert runner.run([DOC], "json", {"width": None}, 30).startswith(b"{")

@@ -53,8 +53,9 @@ def test_cost_grows_with_the_options_that_drive_it(name):
         ("atlas", {"width": "4096", "row_height": "62"}, 64, True),
         ("matcap", {"size": "4096"}, 1, True),
         ("png16", {"height": "4096", "width": "4096"}, 1, True),
-        ("tam", {"size": "1024", "spacing": "1", "tones": "9"}, 1, False),
-        ("tam", {"size": "1024", "spacing": "16", "tones": "9"}, 1, False),
+        # the tonal art map's fill (issue 21) takes ~1 s at its largest: within budget now
+        ("tam", {"size": "1024", "spacing": "1", "tones": "9"}, 1, True),
+        ("tam", {"size": "1024", "spacing": "16", "tones": "9"}, 1, True),
         ("tam", {"size": "512", "spacing": "4"}, 1, True),
     ],
 )

@@ -205,10 +205,14 @@ EXPORT_ATTACKS = [
     Attack(
         "tam size 1024, spacing 1, tones 9",
         _export("format=tam&size=1024&spacing=1&tones=9"),
-        {413},
+        {200},
+        refusal=False,
     ),
     Attack(
-        "GET texture.tam size 1024, spacing 1", _saved_texture("size=1024&spacing=1&tones=9"), {413}
+        "GET texture.tam size 1024, spacing 1",
+        _saved_texture("size=1024&spacing=1&tones=9"),
+        {200},
+        refusal=False,
     ),
     Attack("export png with an unknown option foo", _export("format=png&foo=1"), {422}),
     Attack(

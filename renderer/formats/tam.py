@@ -38,17 +38,15 @@ def tonal_art_map(values: dict) -> tam.TonalArtMap:
 
 
 def tam_cost(values: dict, width: int, ramps: int = 1) -> Cost:
-    """``tam.generate`` stamps each stroke (at most 8 a row of strokes, counting both
-    directions; size / spacing rows) over the whole size² map and measures the tone after
-    each, about 8 array operations a texel (the stroke's outer product, the maximum, the
-    tone's temporaries, the mean): work grows with size³ / spacing (measured: 512² at spacing
-    4, 2.1e9, takes 5.8 s). It holds two float64 ink maps and their sum (five size² float64
-    arrays at once), the float32 tones; the atlas, its RGBA copy and the PNG take 12 bytes a
-    texel of each tone."""
-    size = values["size"]
-    rows = max(1, round(size / values["spacing"]))
-    texels = size * size
-    work = 8 * 8 * rows * texels
+    """``tam.generate`` fills each tone with strokes until its mean ink reaches its target,
+    each stroke stamped once into the size² map: its time grows with tones × size² and hardly
+    with spacing or stroke width. Measured (this machine, in process): 512² × 6 tones 0.46 s,
+    1024² × 6 tones 1.12 s, 1024² × 9 tones at spacing 1 1.07 s; at ~3 ns an operation that is
+    at most ~100 operations a texel of each tone, the bound declared here. It holds two
+    float64 ink maps and their sum (five size² float64 arrays at once), the float32 tones; the
+    atlas, its RGBA copy and the PNG take 12 bytes a texel of each tone."""
+    texels = values["size"] * values["size"]
+    work = 100 * values["tones"] * texels
     return Cost(BASE_BYTES + 40 * texels + 16 * values["tones"] * texels, work, "size")
 
 
@@ -142,7 +140,7 @@ FORMATS = {
                 default=_DEFAULTS["tones"],
                 lo=tam.MIN_TONES,
                 hi=tam.MAX_TONES,
-                cost="bytes grow with tones × size²",
+                cost="bytes and work grow with tones × size²",
             ),
             Option(
                 "seed",
@@ -159,7 +157,7 @@ FORMATS = {
                 default=tam.DEFAULT_SIZE,
                 lo=MIN_SIZE,
                 hi=MAX_SIZE,
-                cost="bytes grow with size², work with size³ / spacing",
+                cost="bytes and work grow with tones × size²",
             ),
             Option(
                 "stroke_width",
@@ -176,7 +174,6 @@ FORMATS = {
                 default=float(_DEFAULTS["spacing"]),
                 lo=1,
                 hi=64,
-                cost="work grows with size³ / spacing",
             ),
             Option(
                 "cross_from",
