@@ -16,6 +16,7 @@ import pytest
 from renderer import formats
 from renderer.formats.options import WIDTH
 from tests.editor_page import save_as, wait_settled
+from tests.fixtures_web import TIMEOUT_MS, VIEWPORT
 
 pytestmark = pytest.mark.browser
 SCREENSHOTS = os.environ.get("SHADE_TABLE_SCREENSHOTS")
@@ -106,24 +107,33 @@ def test_options_from_the_panel_reach_the_file(editor):
     editor.click("#export-close")
 
 
-def test_over_budget_is_shown_naming_the_option_and_the_setting(editor, session):
-    open_panel(editor, "tam")
-    editor.fill("#export-opt-size", "1024")
-    editor.fill("#export-opt-spacing", "1")
-    editor.fill("#export-opt-tones", "9")
-    t0 = time.perf_counter()
-    editor.click("#export-download")
-    editor.wait_for_function("() => document.querySelector('#export-error').textContent")
-    assert time.perf_counter() - t0 < 2.0
-    error = editor.inner_text("#export-error")
-    assert error.startswith("size: ") and "(max_export_work)" in error
-    editor.click("#export-close")
-    _, log, _ = session
-    assert log["errors"] == [
+def test_over_budget_is_shown_naming_the_option_and_the_setting(chromium, start_server):
+    """Every format is within the default budget at its largest options, so this editor talks
+    to a server with a smaller one: a 4096² matcap (~213 MiB declared) is over its 64 MiB."""
+    server = start_server(max_export_bytes=64 * 1024 * 1024)
+    context = chromium.new_context(viewport=VIEWPORT)
+    context.set_default_timeout(TIMEOUT_MS)
+    page = context.new_page()
+    errors = []
+    page.on("console", lambda m: m.type == "error" and errors.append(m.text))
+    try:
+        page.goto(server.url)
+        page.wait_for_selector("html[data-ready]")
+        wait_settled(page)
+        open_panel(page, "matcap")
+        page.fill("#export-opt-size", "4096")
+        t0 = time.perf_counter()
+        page.click("#export-download")
+        page.wait_for_function("() => document.querySelector('#export-error').textContent")
+        assert time.perf_counter() - t0 < 2.0
+        error = page.inner_text("#export-error")
+        assert error.startswith("size: ") and "(max_export_bytes)" in error, error
+    finally:
+        context.close()
+    assert errors == [
         "Failed to load resource: the server responded with a status of 413 "
         "(Request Entity Too Large)"
     ]
-    log["errors"].clear()  # the refusal this test asked for
 
 
 def test_the_texture_url_menu_offers_every_format(editor):
