@@ -116,7 +116,13 @@ class RenderContext:
         try:
             async with asyncio.timeout(timeout):
                 mesh, key = await run_in_threadpool(self.meshes.mesh, mesh_id)
-                ready = await run_in_threadpool(self.resolve, mesh, pairs)
+                # only material_ramps can read the store: without them no thread-pool hop
+                needs_store = bool(pairs and pairs[0][1].material_ramps)
+                ready = (
+                    await run_in_threadpool(self.resolve, mesh, pairs)
+                    if needs_store
+                    else self.resolve(mesh, pairs)
+                )
                 for ready_job in ready:
                     # a draft of a big mesh draws its simplified copy, once one is made
                     drawn, drawn_key = self.meshes.drafts.for_frame(
