@@ -14,14 +14,8 @@ import pytest
 from renderer import formats
 from renderer.formats.options import WIDTH
 from tests.procmem import PeakGrowth, tree
+from tests.test_api_ramps import TWO_TONE
 
-TWO_TONE = {
-    "name": "Lander two-tone",
-    "stops": [{"position": 0.0, "color": "#66667f"}, {"position": 0.375, "color": "#ffffff"}],
-    "interpolation": "constant",
-    "color_space": "srgb",
-    "width": 32,
-}
 KINDS = {"int", "float", "choice", "bool", "string"}
 
 
