@@ -11,7 +11,7 @@ from pathlib import Path
 from renderer.errors import ShadeTableError
 from renderer.gl.result import Timings
 from renderer.ramp.model import Ramp
-from renderer.render.job import with_target_ramp
+from renderer.render.job import check_materials, with_target_ramp
 from renderer.render.params import RenderParams
 
 
@@ -75,6 +75,7 @@ def render_files(
             item = BatchItem(path)
             try:
                 mesh = _mesh(path)
+                check_materials(params, [m.name for m in mesh.materials])
                 item.triangles = len(mesh.indices)
                 item.warnings = list(mesh.warnings)
                 res = renderer.render(mesh, None, table, params)

@@ -45,7 +45,6 @@ from renderer.ramp.color import srgb_to_linear
 from renderer.render import styles, targets
 
 # The G-buffer records a line sample's kind by its index in LINE_KINDS; the composite colours it.
-from renderer.render.job import check_materials
 from renderer.render.params import LINE_KINDS, RampDocument, RenderParams, linear_rgb
 from renderer.render.scene import Frame, frame
 
@@ -436,8 +435,8 @@ class CelRenderer:
         refs = params.material_ramps
         if not refs:
             return None
+        # the names were checked against the mesh before the job was queued (job.py)
         names = [m.name for m in gm.materials]
-        check_materials(params, names)
         tables = [self._table_srgb] * len(names)
         for name, ref in refs.items():
             # a resolved job's references are documents (renderer/render/job.py)

@@ -209,13 +209,6 @@ def turntable_counts(doc: Any, settings: Settings) -> None:
         )
 
 
-def check_sheet_cost(body: SheetRequest, settings: Settings) -> None:
-    """The counts and every cell's cost together, before any ramp is looked up."""
-    views = len(body.views) if body.views else 1
-    sheet_counts({"ramps": body.ramps, "views": body.views}, settings)
-    cost.check(body.params(), settings.render_limits(), len(body.ramps) * views, "sheet")
-
-
 def sheet_labels(body: SheetRequest, ramps: list[Ramp]) -> tuple[list[str], list[str]] | None:
     if not body.labels:
         return None
@@ -223,14 +216,13 @@ def sheet_labels(body: SheetRequest, ramps: list[Ramp]) -> tuple[list[str], list
     return rows, [v.label() for v in body.views] if body.views else ["default view"]
 
 
-def check_sheet_size(body: SheetRequest, labels, settings: Settings) -> None:
+def check_sheet_size(
+    body: SheetRequest, cell: RenderParams, views: int, labels, settings: Settings
+) -> None:
     """The composed sheet (labels and gaps included) against max_request_pixels and the
     largest sheet compose makes, before its first cell is drawn."""
     rows, cols = labels if labels else (None, None)
-    views = len(body.views) if body.views else 1
-    width, height, _, _ = compose.sheet_size(
-        len(body.ramps), views, body.params().drawn_size, rows, cols
-    )
+    width, height, _, _ = compose.sheet_size(len(body.ramps), views, cell.drawn_size, rows, cols)
     pixels = width * height
     for limit, name in (
         (settings.max_request_pixels, "max_request_pixels"),
@@ -331,13 +323,14 @@ async def render_sheet(
     ],
     ctx: Context,
 ) -> Response:
-    # Counted from the raw JSON before validation (sheet_counts); the whole sheet's cost, then
-    # (its labels are the ramps' names) its composed size, before its first cell is drawn.
-    check_sheet_cost(body, ctx.settings)
+    # The cells were counted from the raw JSON before validation (sheet_counts, by JSONRoute);
+    # the whole sheet's cost, then (its labels are the ramps' names) its composed size, before
+    # its first cell is drawn. The views differ only in their cameras, which cost nothing.
+    views = body.cell_params()
+    ctx.check(views[0], len(body.ramps) * len(views), "sheet")
     ramps = [await ctx.ramp(item, None, f"ramps[{i}]") for i, item in enumerate(body.ramps)]
     labels = sheet_labels(body, ramps)
-    check_sheet_size(body, labels, ctx.settings)
-    views = body.cell_params()
+    check_sheet_size(body, views[0], len(views), labels, ctx.settings)
     _, results = await ctx.render(body.mesh, [(ramp, params) for ramp in ramps for params in views])
     images = [result.image for result in results]
     grid = [images[i : i + len(views)] for i in range(0, len(images), len(views))]
@@ -365,7 +358,7 @@ async def render_turntable(
     ],
     ctx: Context,
 ) -> Response:
-    turntable_counts({"frames": body.frames}, ctx.settings)
+    # frames were counted from the raw JSON before validation (turntable_counts, by JSONRoute)
     ctx.check(body.params(), body.frames, "turntable")
     frames = body.frame_params()
     ramp = await ctx.ramp(body.ramp, body.ramp_id)
